@@ -1,0 +1,2 @@
+//! Benchmarks of alight-control (placeholder, filled below).
+fn main() {}

@@ -1,0 +1,399 @@
+//! A trial: (scenario, seed) → [`TrialResult`], a pure function.
+//!
+//! Loop structure (all integer-nanosecond time): every control period (10 ms, 100 Hz) the MPC
+//! tracker produces a reference and the SO(3) controller an attitude command from the UAV state;
+//! then the physics runs `physics_rate_hz / 100` steps, each one flight-controller tick (attitude
+//! loop, mixer, motors), one wind step and one RK4 step of the rigid body. The controller sees the
+//! true state (the UAV state estimator of §7 comes with a later issue).
+//!
+//! After [`Trial::new`] nothing allocates: [`Trial::step`] is the real-time loop.
+
+use crate::car::CarTrajectory;
+use crate::flight_controller::FlightController;
+use crate::rigid_body::{BodyInputs, RigidBody};
+use crate::scenario::{Scenario, Task};
+use crate::wind::Wind;
+use alight_control::mpc::{AxisBounds, MpcError, MpcSetpoint, MpcTracker, HORIZON_LEN};
+use alight_control::so3::{So3Controller, So3Error};
+use alight_msgs::{Reference, Time, UavState, Vec3};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// The control period: the MPC's first step (Eq. 11, Δt = 0.01 s).
+pub const CONTROL_PERIOD: Time = Time::from_millis(10);
+
+/// Why a trial could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum TrialError {
+    /// The MPC rejected its configuration.
+    #[error(transparent)]
+    Mpc(#[from] MpcError),
+    /// The controller rejected its configuration.
+    #[error(transparent)]
+    So3(#[from] So3Error),
+}
+
+/// Outcome of a trial: the metrics of its task.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrialResult {
+    /// Scenario name.
+    pub scenario: String,
+    /// Seed.
+    pub seed: u64,
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+    /// Task metrics by name (`null` when undefined, e.g. a move that never settled).
+    pub metrics: BTreeMap<String, Option<f64>>,
+}
+
+/// Per-task bookkeeping, allocation-free.
+#[derive(Debug, Clone)]
+enum Monitor {
+    Hover {
+        target: Vec3,
+        settle: Time,
+        sum_sq: f64,
+        n: u64,
+    },
+    Step(StepMonitor),
+    Follow(FollowMonitor),
+}
+
+#[derive(Debug, Clone)]
+struct StepMonitor {
+    start: Vec3,
+    target: Vec3,
+    command_at: Time,
+    band: f64,
+    bounds: [AxisBounds; 3],
+    max_speed: f64,
+    max_accel: f64,
+    max_speed_ratio: f64,
+    max_accel_ratio: f64,
+    uav_max_speed: f64,
+    overshoot: f64,
+    last_outside: Option<Time>,
+}
+
+#[derive(Debug, Clone)]
+struct FollowMonitor {
+    altitude: f64,
+    within: f64,
+    counting: bool,
+    sum_sq: f64,
+    max: f64,
+    n: u64,
+}
+
+/// A running trial.
+pub struct Trial {
+    name: String,
+    seed: u64,
+    body: RigidBody,
+    state: UavState,
+    flight_controller: FlightController,
+    wind: Wind,
+    tracker: MpcTracker,
+    controller: So3Controller,
+    car: Option<CarTrajectory>,
+    setpoint: MpcSetpoint,
+    offsets: [Time; HORIZON_LEN],
+    reference: Reference,
+    monitor: Monitor,
+    t: Time,
+    end: Time,
+    physics_dt: f64,
+    physics_steps: u32,
+}
+
+impl Trial {
+    /// Set up the trial (this is where all allocation happens).
+    pub fn new(scenario: &Scenario, seed: u64) -> Result<Self, TrialError> {
+        let physics_period = Time::period_of_hz(scenario.physics_rate_hz);
+        let physics_steps = (CONTROL_PERIOD.as_nanos() / physics_period.as_nanos()) as u32;
+        let physics_dt = physics_period.as_secs_f64();
+        let vehicle = &scenario.vehicle;
+        let mut tracker = MpcTracker::new(&scenario.mpc)?;
+        let controller = So3Controller::new(
+            &scenario.controller,
+            vehicle.mass_kg,
+            vehicle.max_thrust_n(),
+        )?;
+        let offsets = MpcTracker::horizon_offsets().map(Time::from_secs_f64);
+        let (state, reference, monitor, car, end) = match scenario.task {
+            Task::Hover => {
+                let p = Vec3::from(scenario.hover.position_m);
+                let monitor = Monitor::Hover {
+                    target: p,
+                    settle: Time::from_secs_f64(scenario.hover.settle_s),
+                    sum_sq: 0.0,
+                    n: 0,
+                };
+                (
+                    UavState::at_rest(p),
+                    Reference::hold(p, 0.0),
+                    monitor,
+                    None,
+                    Time::from_secs_f64(scenario.hover.duration_s),
+                )
+            }
+            Task::Step => {
+                let c = &scenario.step;
+                let start = Vec3::from(c.start_m);
+                let monitor = Monitor::Step(StepMonitor {
+                    start,
+                    target: Vec3::from(c.target_m),
+                    command_at: Time::from_secs_f64(c.command_at_s),
+                    band: c.settle_band_m,
+                    bounds: scenario.mpc.axis_bounds(),
+                    max_speed: 0.0,
+                    max_accel: 0.0,
+                    max_speed_ratio: 0.0,
+                    max_accel_ratio: 0.0,
+                    uav_max_speed: 0.0,
+                    overshoot: 0.0,
+                    last_outside: None,
+                });
+                (
+                    UavState::at_rest(start),
+                    Reference::hold(start, 0.0),
+                    monitor,
+                    None,
+                    Time::from_secs_f64(c.duration_s),
+                )
+            }
+            Task::Follow => {
+                let c = &scenario.follow;
+                // Lap time from the track length and the initial speed; open roads use duration_s.
+                let probe =
+                    CarTrajectory::simulate(&scenario.car, seed, Time::ZERO, CONTROL_PERIOD);
+                let speed = scenario.car.profile_speed_mps(0.0).max(0.1);
+                let duration = if probe.track().is_closed() {
+                    c.laps * probe.track().length() / speed
+                } else {
+                    c.duration_s
+                };
+                let end = Time::from_secs_f64(duration);
+                // The car is simulated past the end so the MPC horizon always has a future.
+                let horizon =
+                    Time::from_secs_f64(MpcTracker::horizon_offsets()[HORIZON_LEN - 1] + 1.0);
+                let car =
+                    CarTrajectory::simulate(&scenario.car, seed, end + horizon, CONTROL_PERIOD);
+                let c0 = car.state_at(Time::ZERO);
+                let p = Vec3::new(c0.p_w.x, c0.p_w.y, c.altitude_m);
+                let mut state = UavState::at_rest(p);
+                let mut reference = Reference::hold(p, 0.0);
+                if c.flying_start {
+                    state.v_w = c0.v_w();
+                    reference.v_w = c0.v_w();
+                    reference.a_w = c0.a_w();
+                }
+                let monitor = Monitor::Follow(FollowMonitor {
+                    altitude: c.altitude_m,
+                    within: c.count_within_m,
+                    counting: false,
+                    sum_sq: 0.0,
+                    max: 0.0,
+                    n: 0,
+                });
+                (state, reference, monitor, Some(car), end)
+            }
+        };
+        tracker.reset(&reference);
+        let mut flight_controller = FlightController::new(vehicle, &scenario.attitude);
+        flight_controller.set_command(alight_msgs::AttitudeCommand::level(
+            vehicle.mass_kg * alight_msgs::GRAVITY_MPS2,
+        ));
+        Ok(Trial {
+            name: scenario.name.clone(),
+            seed,
+            body: RigidBody::new(vehicle),
+            state,
+            flight_controller,
+            wind: Wind::new(&scenario.wind, seed, physics_dt),
+            tracker,
+            controller,
+            car,
+            setpoint: MpcSetpoint::hold(reference.p_w, 0.0),
+            offsets,
+            reference,
+            monitor,
+            t: Time::ZERO,
+            end,
+            physics_dt,
+            physics_steps,
+        })
+    }
+
+    /// Current simulated time.
+    pub fn time(&self) -> Time {
+        self.t
+    }
+
+    /// The UAV's true state.
+    pub fn uav_state(&self) -> &UavState {
+        &self.state
+    }
+
+    /// The reference the controller tracks (the MPC's virtual UAV).
+    pub fn reference(&self) -> &Reference {
+        &self.reference
+    }
+
+    /// Whether the trial has reached its end.
+    pub fn is_done(&self) -> bool {
+        self.t >= self.end
+    }
+
+    /// One control period: measure, control (MPC + SO(3)), then the physics steps. Allocation-free.
+    pub fn step(&mut self) {
+        self.observe();
+        self.reference = match &self.monitor {
+            Monitor::Hover { target, .. } => self.tracker.update_positioning(*target, 0.0),
+            Monitor::Step(m) => {
+                let goal = if self.t >= m.command_at {
+                    m.target
+                } else {
+                    m.start
+                };
+                self.tracker.update_positioning(goal, 0.0)
+            }
+            Monitor::Follow(m) => {
+                if let Some(car) = &self.car {
+                    let traj = car.trajectory();
+                    for k in 0..HORIZON_LEN {
+                        let s = traj.sample(self.t + self.offsets[k]);
+                        self.setpoint.p_w[k] = Vec3::new(s.p_w.x, s.p_w.y, m.altitude);
+                        self.setpoint.v_w[k] = Vec3::new(s.v_w.x, s.v_w.y, 0.0);
+                        self.setpoint.a_w[k] = Vec3::new(s.a_w.x, s.a_w.y, 0.0);
+                    }
+                }
+                self.tracker.update_following(&self.setpoint)
+            }
+        };
+        let dt_control = CONTROL_PERIOD.as_secs_f64();
+        let command = self
+            .controller
+            .update(&self.state, &self.reference, dt_control);
+        self.flight_controller.set_command(command);
+        for _ in 0..self.physics_steps {
+            let (thrust_n, moments_nm) = self.flight_controller.step(&self.state, self.physics_dt);
+            let inputs = BodyInputs {
+                thrust_n,
+                moments_nm,
+                wind_w: self.wind.velocity(),
+            };
+            self.body.step(&mut self.state, &inputs, self.physics_dt);
+            self.body.ground_contact(&mut self.state);
+            self.wind.step();
+        }
+        self.t = self.t + CONTROL_PERIOD;
+    }
+
+    /// Update the task's metrics with the state at the current time.
+    fn observe(&mut self) {
+        let (t, p, v) = (self.t, self.state.p_w, self.state.v_w);
+        match &mut self.monitor {
+            Monitor::Hover {
+                target,
+                settle,
+                sum_sq,
+                n,
+            } => {
+                if t >= *settle {
+                    *sum_sq += (p - *target).norm_squared();
+                    *n += 1;
+                }
+            }
+            Monitor::Step(m) => {
+                let r = &self.reference;
+                m.max_speed = m.max_speed.max(r.v_w.norm());
+                m.max_accel = m.max_accel.max(r.a_w.norm());
+                for axis in 0..3 {
+                    let b = &m.bounds[axis];
+                    m.max_speed_ratio = m.max_speed_ratio.max(ratio(r.v_w[axis], b.v_min, b.v_max));
+                    m.max_accel_ratio = m.max_accel_ratio.max(ratio(r.a_w[axis], b.a_min, b.a_max));
+                }
+                m.uav_max_speed = m.uav_max_speed.max(v.norm());
+                if t >= m.command_at {
+                    let dir = (m.target - m.start).normalize();
+                    m.overshoot = m.overshoot.max((p - m.target).dot(&dir));
+                    if (p - m.target).norm() > m.band {
+                        m.last_outside = Some(t);
+                    }
+                }
+            }
+            Monitor::Follow(m) => {
+                if let Some(car) = &self.car {
+                    let c = car.state_at(t);
+                    let e = (p.xy() - c.p_w.xy()).norm();
+                    m.counting |= e <= m.within;
+                    if m.counting {
+                        m.sum_sq += e * e;
+                        m.max = m.max.max(e);
+                        m.n += 1;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Run to the end and report.
+    pub fn run(mut self) -> TrialResult {
+        while !self.is_done() {
+            self.step();
+        }
+        self.finish()
+    }
+
+    /// The metrics so far.
+    pub fn finish(mut self) -> TrialResult {
+        self.observe();
+        let mut metrics = BTreeMap::new();
+        let mut put = |k: &str, v: Option<f64>| {
+            metrics.insert(k.to_string(), v);
+        };
+        match &self.monitor {
+            Monitor::Hover { sum_sq, n, .. } => {
+                put("rms_error_m", (*n > 0).then(|| (sum_sq / *n as f64).sqrt()));
+            }
+            Monitor::Step(m) => {
+                put("max_speed_mps", Some(m.max_speed));
+                put("max_accel_mps2", Some(m.max_accel));
+                put("max_speed_ratio", Some(m.max_speed_ratio));
+                put("max_accel_ratio", Some(m.max_accel_ratio));
+                put("uav_max_speed_mps", Some(m.uav_max_speed));
+                put("overshoot_m", Some(m.overshoot.max(0.0)));
+                let settled = (self.state.p_w - m.target).norm() <= m.band;
+                let settle = match m.last_outside {
+                    _ if !settled => None,
+                    None => Some(0.0),
+                    Some(last) => Some((last + CONTROL_PERIOD - m.command_at).as_secs_f64()),
+                };
+                put("settle_time_s", settle);
+            }
+            Monitor::Follow(m) => {
+                put(
+                    "follow_rms_error_m",
+                    (m.n > 0).then(|| (m.sum_sq / m.n as f64).sqrt()),
+                );
+                put("follow_max_error_m", (m.n > 0).then_some(m.max));
+            }
+        }
+        TrialResult {
+            scenario: self.name,
+            seed: self.seed,
+            sim_time_s: self.t.as_secs_f64(),
+            metrics,
+        }
+    }
+}
+
+/// |x| over the bound on its side of zero.
+fn ratio(x: f64, lo: f64, hi: f64) -> f64 {
+    if x >= 0.0 {
+        x / hi
+    } else {
+        x / lo
+    }
+}

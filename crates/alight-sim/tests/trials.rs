@@ -1,0 +1,71 @@
+//! Closed-loop trials: determinism and the behaviour the flight foundation promises, with safe
+//! margins on the targets (the measured figures are in docs/results.md).
+#![allow(clippy::unwrap_used)]
+
+use alight_control::mpc::MpcSolverKind;
+use alight_sim::{Scenario, Trial, TrialResult};
+
+fn run(name: &str, seed: u64, edit: impl FnOnce(&mut Scenario)) -> TrialResult {
+    let mut scenario = Scenario::load(name).unwrap();
+    edit(&mut scenario);
+    Trial::new(&scenario, seed).unwrap().run()
+}
+
+fn metric(r: &TrialResult, key: &str) -> f64 {
+    r.metrics[key].unwrap_or_else(|| panic!("{key} undefined in {r:?}"))
+}
+
+#[test]
+fn same_scenario_and_seed_give_bit_identical_metrics() {
+    let shorten = |s: &mut Scenario| s.follow.laps = 0.3;
+    let a = run("follow-wind", 11, shorten);
+    let b = run("follow-wind", 11, shorten);
+    assert_eq!(serde_json_like(&a), serde_json_like(&b));
+    for (k, v) in &a.metrics {
+        assert_eq!(v.map(f64::to_bits), b.metrics[k].map(f64::to_bits), "{k}");
+    }
+    let c = run("follow-wind", 12, shorten);
+    assert_ne!(a.metrics, c.metrics, "another seed gives another trial");
+}
+
+fn serde_json_like(r: &TrialResult) -> String {
+    format!("{:?}", r.metrics)
+}
+
+#[test]
+fn follow_tracks_the_car_precisely() {
+    let r = run("follow", 5, |_| {});
+    assert!(metric(&r, "follow_rms_error_m") < 0.15, "{r:?}");
+    assert!(metric(&r, "follow_max_error_m") < 0.45, "{r:?}");
+}
+
+#[test]
+fn follow_in_wind_stays_close() {
+    let r = run("follow-wind", 6, |s| s.follow.laps = 1.0);
+    assert!(metric(&r, "follow_rms_error_m") < 0.3, "{r:?}");
+}
+
+#[test]
+fn hover_holds_in_strong_wind() {
+    let r = run("hover", 2, |s| s.hover.duration_s = 40.0);
+    assert!(metric(&r, "rms_error_m") < 0.08, "{r:?}");
+}
+
+#[test]
+fn step_respects_the_limits_with_the_exact_solver() {
+    let r = run("step", 1, |s| s.mpc.solver = MpcSolverKind::Exact);
+    assert!(metric(&r, "max_speed_ratio") <= 1.0 + 1e-6, "{r:?}");
+    assert!(metric(&r, "max_accel_ratio") <= 1.0 + 1e-6, "{r:?}");
+    // The move is fast: most of the 7 m/s limit is used, and it settles.
+    assert!(metric(&r, "max_speed_mps") > 6.0, "{r:?}");
+    assert!(metric(&r, "settle_time_s") < 12.0, "{r:?}");
+    assert!(metric(&r, "overshoot_m") < 0.3, "{r:?}");
+}
+
+#[test]
+fn step_with_the_sequential_solver_stays_near_the_limits() {
+    let r = run("step", 1, |s| s.mpc.solver = MpcSolverKind::Sequential);
+    assert!(metric(&r, "max_speed_ratio") < 1.25, "{r:?}");
+    assert!(metric(&r, "max_accel_ratio") < 1.25, "{r:?}");
+    assert!(metric(&r, "settle_time_s") < 15.0, "{r:?}");
+}

@@ -1,0 +1,129 @@
+//! # alight
+//!
+//! The command line of the alight stack.
+//!
+//! - `alight sim [--scenario NAME|FILE] [--seed N] [--json]` runs one simulated trial and prints a
+//!   readable summary (or one JSON object with `--json`).
+//! - `alight config` prints the full default scenario as TOML.
+//!
+//! Exit codes: 0 success, 2 bad input (a malformed scenario, an unknown key, a value out of range).
+
+use alight_sim::{Scenario, Trial, TrialResult};
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(
+    name = "alight",
+    version,
+    about = "Find, follow and land on a moving car — simulator and tools"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one simulated trial.
+    Sim {
+        /// A built-in scenario name (hover, step, follow, follow-wind) or a path to a TOML file.
+        #[arg(long, default_value = "follow")]
+        scenario: String,
+        /// Seed of the trial's random streams.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Print one JSON object instead of the summary.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print the full default configuration (every key with its default) as TOML.
+    Config,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Sim {
+            scenario,
+            seed,
+            json,
+        } => sim(&scenario, seed, json),
+        Command::Config => {
+            print!("{}", Scenario::default_toml());
+            ExitCode::SUCCESS
+        }
+    }
+}
+
+fn sim(scenario: &str, seed: u64, json: bool) -> ExitCode {
+    let scenario = match Scenario::load(scenario) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let start = Instant::now();
+    let result = match Trial::new(&scenario, seed) {
+        Ok(trial) => trial.run(),
+        Err(e) => {
+            eprintln!("error: scenario {}: {e}", scenario.name);
+            return ExitCode::from(2);
+        }
+    };
+    let wall_time_s = start.elapsed().as_secs_f64();
+    if json {
+        match serde_json::to_string(&SimReport::of(&result, wall_time_s)) {
+            Ok(text) => println!("{text}"),
+            Err(e) => {
+                eprintln!("error: cannot write JSON: {e}");
+                return ExitCode::FAILURE;
+            }
+        }
+    } else {
+        print_summary(&result, wall_time_s);
+    }
+    ExitCode::SUCCESS
+}
+
+#[derive(serde::Serialize)]
+struct SimReport<'a> {
+    scenario: &'a str,
+    seed: u64,
+    sim_time_s: f64,
+    wall_time_s: f64,
+    metrics: &'a std::collections::BTreeMap<String, Option<f64>>,
+}
+
+impl<'a> SimReport<'a> {
+    fn of(result: &'a TrialResult, wall_time_s: f64) -> Self {
+        SimReport {
+            scenario: &result.scenario,
+            seed: result.seed,
+            sim_time_s: result.sim_time_s,
+            wall_time_s,
+            metrics: &result.metrics,
+        }
+    }
+}
+
+fn print_summary(result: &TrialResult, wall_time_s: f64) {
+    println!(
+        "alight sim — scenario `{}`, seed {}",
+        result.scenario, result.seed
+    );
+    println!(
+        "  simulated {:.1} s in {:.3} s wall ({:.0}× real time)",
+        result.sim_time_s,
+        wall_time_s,
+        result.sim_time_s / wall_time_s.max(1e-9)
+    );
+    for (name, value) in &result.metrics {
+        match value {
+            Some(v) => println!("  {name:<22} {v:>10.4}"),
+            None => println!("  {name:<22} {:>10}", "—"),
+        }
+    }
+}
