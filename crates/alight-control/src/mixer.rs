@@ -79,7 +79,7 @@ pub fn rotor_position(j: usize, arm_length_m: f64) -> (f64, f64) {
 
 /// Sign of rotor `j`'s drag torque about +b3 (Eq. 15, last row: −1, 1, −1, 1, −1, 1).
 pub fn spin_sign(j: usize) -> f64 {
-    if j % 2 == 0 {
+    if j.is_multiple_of(2) {
         -1.0
     } else {
         1.0

@@ -336,7 +336,9 @@ mod tests {
             max_tilt_deg: 95.0,
             ..So3Config::default()
         };
-        let err = So3Controller::new(&cfg, 3.0, 50.0).unwrap_err().to_string();
+        let err = So3Controller::new(&cfg, 3.0, 50.0)
+            .expect_err("rejected")
+            .to_string();
         assert!(err.contains("max_tilt_deg"), "{err}");
     }
 }

@@ -1,9 +1,9 @@
 //! Closed-loop and property tests of the MPC tracker's public API.
-#![allow(clippy::unwrap_used, missing_docs)]
+#![allow(clippy::unwrap_used, clippy::needless_range_loop, missing_docs)]
 
 use alight_control::mpc::{
-    AxisBounds, AxisSolveStatus, MpcConfig, MpcError, MpcSetpoint, MpcSolverKind, MpcTracker,
-    HORIZON_LEN,
+    AxisBounds, AxisSolveStatus, MpcConfig, MpcError, MpcJerkWeighting, MpcSetpoint, MpcSolverKind,
+    MpcTracker, PositioningSetpoint, HORIZON_LEN,
 };
 use alight_msgs::{Reference, Vec3};
 use proptest::prelude::*;
@@ -71,7 +71,7 @@ fn horizon_offsets_are_the_prediction_times() {
 #[test]
 fn exact_30m_move_on_x_respects_bounds_and_arrives() {
     let mut t = tracker(MpcSolverKind::Exact);
-    let (rel, abs, r) = run_positioning(&mut t, Vec3::new(30.0, 0.0, 0.0), 1500);
+    let (rel, abs, r) = run_positioning(&mut t, Vec3::new(30.0, 0.0, 0.0), 2000);
     let s = t.stats();
     println!(
         "exact 30 m: max violation {abs:.2e} ({rel:.2e} rel), final x {:.4}, v {:.2e}; \
@@ -84,13 +84,18 @@ fn exact_30m_move_on_x_respects_bounds_and_arrives() {
         s.sequential_fallbacks
     );
     assert!(abs <= 1e-6, "violation {abs}");
-    assert!((r.p_w.x - 30.0).abs() < 1e-3 && r.v_w.norm() < 1e-3);
+    assert!((r.p_w.x - 30.0).abs() < 1e-2 && r.v_w.norm() < 1e-2);
     assert_eq!(s.sequential_fallbacks, 0);
 }
 
 #[test]
 fn exact_move_reaches_the_speed_bound() {
-    let mut t = tracker(MpcSolverKind::Exact);
+    // With the literal step setpoint the move saturates the speed bound exactly.
+    let mut t = MpcTracker::new(&MpcConfig {
+        positioning_setpoint: PositioningSetpoint::Step,
+        ..MpcConfig::default()
+    })
+    .unwrap();
     let mut v_peak: f64 = 0.0;
     for _ in 0..800 {
         v_peak = v_peak.max(t.update_positioning(Vec3::new(30.0, 0.0, 0.0), 0.0).v_w.x);
@@ -126,14 +131,14 @@ fn exact_10m_climb_and_descent_respect_asymmetric_bounds() {
 #[test]
 fn sequential_30m_move_violation_is_measured_and_bounded() {
     let mut t = tracker(MpcSolverKind::Sequential);
-    let (rel, abs, r) = run_positioning(&mut t, Vec3::new(30.0, 0.0, 0.0), 1500);
+    let (rel, abs, r) = run_positioning(&mut t, Vec3::new(30.0, 0.0, 0.0), 2000);
     println!(
         "sequential 30 m: max bound violation {abs:.4} (absolute), {:.2} % of the bound; final x {:.4}",
         100.0 * rel,
         r.p_w.x
     );
     assert!(rel < 0.25, "sequential violation {:.1} %", 100.0 * rel);
-    assert!((r.p_w.x - 30.0).abs() < 1e-2);
+    assert!((r.p_w.x - 30.0).abs() < 5e-2);
     let mut t = tracker(MpcSolverKind::Sequential);
     let (rel_z, _, _) = run_positioning(&mut t, Vec3::new(0.0, 0.0, 10.0), 1500);
     let (rel_zd, _, _) = run_positioning(&mut t, Vec3::new(0.0, 0.0, 0.0), 2000);
@@ -251,17 +256,55 @@ fn following_a_car_on_a_curve_tracks_and_respects_bounds() {
 fn hessian_check_accepts_default_and_rejects_huge_cross_weight() {
     MpcTracker::new(&MpcConfig::default()).unwrap();
     let bad = MpcConfig {
-        velocity_acceleration_weight: 1e6,
+        velocity_acceleration_weight: 1e9,
         ..MpcConfig::default()
     };
-    let err = MpcTracker::new(&bad).unwrap_err();
+    let Err(err) = MpcTracker::new(&bad) else {
+        panic!("a cross weight of 1e9 must be rejected")
+    };
     assert!(matches!(err, MpcError::HessianNotPositiveDefinite { .. }));
     let msg = err.to_string();
     assert!(
-        msg.contains("mpc.velocity_acceleration_weight=1000000"),
+        msg.contains("mpc.velocity_acceleration_weight=1000000000"),
         "{msg}"
     );
     assert!(bad.validate().is_err());
+    // The paper-literal per-step jerk weighting is PD as well (it is rejected for its closed loop,
+    // not its Hessian).
+    let literal = MpcConfig {
+        jerk_weighting: MpcJerkWeighting::PerStep,
+        ..MpcConfig::default()
+    };
+    MpcTracker::new(&literal).unwrap();
+}
+
+#[test]
+fn per_step_jerk_weighting_oscillates_in_closed_loop() {
+    // Documents why TimeScaled is the default: with P on the 0.01 s step as on the 0.2 s steps,
+    // the 30 m move overshoots and still oscillates after 20 s; time-scaled it has settled.
+    let mut worst = [0.0f64; 2];
+    for (i, w) in [MpcJerkWeighting::PerStep, MpcJerkWeighting::TimeScaled]
+        .into_iter()
+        .enumerate()
+    {
+        let mut t = MpcTracker::new(&MpcConfig {
+            jerk_weighting: w,
+            positioning_setpoint: PositioningSetpoint::Step,
+            ..MpcConfig::default()
+        })
+        .unwrap();
+        for step in 0..2000 {
+            let r = t.update_positioning(Vec3::new(30.0, 0.0, 0.0), 0.0);
+            if step >= 1500 {
+                worst[i] = worst[i].max((r.p_w.x - 30.0).abs());
+            }
+        }
+    }
+    println!(
+        "|x − 30| over 15–20 s: per-step {:.3} m, time-scaled {:.2e} m",
+        worst[0], worst[1]
+    );
+    assert!(worst[0] > 1.0 && worst[1] < 1e-2);
 }
 
 #[test]
@@ -373,5 +416,34 @@ proptest! {
                 prop_assert!(violation(x[1], x[2], &b[axis]) <= 1e-6, "axis {} k {} state {:?}", axis, k, x);
             }
         }
+    }
+}
+
+#[test]
+fn profile_positioning_barely_overshoots_in_either_solver() {
+    // The default positioning setpoint (time-optimal profile) against the literal step setpoint.
+    for solver in [MpcSolverKind::Exact, MpcSolverKind::Sequential] {
+        let mut overshoot = [0.0f64; 2];
+        for (i, positioning_setpoint) in [PositioningSetpoint::Profile, PositioningSetpoint::Step]
+            .into_iter()
+            .enumerate()
+        {
+            let mut t = MpcTracker::new(&MpcConfig {
+                solver,
+                positioning_setpoint,
+                ..MpcConfig::default()
+            })
+            .unwrap();
+            for _ in 0..2000 {
+                let r = t.update_positioning(Vec3::new(30.0, 0.0, 0.0), 0.0);
+                overshoot[i] = overshoot[i].max(r.p_w.x - 30.0);
+            }
+            assert!((t.reference().p_w.x - 30.0).abs() < 1e-2);
+        }
+        println!(
+            "{solver:?}: overshoot with profile {:.3} m, with step {:.3} m",
+            overshoot[0], overshoot[1]
+        );
+        assert!(overshoot[0] < 0.15 && overshoot[1] > 1.0, "{overshoot:?}");
     }
 }

@@ -43,7 +43,7 @@ impl Time {
 
     /// Seconds as f64.
     pub fn as_secs_f64(self) -> f64 {
-        self.0 as f64 * 1e-9
+        self.0 as f64 / 1e9
     }
 }
 

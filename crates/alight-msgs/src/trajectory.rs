@@ -48,6 +48,8 @@ impl std::error::Error for TrajectoryError {}
 #[derive(Debug, Clone)]
 pub struct Trajectory {
     samples: Vec<TrajectorySample>,
+    /// The common sample period when the samples are evenly spaced (then lookup is O(1)).
+    uniform_period_ns: Option<i64>,
 }
 
 impl Trajectory {
@@ -59,7 +61,16 @@ impl Trajectory {
         if let Some(i) = samples.windows(2).position(|w| w[1].t <= w[0].t) {
             return Err(TrajectoryError::NotIncreasing(i + 1));
         }
-        Ok(Trajectory { samples })
+        let first_gap = samples.get(1).map(|s| (s.t - samples[0].t).as_nanos());
+        let uniform_period_ns = first_gap.filter(|&gap| {
+            samples
+                .windows(2)
+                .all(|w| (w[1].t - w[0].t).as_nanos() == gap)
+        });
+        Ok(Trajectory {
+            samples,
+            uniform_period_ns,
+        })
     }
 
     /// The stored samples.
@@ -93,7 +104,10 @@ impl Trajectory {
             };
         }
         // First index with sample time > t; the interval is [i-1, i].
-        let i = self.samples.partition_point(|s| s.t <= t);
+        let i = match self.uniform_period_ns {
+            Some(period) => ((t - self.samples[0].t).as_nanos() / period) as usize + 1,
+            None => self.samples.partition_point(|s| s.t <= t),
+        };
         let (a, b) = (&self.samples[i - 1], &self.samples[i]);
         let h = (b.t - a.t).as_secs_f64();
         let s = (t - a.t).as_secs_f64() / h;
@@ -153,6 +167,20 @@ mod tests {
             let e = ballistic(t);
             assert_relative_eq!(s.p_w, e.p_w, epsilon = 1e-9);
             assert_relative_eq!(s.v_w, e.v_w, epsilon = 1e-9);
+        }
+    }
+
+    #[test]
+    fn uneven_spacing_uses_the_search_path_and_agrees() {
+        let times = [0.0, 0.05, 0.3, 0.31, 0.9, 1.4, 2.0];
+        let traj = Trajectory::new(times.iter().map(|&t| ballistic(t)).collect()).expect("valid");
+        for k in 0..200 {
+            let t = k as f64 * 0.01;
+            assert_relative_eq!(
+                traj.sample(Time::from_secs_f64(t)).p_w,
+                ballistic(t).p_w,
+                epsilon = 1e-9
+            );
         }
     }
 

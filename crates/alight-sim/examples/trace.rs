@@ -21,7 +21,7 @@ fn main() {
     };
     let mut k = 0u64;
     while !trial.is_done() {
-        if k % 50 == 0 {
+        if k.is_multiple_of(50) {
             let (r, s) = (trial.reference(), trial.uav_state());
             println!(
                 "t {:6.2}  ref p {:8.3} {:8.3} {:6.3} v {:6.3} {:6.3}  uav p {:8.3} {:8.3} {:6.3} v {:6.3} {:6.3}",

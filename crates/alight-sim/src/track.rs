@@ -316,6 +316,20 @@ impl Track {
         best.1
     }
 
+    /// Arc length of the closest point to (x, y) over the whole road (a global search).
+    pub fn project_global(&self, x: f64, y: f64) -> f64 {
+        let mut best = (f64::INFINITY, 0.0);
+        for (seg, start) in self.segments.iter().zip(&self.starts) {
+            let s_local = seg.closest(x, y);
+            let p = seg.point(s_local);
+            let d2 = (p.x - x).powi(2) + (p.y - y).powi(2);
+            if d2 < best.0 {
+                best = (d2, start + s_local);
+            }
+        }
+        best.1
+    }
+
     /// Signed lateral offset of (x, y) from the road at `s` (positive: left of the heading).
     pub fn lateral_offset(&self, x: f64, y: f64, s: f64) -> f64 {
         let p = self.point(s);

@@ -57,7 +57,7 @@ fn step_respects_the_limits_with_the_exact_solver() {
     assert!(metric(&r, "max_speed_ratio") <= 1.0 + 1e-6, "{r:?}");
     assert!(metric(&r, "max_accel_ratio") <= 1.0 + 1e-6, "{r:?}");
     // The move is fast: most of the 7 m/s limit is used, and it settles.
-    assert!(metric(&r, "max_speed_mps") > 6.0, "{r:?}");
+    assert!(metric(&r, "max_speed_mps") > 5.5, "{r:?}");
     assert!(metric(&r, "settle_time_s") < 12.0, "{r:?}");
     assert!(metric(&r, "overshoot_m") < 0.3, "{r:?}");
 }
@@ -66,6 +66,6 @@ fn step_respects_the_limits_with_the_exact_solver() {
 fn step_with_the_sequential_solver_stays_near_the_limits() {
     let r = run("step", 1, |s| s.mpc.solver = MpcSolverKind::Sequential);
     assert!(metric(&r, "max_speed_ratio") < 1.25, "{r:?}");
-    assert!(metric(&r, "max_accel_ratio") < 1.25, "{r:?}");
+    assert!(metric(&r, "max_accel_ratio") < 1.15, "{r:?}");
     assert!(metric(&r, "settle_time_s") < 15.0, "{r:?}");
 }

@@ -16,6 +16,31 @@ pub enum MpcSolverKind {
     Exact,
 }
 
+/// How the jerk weight P enters the cost of each prediction step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MpcJerkWeighting {
+    /// P on every step input alike, as Eq. (10) is printed. With the 0.01 s first step the
+    /// applied input u_0 is then 400× dearer per unit of effect than u_1, the tracker keeps
+    /// postponing its jerk and the 100 Hz closed loop oscillates and diverges (docs/mpc.md).
+    PerStep,
+    /// P·dt_k / 0.2 s on step k: P holds per 0.2 s step (the paper's value applies to steps
+    /// 1..39 unchanged) and the 0.01 s first step gets P/20, i.e. the cost is ∫ u² dt.
+    #[default]
+    TimeScaled,
+}
+
+/// What the positioning mode hands the MPC as its setpoint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PositioningSetpoint {
+    /// The target at every horizon step (v = a = 0): the literal form; it overshoots.
+    Step,
+    /// The time-optimal bang–coast–bang motion toward the target (`mpc::profile`).
+    #[default]
+    Profile,
+}
+
 /// MPC tracker configuration. `Default` holds the paper's values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -30,8 +55,10 @@ pub struct MpcConfig {
     pub acceleration_weight: f64,
     /// Q entry on the velocity–acceleration cross terms (Eq. 12: 800; see `docs/mpc.md`).
     pub velocity_acceleration_weight: f64,
-    /// P entry per step jerk input (Eq. 12: 500).
+    /// P entry per 0.2 s step jerk input (Eq. 12: 500).
     pub jerk_weight: f64,
+    /// How P is applied to the 0.01 s first step (see [`MpcJerkWeighting`]).
+    pub jerk_weighting: MpcJerkWeighting,
     /// Horizontal (x, y) speed bound, m/s.
     pub horizontal_max_speed_mps: f64,
     /// Horizontal (x, y) acceleration bound, m/s².
@@ -46,6 +73,10 @@ pub struct MpcConfig {
     pub max_descent_accel_mps2: f64,
     /// Heading rate bound of the virtual UAV, rad/s.
     pub max_heading_rate_radps: f64,
+    /// Setpoint of the positioning mode.
+    pub positioning_setpoint: PositioningSetpoint,
+    /// The positioning profile accelerates and brakes at this fraction of the bounds, (0, 1].
+    pub positioning_accel_margin: f64,
 }
 
 impl Default for MpcConfig {
@@ -57,6 +88,7 @@ impl Default for MpcConfig {
             acceleration_weight: 0.0,
             velocity_acceleration_weight: 800.0,
             jerk_weight: 500.0,
+            jerk_weighting: MpcJerkWeighting::TimeScaled,
             horizontal_max_speed_mps: 7.0,
             horizontal_max_accel_mps2: 1.65,
             max_ascent_speed_mps: 2.0,
@@ -64,6 +96,8 @@ impl Default for MpcConfig {
             max_descent_speed_mps: 1.0,
             max_descent_accel_mps2: 2.0,
             max_heading_rate_radps: 1.0,
+            positioning_setpoint: PositioningSetpoint::Profile,
+            positioning_accel_margin: 0.9,
         }
     }
 }
@@ -157,6 +191,12 @@ impl MpcConfig {
         for (field, value) in bounds {
             check(field, value, value > 0.0, pos)?;
         }
+        check(
+            "mpc.positioning_accel_margin",
+            self.positioning_accel_margin,
+            self.positioning_accel_margin > 0.0 && self.positioning_accel_margin <= 1.0,
+            "in (0, 1]",
+        )?;
         Ok(())
     }
 

@@ -240,7 +240,7 @@ impl ExactSolver {
     #[inline]
     fn normal(&self, i: usize) -> BlockInputs {
         let row = &self.rows[i / 4][(i % 4) / 2];
-        if i % 2 == 0 {
+        if i & 1 == 0 {
             -row
         } else {
             *row
@@ -258,6 +258,7 @@ impl ExactSolver {
     /// Solve one axis exactly. `u_unconstrained` is the unconstrained minimum −H⁻¹f, `warm` the
     /// previous active set of this axis (tried first among the violated constraints), and
     /// `first_state` skips the constraints on x_1..x_{first_state} (0: all constraints).
+    #[allow(clippy::needless_range_loop)] // index loops mirror the algorithm's notation
     pub fn solve(
         &self,
         x0: &AxisState,
@@ -282,7 +283,7 @@ impl ExactSolver {
             // Step 1: pick a violated constraint; previously active ones first (warm start).
             let x = Prediction::predict(x0, &u);
             let mut pick: Option<(usize, f64)> = None;
-            let mut consider = |i: usize, pick: &mut Option<(usize, f64)>| {
+            let consider = |i: usize, pick: &mut Option<(usize, f64)>| {
                 if i < first || ws.is_active[i] {
                     return;
                 }

@@ -23,10 +23,11 @@ mod exact;
 pub mod model;
 mod prediction;
 mod problem;
+pub mod profile;
 mod sequential;
 mod tracker;
 
-pub use config::{AxisBounds, MpcConfig, MpcSolverKind};
+pub use config::{AxisBounds, MpcConfig, MpcJerkWeighting, MpcSolverKind, PositioningSetpoint};
 pub use error::MpcError;
 pub use exact::{ExactOutcome, ExactSolver, ExactStatus, WarmStart};
 pub use prediction::Prediction;

@@ -1,12 +1,12 @@
 //! The condensed per-axis QP of Eq. (10): ½ UᵀHU + fᵀU subject to box bounds on v and a of
 //! x_1..x_40, with H = ΓᵀQ̄Γ + P̄ and f = F_x x0 − F_r X̃ (Eq. 10, 12, 13).
 
-use super::config::{AxisBounds, MpcConfig};
+use super::config::{AxisBounds, MpcConfig, MpcJerkWeighting};
 use super::error::MpcError;
 use super::prediction::Prediction;
 use super::{
-    AxisState, BlockHessian, BlockInputs, StackedStates, BLOCKING, HORIZON_LEN, N_BLOCKS,
-    N_CONSTRAINTS, N_STACKED,
+    AxisState, BlockHessian, BlockInputs, StackedStates, BLOCKING, DT_FIRST_S, DT_REST_S,
+    HORIZON_LEN, N_BLOCKS, N_CONSTRAINTS, N_STACKED,
 };
 use nalgebra::{Matrix3, SMatrix, SVector};
 
@@ -69,9 +69,14 @@ impl MpcProblem {
             config.acceleration_weight,
         );
         let prediction = Prediction::new();
-        // P̄: each block variable carries P once per step input it holds (Eq. 13).
+        // P̄: each block variable carries P once per step input it holds (Eq. 13); with
+        // time scaling, step k weighs P·dt_k/0.2 s (only the 0.01 s step 0 changes).
         let p_bar = BlockInputs::from_fn(|j, _| {
-            config.jerk_weight * BLOCKING[j] as f64 * if j == 0 { 0.05 } else { 1.0 }
+            let scale = match config.jerk_weighting {
+                MpcJerkWeighting::TimeScaled if j == 0 => DT_FIRST_S / DT_REST_S,
+                MpcJerkWeighting::TimeScaled | MpcJerkWeighting::PerStep => 1.0,
+            };
+            config.jerk_weight * BLOCKING[j] as f64 * scale
         });
         let mut h = BlockHessian::from_diagonal(&p_bar);
         let mut f_x = SMatrix::<f64, N_BLOCKS, 3>::zeros();

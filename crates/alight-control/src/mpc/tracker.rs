@@ -1,11 +1,12 @@
 //! The MPC tracker: solver + "virtual UAV" integrated at 100 Hz (§8).
 
-use super::config::{AxisBounds, MpcConfig, MpcSolverKind};
+use super::config::{AxisBounds, MpcConfig, MpcSolverKind, PositioningSetpoint};
 use super::error::MpcError;
 use super::exact::{ExactSolver, ExactStatus, WarmStart};
 use super::model::{horizon_offsets, step, BLOCK_OF_STEP};
 use super::prediction::Prediction;
 use super::problem::{AxisQp, MpcProblem};
+use super::profile::positioning_profile;
 use super::sequential::SequentialSolver;
 use super::{AxisState, BlockInputs, StackedStates, DT_FIRST_S, HORIZON_LEN};
 use alight_msgs::{Reference, Vec3};
@@ -130,11 +131,16 @@ pub struct MpcStats {
     pub rejected_setpoints: u64,
 }
 
-#[derive(Debug)]
 struct Shared {
     problem: MpcProblem,
     sequential: SequentialSolver,
     exact: ExactSolver,
+}
+
+impl std::fmt::Debug for Shared {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Shared").finish_non_exhaustive()
+    }
 }
 
 /// The MPC tracker of §8: owns the solver and the virtual UAV (3 axes × (p, v, a) + heading).
@@ -253,9 +259,34 @@ impl MpcTracker {
             .axis_qp(&self.state[axis], &setpoint.axis(axis), &self.bounds[axis])
     }
 
-    /// Mode 1 (positioning): reach `target` fastest; setpoint = target at every step, v = a = 0.
+    /// Mode 1 (positioning): reach `target` fastest. With `positioning_setpoint = profile` (the
+    /// default) the setpoint is the time-optimal motion toward the target from the virtual UAV's
+    /// state (see [`super::profile`]); with `step` it is the target at every step, v = a = 0.
     pub fn update_positioning(&mut self, target: Vec3, heading: f64) -> Reference {
-        self.update_following(&MpcSetpoint::hold(target, heading))
+        if !target.iter().all(|x| x.is_finite()) {
+            return self.update_following(&MpcSetpoint::hold(target, heading));
+        }
+        match self.config.positioning_setpoint {
+            PositioningSetpoint::Step => self.update_following(&MpcSetpoint::hold(target, heading)),
+            PositioningSetpoint::Profile => {
+                self.stats.updates += 1;
+                let margin = self.config.positioning_accel_margin;
+                for axis in 0..3 {
+                    let x0 = self.state[axis];
+                    let sp = positioning_profile(&x0, target[axis], &self.bounds[axis], margin);
+                    self.step_axis(axis, &x0, &sp);
+                }
+                self.update_heading(heading);
+                self.reference()
+            }
+        }
+    }
+
+    fn step_axis(&mut self, axis: usize, x0: &AxisState, sp: &StackedStates) {
+        let u = self.solve_axis(axis, x0, sp);
+        let u0 = u[BLOCK_OF_STEP[0]];
+        self.state[axis] = step(x0, u0, DT_FIRST_S);
+        self.jerk[axis] = u0;
     }
 
     /// Mode 2 (trajectory following): one 100 Hz iteration. Solve from the virtual UAV state,
@@ -273,11 +304,7 @@ impl MpcTracker {
         };
         for axis in 0..3 {
             let x0 = self.state[axis];
-            let sp = setpoint.axis(axis);
-            let u = self.solve_axis(axis, &x0, &sp);
-            let u0 = u[BLOCK_OF_STEP[0]];
-            self.state[axis] = step(&x0, u0, DT_FIRST_S);
-            self.jerk[axis] = u0;
+            self.step_axis(axis, &x0, &setpoint.axis(axis));
         }
         self.update_heading(setpoint.heading);
         self.reference()

@@ -1,0 +1,111 @@
+//! The command line as scripts use it: JSON shape, exit codes, error messages that name the key.
+#![allow(clippy::unwrap_used)]
+
+use std::process::Command;
+
+fn alight(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_alight"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn scenario_file(name: &str, text: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("alight-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path.to_string_lossy().into_owned()
+}
+
+#[test]
+fn sim_json_has_the_documented_fields() {
+    let out = alight(&["sim", "--scenario", "step", "--seed", "4", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["scenario"], "step");
+    assert_eq!(v["seed"], 4);
+    assert!(v["sim_time_s"].as_f64().unwrap() > 19.0);
+    assert!(v["wall_time_s"].as_f64().unwrap() > 0.0);
+    for key in [
+        "max_speed_mps",
+        "max_accel_mps2",
+        "overshoot_m",
+        "settle_time_s",
+    ] {
+        assert!(v["metrics"].get(key).is_some(), "missing {key}: {v}");
+    }
+}
+
+#[test]
+fn hover_and_follow_report_their_metrics() {
+    let short_follow = scenario_file(
+        "short-follow.toml",
+        "task = \"follow\"\n[follow]\nlaps = 0.2\n",
+    );
+    let out = alight(&["sim", "--scenario", &short_follow, "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["metrics"]["follow_rms_error_m"].as_f64().is_some(), "{v}");
+    assert!(v["metrics"]["follow_max_error_m"].as_f64().is_some(), "{v}");
+    let short_hover = scenario_file(
+        "short-hover.toml",
+        "task = \"hover\"\n[hover]\nduration_s = 5.0\nsettle_s = 2.0\n",
+    );
+    let v: serde_json::Value =
+        serde_json::from_slice(&alight(&["sim", "--scenario", &short_hover, "--json"]).stdout)
+            .unwrap();
+    assert!(v["metrics"]["rms_error_m"].as_f64().is_some(), "{v}");
+}
+
+#[test]
+fn bad_scenarios_exit_2_naming_the_problem() {
+    let cases = [
+        ("unknown-key.toml", "[vehicle]\nmass = 3.0\n", "mass"),
+        (
+            "out-of-range.toml",
+            "[wind]\nmean_speed_mps = -4.0\n",
+            "wind.mean_speed_mps",
+        ),
+        ("malformed.toml", "[vehicle\nmass_kg = 3\n", "TOML"),
+        (
+            "wrong-type.toml",
+            "[mpc]\nsolver = \"fastest\"\n",
+            "fastest",
+        ),
+    ];
+    for (file, text, needle) in cases {
+        let path = scenario_file(file, text);
+        let out = alight(&["sim", "--scenario", &path]);
+        assert_eq!(out.status.code(), Some(2), "{file}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{file}: {err}");
+        assert!(!err.contains("panicked"), "{file}: {err}");
+    }
+    let out = alight(&["sim", "--scenario", "no-such-scenario"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no-such-scenario"));
+    let out = alight(&["sim", "--scenario", "/nonexistent/dir/x.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn config_prints_a_loadable_default() {
+    let out = alight(&["config"]);
+    assert!(out.status.success());
+    let path = scenario_file("default.toml", &String::from_utf8_lossy(&out.stdout));
+    let out = alight(&["sim", "--scenario", &path, "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
