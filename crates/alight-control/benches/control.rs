@@ -148,7 +148,43 @@ fn mpc_iteration(c: &mut Criterion) {
 }
 
 // ---- criterion groups -------------------------------------------------------------------------
-// MPC benches above. Add the SO(3) (and other) bench functions here and list them in
-// `criterion_group!` below, e.g. `criterion_group!(benches, mpc_iteration, so3_update);`.
-criterion_group!(benches, mpc_iteration);
+/// One SO(3) state-feedback update (Eq. 17–18) in a banked turn, and one attitude-loop update
+/// (Eq. 16) plus mixing (Eq. 15), as the flight controller runs it at 1 kHz.
+fn so3_update(c: &mut Criterion) {
+    use alight_control::attitude::{AttitudeController, AttitudeGains};
+    use alight_control::mixer::HexaMixer;
+    use alight_control::so3::{So3Config, So3Controller};
+    use alight_msgs::{Quat, UavState};
+
+    let mut controller = So3Controller::new(&So3Config::default(), 3.0, 50.0).expect("valid");
+    let mut state = UavState::at_rest(Vec3::new(1.0, -2.0, 8.0));
+    state.v_w = Vec3::new(4.0, 0.5, 0.1);
+    state.q_wb = Quat::from_euler_angles(0.05, -0.1, 0.3);
+    state.omega_b = Vec3::new(0.1, 0.05, 0.26);
+    let reference = Reference {
+        p_w: Vec3::new(1.05, -1.98, 8.0),
+        v_w: Vec3::new(4.1, 0.6, 0.0),
+        a_w: Vec3::new(-0.3, 1.05, 0.0),
+        j_w: Vec3::new(-0.27, -0.08, 0.0),
+        heading: 0.3,
+        heading_rate: 0.26,
+    };
+    c.bench_function("so3_update", |b| {
+        b.iter(|| black_box(controller.update(black_box(&state), black_box(&reference), 0.01)))
+    });
+    let command = controller.update(&state, &reference, 0.01);
+    let attitude = AttitudeController::new(
+        &AttitudeGains::default(),
+        nalgebra::Matrix3::from_diagonal(&Vec3::new(0.06, 0.06, 0.11)),
+    );
+    let mixer = HexaMixer::new(0.275, 0.016, 8.34);
+    c.bench_function("attitude_and_mixer_update", |b| {
+        b.iter(|| {
+            let m = attitude.moments(black_box(&state), black_box(&command));
+            black_box(mixer.mix(command.thrust_n, &m))
+        })
+    });
+}
+
+criterion_group!(benches, mpc_iteration, so3_update);
 criterion_main!(benches);
