@@ -13,6 +13,7 @@
 
 mod car;
 mod command;
+mod detection;
 mod reference;
 mod state;
 mod time;
@@ -20,6 +21,7 @@ mod trajectory;
 
 pub use car::CarState;
 pub use command::AttitudeCommand;
+pub use detection::PadDetection;
 pub use reference::Reference;
 pub use state::UavState;
 pub use time::Time;

@@ -13,6 +13,8 @@ pub enum Stream {
     CarStart = 2,
     /// The car driver's steering and speed noise.
     CarDriver = 3,
+    /// The camera stand-in: detection noise, dropouts, latency, false positives.
+    Camera = 4,
 }
 
 /// The random stream `id` of the trial with `seed`.
