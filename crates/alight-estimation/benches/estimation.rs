@@ -1,0 +1,2 @@
+//! Benchmarks of the estimation crate.
+fn main() {}
