@@ -7,6 +7,8 @@
 //! - world frame ENU (x east, y north, z up), metres, origin at the arena centre;
 //! - body frame FLU (x forward, y left, z up), thrust along +b3;
 //! - `q_wb` rotates body vectors into the world frame;
+//! - roads ([`road::Track`]): the known geometry of the car's track, shared by the simulator and
+//!   the estimator's track prior;
 //! - SI units everywhere; time is integer nanoseconds ([`Time`]), so multi-rate schedules are exact.
 //!
 //! No logic lives here beyond constructors, conversions and interpolation.
@@ -15,6 +17,7 @@ mod car;
 mod command;
 mod detection;
 mod reference;
+pub mod road;
 mod state;
 mod time;
 mod trajectory;
