@@ -433,6 +433,21 @@ impl Track {
         self.refine(best, x, y)
     }
 
+    /// Like [`Track::project_global`], but only among the parts of the road aligned with `heading`
+    /// either way (|cos Δφ| ≥ 0.5): at a crossing of two straights this picks the right one.
+    pub fn project_global_aligned(&self, x: f64, y: f64, heading: f64) -> f64 {
+        let best = (0..self.samples.len())
+            .filter(|&i| (heading - self.samples[i].heading).cos().abs() >= 0.5)
+            .min_by(|&a, &b| {
+                self.distance2_to_sample(a, x, y)
+                    .total_cmp(&self.distance2_to_sample(b, x, y))
+            });
+        match best {
+            Some(i) => self.refine(i, x, y),
+            None => self.project_global(x, y),
+        }
+    }
+
     /// Signed lateral offset of (x, y) from the road at `s` (positive: left of the heading).
     pub fn lateral_offset(&self, x: f64, y: f64, s: f64) -> f64 {
         let p = self.point(s);

@@ -1,1 +1,36 @@
-//! placeholder
+//! # alight-vision
+//!
+//! Camera models and (later) the landing-pattern detector and localizer (DESIGN.md §3.1, paper §4).
+//!
+//! - [`FisheyeCamera`]: the Kannala–Brandt fisheye model (OpenCV's `fisheye` model) with the
+//!   equidistant special case as [`Default`] (f = 233 px, c = (376, 240), 752 × 480, θ_max = 92.5°)
+//!   and the MBZIRC 2017 calibration ([`FisheyeCamera::mbzirc`]). In: a point in the camera frame
+//!   (m) or a pixel; out: a pixel or a unit ray.
+//! - [`FisheyeCalibration`]: OpenCV-style calibrations (`K`, `D`, image size) from TOML/serde or
+//!   from OpenCV `FileStorage` YAML.
+//! - [`UndistortionTable`]: precomputed unit rays for every pixel (the paper: library undistortion
+//!   is too slow); lookups allocate nothing.
+//! - [`CameraMount`]: the down-facing camera's pose on the UAV; world point → camera frame, pixel →
+//!   world [`Ray`].
+//!
+//! Frames: camera frame x right, y down, z along the optical axis (OpenCV); pixels u right, v
+//! down, pixel centres at integer coordinates; body FLU; world ENU. Units: metres, radians,
+//! pixels; a field in degrees says so in its name. Algorithms read no clock and allocate nothing
+//! per call (except calibration loading and table construction).
+//!
+//! Errors: [`CameraError`], naming the offending key; bad input never panics.
+
+mod calibration;
+mod error;
+mod fisheye;
+mod mount;
+mod table;
+
+pub use calibration::{CameraMatrix, FisheyeCalibration};
+pub use error::CameraError;
+pub use fisheye::{
+    FisheyeCamera, Intrinsics, DEFAULT_FOCAL_PX, DEFAULT_HEIGHT_PX, DEFAULT_MAX_HALF_ANGLE_DEG,
+    DEFAULT_PRINCIPAL_POINT_PX, DEFAULT_WIDTH_PX, MBZIRC_DISTORTION, MBZIRC_MAX_THETA_D_RAD,
+};
+pub use mount::{CameraMount, Ray};
+pub use table::UndistortionTable;
