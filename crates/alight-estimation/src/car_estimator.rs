@@ -253,7 +253,9 @@ impl CarEstimator {
             self.confirm(detection, height_m);
             return;
         }
-        if detection.t_capture <= self.t_filter {
+        // Strictly older than the filter: out of order. The same exposure time is fine: one image
+        // can hold the pattern and a false positive.
+        if detection.t_capture < self.t_filter {
             self.stats.stale += 1;
             return;
         }

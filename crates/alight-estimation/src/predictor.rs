@@ -234,6 +234,8 @@ pub struct CarPredictor {
     prediction: CarPrediction,
     period: Time,
     next_update: Option<Time>,
+    /// Arc length of the last prediction's start on the track: the hint for the next projection.
+    last_start_s: Option<f64>,
 }
 
 impl CarPredictor {
@@ -255,6 +257,7 @@ impl CarPredictor {
             prediction: CarPrediction::empty(),
             period: Time::period_of_hz(config.rate_hz),
             next_update: None,
+            last_start_s: None,
         }
     }
 
@@ -272,6 +275,7 @@ impl CarPredictor {
     pub fn clear(&mut self) {
         self.prediction.len = 0;
         self.next_update = None;
+        self.last_start_s = None;
     }
 
     /// Recompute the prediction from `start` through `now + horizon` if one is due.
@@ -338,7 +342,13 @@ impl CarPredictor {
         // along-track progress wherever the raw prediction runs inside or outside a curve).
         let along = match (&self.track, prior.snap) {
             (Some(track), true) => {
-                let s0 = track.project_global_aligned(q0[X], q0[Y], q0[PHI]);
+                // Local search from the last start (the car moved ≤ a few metres since), global
+                // (heading-aligned, for the crossing of the figure 8) the first time.
+                let s0 = match self.last_start_s {
+                    Some(hint) => track.project(q0[X], q0[Y], hint),
+                    None => track.project_global_aligned(q0[X], q0[Y], q0[PHI]),
+                };
+                self.last_start_s = Some(s0);
                 let forward = (q0[PHI] - track.point(s0).heading).cos() >= 0.0;
                 Some((s0, if forward { 1.0 } else { -1.0 }))
             }

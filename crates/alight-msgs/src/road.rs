@@ -121,6 +121,8 @@ pub enum TrackKind {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Track {
     samples: Vec<TrackPoint>,
+    /// (cos, sin) of each sample's heading, so interpolation and projection need no trigonometry.
+    tangents: Vec<(f64, f64)>,
     spacing: f64,
     length: f64,
     closed: bool,
@@ -160,12 +162,7 @@ impl Track {
             }
             samples.push(segments[seg].point((s - seg_start).min(segments[seg].length())));
         }
-        Track {
-            samples,
-            spacing,
-            length,
-            closed,
-        }
+        Track::from_samples(samples, spacing, length, closed)
     }
 
     /// A closed road from a smooth periodic curve `f(t)`, t ∈ [0, 2π), resampled by arc length;
@@ -211,11 +208,20 @@ impl Track {
                 }
             })
             .collect();
+        Track::from_samples(samples, spacing, total, true)
+    }
+
+    fn from_samples(samples: Vec<TrackPoint>, spacing: f64, length: f64, closed: bool) -> Self {
+        let tangents = samples
+            .iter()
+            .map(|p| (p.heading.cos(), p.heading.sin()))
+            .collect();
         Track {
             samples,
+            tangents,
             spacing,
-            length: total,
-            closed: true,
+            length,
+            closed,
         }
     }
 
@@ -293,7 +299,7 @@ impl Track {
             // Keep sample 0 at the same place: the loop starts where it started before.
             samples.rotate_right(1);
         }
-        Track { samples, ..*self }
+        Track::from_samples(samples, self.spacing, self.length, self.closed)
     }
 
     /// Total length, m.
@@ -338,6 +344,8 @@ impl Track {
         if self.samples.len() == 1 {
             return *a;
         }
+        let n = self.samples.len();
+        let ((ca, sa), (cb, sb)) = (self.tangents[i % n], self.tangents[(i + 1) % n]);
         let h = self.spacing;
         let (u2, u3) = (u * u, u * u * u);
         let (h00, h10, h01, h11) = (
@@ -347,8 +355,8 @@ impl Track {
             u3 - u2,
         );
         TrackPoint {
-            x: h00 * a.x + h10 * h * a.heading.cos() + h01 * b.x + h11 * h * b.heading.cos(),
-            y: h00 * a.y + h10 * h * a.heading.sin() + h01 * b.y + h11 * h * b.heading.sin(),
+            x: h00 * a.x + h10 * h * ca + h01 * b.x + h11 * h * cb,
+            y: h00 * a.y + h10 * h * sa + h01 * b.y + h11 * h * sb,
             heading: wrap_angle(a.heading + u * wrap_angle(b.heading - a.heading)),
             curvature: a.curvature + u * (b.curvature - a.curvature),
         }
@@ -436,8 +444,9 @@ impl Track {
     /// Like [`Track::project_global`], but only among the parts of the road aligned with `heading`
     /// either way (|cos Δφ| ≥ 0.5): at a crossing of two straights this picks the right one.
     pub fn project_global_aligned(&self, x: f64, y: f64, heading: f64) -> f64 {
+        let (c, sn) = (heading.cos(), heading.sin());
         let best = (0..self.samples.len())
-            .filter(|&i| (heading - self.samples[i].heading).cos().abs() >= 0.5)
+            .filter(|&i| (c * self.tangents[i].0 + sn * self.tangents[i].1).abs() >= 0.5)
             .min_by(|&a, &b| {
                 self.distance2_to_sample(a, x, y)
                     .total_cmp(&self.distance2_to_sample(b, x, y))
@@ -457,6 +466,9 @@ impl Track {
 
 /// Wrap an angle to (−π, π].
 pub fn wrap_angle(a: f64) -> f64 {
+    if a > -PI && a <= PI {
+        return a;
+    }
     let y = (a + PI).rem_euclid(TAU) - PI;
     if y <= -PI {
         y + TAU

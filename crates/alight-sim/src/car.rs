@@ -51,6 +51,8 @@ pub struct CarConfig {
     pub start: CarStart,
     /// Start arc length for [`CarStart::Fixed`], m.
     pub start_arclength_m: f64,
+    /// Whether the road is known in advance (then the estimator may use the track prior).
+    pub known_in_advance: bool,
     /// Height of the landing pad above the ground, m.
     pub pad_height_m: f64,
     /// Steering lag (curvature time constant), s.
@@ -71,6 +73,7 @@ impl Default for CarConfig {
             max_accel_mps2: 1.0,
             start: CarStart::Random,
             start_arclength_m: 0.0,
+            known_in_advance: true,
             pad_height_m: 1.5,
             steering_time_constant_s: 0.25,
             steering_noise_std_per_m: 0.002,
@@ -237,6 +240,17 @@ impl CarTrajectory {
     pub fn state_at(&self, t: Time) -> CarState {
         let i = (t.as_nanos().max(0) / self.period.as_nanos()) as usize;
         self.states[i.min(self.states.len() - 1)]
+    }
+
+    /// Ground truth at any `t`, interpolated (position cubic, the rest linear).
+    pub fn interpolated_state(&self, t: Time) -> CarState {
+        let s = self.trajectory.sample(t);
+        let c = self.state_at(t);
+        CarState {
+            p_w: s.p_w,
+            heading: s.heading,
+            ..c
+        }
     }
 
     /// The pad's trajectory (interpolated sampling at any time).

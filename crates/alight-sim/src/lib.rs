@@ -24,4 +24,4 @@ pub mod vehicle;
 pub mod wind;
 
 pub use scenario::{Scenario, ScenarioError, Task};
-pub use trial::{Trial, TrialResult};
+pub use trial::{Trial, TrialOptions, TrialResult};

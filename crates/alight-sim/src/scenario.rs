@@ -3,12 +3,14 @@
 //! Every table is `#[serde(default, deny_unknown_fields)]`: a missing key takes the documented
 //! default (the paper's values, an F550-class hexacopter), an unknown key is an error naming it.
 
+use crate::camera_standin::CameraStandInConfig;
 use crate::car::CarConfig;
 use crate::vehicle::VehicleConfig;
 use crate::wind::WindConfig;
 use alight_control::attitude::AttitudeGains;
 use alight_control::mpc::MpcConfig;
 use alight_control::so3::So3Config;
+use alight_estimation::car_estimator::CarEstimatorConfig;
 use serde::{Deserialize, Serialize};
 
 /// What the trial does.
@@ -73,6 +75,17 @@ impl Default for StepConfig {
     }
 }
 
+/// What the MPC follows in the follow task.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FollowSetpoint {
+    /// The car's true future trajectory (issue 2's `follow`).
+    #[default]
+    Truth,
+    /// The car predictor's trajectory, built from the camera stand-in's detections.
+    Estimated,
+}
+
 /// `[follow]`: follow the car at `altitude_m`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -87,6 +100,8 @@ pub struct FollowConfig {
     pub count_within_m: f64,
     /// Start above the car moving with it (`true`), or at rest above the car's start (`false`).
     pub flying_start: bool,
+    /// What the MPC follows.
+    pub setpoint: FollowSetpoint,
 }
 
 impl Default for FollowConfig {
@@ -97,6 +112,7 @@ impl Default for FollowConfig {
             duration_s: 120.0,
             count_within_m: 1.0,
             flying_start: true,
+            setpoint: FollowSetpoint::Truth,
         }
     }
 }
@@ -123,6 +139,10 @@ pub struct Scenario {
     pub attitude: AttitudeGains,
     /// The MPC tracker.
     pub mpc: MpcConfig,
+    /// The camera stand-in (geometric detections of the landing pattern).
+    pub camera: CameraStandInConfig,
+    /// The car estimator and predictor.
+    pub estimator: CarEstimatorConfig,
     /// Parameters of the hover task.
     pub hover: HoverConfig,
     /// Parameters of the step task.
@@ -143,6 +163,8 @@ impl Default for Scenario {
             controller: So3Config::default(),
             attitude: AttitudeGains::default(),
             mpc: MpcConfig::default(),
+            camera: CameraStandInConfig::default(),
+            estimator: CarEstimatorConfig::default(),
             hover: HoverConfig::default(),
             step: StepConfig::default(),
             follow: FollowConfig::default(),
@@ -190,6 +212,14 @@ const BUILTIN: &[(&str, &str)] = &[
     (
         "follow-wind",
         include_str!("../../../scenarios/follow-wind.toml"),
+    ),
+    (
+        "follow-estimated",
+        include_str!("../../../scenarios/follow-estimated.toml"),
+    ),
+    (
+        "spline-road",
+        include_str!("../../../scenarios/spline-road.toml"),
     ),
 ];
 
@@ -252,6 +282,8 @@ impl Scenario {
         out.extend(self.vehicle.problems());
         out.extend(self.wind.problems());
         out.extend(self.car.problems());
+        out.extend(self.camera.problems());
+        out.extend(self.estimator.problems("estimator"));
         if let Err(e) = self.controller.validate() {
             out.push(e.to_string());
         }

@@ -8,13 +8,17 @@
 //!
 //! After [`Trial::new`] nothing allocates: [`Trial::step`] is the real-time loop.
 
+use crate::camera_standin::{CameraStandIn, CameraStandInError, StandInFrame};
 use crate::car::CarTrajectory;
 use crate::flight_controller::FlightController;
 use crate::rigid_body::{BodyInputs, RigidBody};
+use crate::scenario::FollowSetpoint;
 use crate::scenario::{Scenario, Task};
+use crate::track::{Track, TrackKind};
 use crate::wind::Wind;
 use alight_control::mpc::{AxisBounds, MpcError, MpcSetpoint, MpcTracker, HORIZON_LEN};
 use alight_control::so3::{So3Controller, So3Error};
+use alight_estimation::car_estimator::CarTracker;
 use alight_msgs::{Reference, Time, UavState, Vec3};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -31,6 +35,61 @@ pub enum TrialError {
     /// The controller rejected its configuration.
     #[error(transparent)]
     So3(#[from] So3Error),
+    /// The camera stand-in rejected its configuration.
+    #[error(transparent)]
+    Camera(#[from] CameraStandInError),
+}
+
+/// What a trial simulates beyond what its scenario needs.
+#[derive(Debug, Clone, Default)]
+pub struct TrialOptions {
+    /// Run the camera stand-in and the car tracker even when the MPC follows the true trajectory
+    /// (for evaluating the estimator on the same flight).
+    pub perception: bool,
+}
+
+/// Most detections handed over in one control period.
+pub const ARRIVALS_CAPACITY: usize = 8;
+
+/// The car's perception in a follow trial: camera stand-in → car tracker (estimator + predictor).
+struct Perception {
+    camera: CameraStandIn,
+    tracker: CarTracker,
+    next_frame: Time,
+    pad_height_m: f64,
+    arrived: [Option<StandInFrame>; ARRIVALS_CAPACITY],
+    arrived_count: usize,
+    false_positives: u64,
+    false_positives_accepted: u64,
+    false_positive_max_shift_m: f64,
+}
+
+impl Perception {
+    /// Hand the detections that have arrived by `now` to the tracker, then update it.
+    fn receive(&mut self, now: Time, uav: &UavState) {
+        self.arrived_count = 0;
+        let height = uav.p_w.z - self.pad_height_m;
+        while let Some(frame) = self.camera.poll(now) {
+            let accepted_before = self.tracker.estimator().stats().accepted;
+            let before = self.tracker.estimate(now);
+            self.tracker.handle(&frame.detection, height);
+            if frame.is_false_positive {
+                self.false_positives += 1;
+                if self.tracker.estimator().stats().accepted > accepted_before {
+                    self.false_positives_accepted += 1;
+                }
+                if let (Some(a), Some(b)) = (before, self.tracker.estimate(now)) {
+                    let shift = (a.p_w - b.p_w).xy().norm();
+                    self.false_positive_max_shift_m = self.false_positive_max_shift_m.max(shift);
+                }
+            }
+            if self.arrived_count < ARRIVALS_CAPACITY {
+                self.arrived[self.arrived_count] = Some(frame);
+                self.arrived_count += 1;
+            }
+        }
+        self.tracker.update(now);
+    }
 }
 
 /// Outcome of a trial: the metrics of its task.
@@ -96,6 +155,8 @@ pub struct Trial {
     tracker: MpcTracker,
     controller: So3Controller,
     car: Option<CarTrajectory>,
+    perception: Option<Perception>,
+    follow_estimated: bool,
     setpoint: MpcSetpoint,
     offsets: [Time; HORIZON_LEN],
     reference: Reference,
@@ -103,12 +164,22 @@ pub struct Trial {
     t: Time,
     end: Time,
     physics_dt: f64,
+    physics_period: Time,
     physics_steps: u32,
 }
 
 impl Trial {
     /// Set up the trial (this is where all allocation happens).
     pub fn new(scenario: &Scenario, seed: u64) -> Result<Self, TrialError> {
+        Trial::with_options(scenario, seed, &TrialOptions::default())
+    }
+
+    /// Set up the trial with options.
+    pub fn with_options(
+        scenario: &Scenario,
+        seed: u64,
+        options: &TrialOptions,
+    ) -> Result<Self, TrialError> {
         let physics_period = Time::period_of_hz(scenario.physics_rate_hz);
         let physics_steps = (CONTROL_PERIOD.as_nanos() / physics_period.as_nanos()) as u32;
         let physics_dt = physics_period.as_secs_f64();
@@ -200,6 +271,29 @@ impl Trial {
             }
         };
         tracker.reset(&reference);
+        let perception = match &car {
+            Some(_)
+                if options.perception || scenario.follow.setpoint == FollowSetpoint::Estimated =>
+            {
+                let c = &scenario.car;
+                let road = c
+                    .known_in_advance
+                    .then(|| Track::of_kind(c.track, c.straight_length_m));
+                let regions = c.track == TrackKind::Mbzirc2017;
+                Some(Perception {
+                    camera: CameraStandIn::new(&scenario.camera, seed)?,
+                    tracker: CarTracker::new(&scenario.estimator, road, regions),
+                    next_frame: Time::ZERO,
+                    pad_height_m: c.pad_height_m,
+                    arrived: [None; ARRIVALS_CAPACITY],
+                    arrived_count: 0,
+                    false_positives: 0,
+                    false_positives_accepted: 0,
+                    false_positive_max_shift_m: 0.0,
+                })
+            }
+            _ => None,
+        };
         let mut flight_controller = FlightController::new(vehicle, &scenario.attitude);
         flight_controller.set_command(alight_msgs::AttitudeCommand::level(
             vehicle.mass_kg * alight_msgs::GRAVITY_MPS2,
@@ -214,6 +308,9 @@ impl Trial {
             tracker,
             controller,
             car,
+            perception,
+            follow_estimated: scenario.task == Task::Follow
+                && scenario.follow.setpoint == FollowSetpoint::Estimated,
             setpoint: MpcSetpoint::hold(reference.p_w, 0.0),
             offsets,
             reference,
@@ -221,6 +318,7 @@ impl Trial {
             t: Time::ZERO,
             end,
             physics_dt,
+            physics_period,
             physics_steps,
         })
     }
@@ -240,6 +338,23 @@ impl Trial {
         &self.reference
     }
 
+    /// The detections that arrived (after their latency) at the start of the last control period.
+    pub fn arrived_detections(&self) -> impl Iterator<Item = &StandInFrame> {
+        self.perception
+            .iter()
+            .flat_map(|p| p.arrived[..p.arrived_count].iter().flatten())
+    }
+
+    /// The car's motion over the trial (follow tasks).
+    pub fn car(&self) -> Option<&CarTrajectory> {
+        self.car.as_ref()
+    }
+
+    /// The trial's own car tracker (follow tasks).
+    pub fn car_tracker(&self) -> Option<&CarTracker> {
+        self.perception.as_ref().map(|p| &p.tracker)
+    }
+
     /// Whether the trial has reached its end.
     pub fn is_done(&self) -> bool {
         self.t >= self.end
@@ -248,6 +363,9 @@ impl Trial {
     /// One control period: measure, control (MPC + SO(3)), then the physics steps. Allocation-free.
     pub fn step(&mut self) {
         self.observe();
+        if let Some(p) = &mut self.perception {
+            p.receive(self.t, &self.state);
+        }
         self.reference = match &self.monitor {
             Monitor::Hover { target, .. } => self.tracker.update_positioning(*target, 0.0),
             Monitor::Step(m) => {
@@ -259,13 +377,37 @@ impl Trial {
                 self.tracker.update_positioning(goal, 0.0)
             }
             Monitor::Follow(m) => {
-                if let Some(car) = &self.car {
-                    let traj = car.trajectory();
-                    for k in 0..HORIZON_LEN {
-                        let s = traj.sample(self.t + self.offsets[k]);
-                        self.setpoint.p_w[k] = Vec3::new(s.p_w.x, s.p_w.y, m.altitude);
-                        self.setpoint.v_w[k] = Vec3::new(s.v_w.x, s.v_w.y, 0.0);
-                        self.setpoint.a_w[k] = Vec3::new(s.a_w.x, s.a_w.y, 0.0);
+                let prediction = self.perception.as_ref().map(|p| p.tracker.prediction());
+                match (&self.car, prediction) {
+                    (_, Some(pred)) if self.follow_estimated && !pred.is_empty() => {
+                        for k in 0..HORIZON_LEN {
+                            if let Some(s) = pred.sample(self.t + self.offsets[k]) {
+                                self.setpoint.p_w[k] = Vec3::new(s.p_w.x, s.p_w.y, m.altitude);
+                                self.setpoint.v_w[k] = Vec3::new(s.v_w.x, s.v_w.y, 0.0);
+                                self.setpoint.a_w[k] = Vec3::new(s.a_w.x, s.a_w.y, 0.0);
+                            }
+                        }
+                    }
+                    (Some(car), _) if !self.follow_estimated => {
+                        let traj = car.trajectory();
+                        for k in 0..HORIZON_LEN {
+                            let s = traj.sample(self.t + self.offsets[k]);
+                            self.setpoint.p_w[k] = Vec3::new(s.p_w.x, s.p_w.y, m.altitude);
+                            self.setpoint.v_w[k] = Vec3::new(s.v_w.x, s.v_w.y, 0.0);
+                            self.setpoint.a_w[k] = Vec3::new(s.a_w.x, s.a_w.y, 0.0);
+                        }
+                    }
+                    _ => {
+                        // No prediction yet (or the car is lost): glide on at the reference's
+                        // velocity at the follow altitude.
+                        let r = &self.reference;
+                        for k in 0..HORIZON_LEN {
+                            let tau = self.offsets[k].as_secs_f64();
+                            let p = r.p_w + r.v_w * tau;
+                            self.setpoint.p_w[k] = Vec3::new(p.x, p.y, m.altitude);
+                            self.setpoint.v_w[k] = Vec3::new(r.v_w.x, r.v_w.y, 0.0);
+                            self.setpoint.a_w[k] = Vec3::zeros();
+                        }
                     }
                 }
                 self.tracker.update_following(&self.setpoint)
@@ -276,6 +418,7 @@ impl Trial {
             .controller
             .update(&self.state, &self.reference, dt_control);
         self.flight_controller.set_command(command);
+        let mut physics_t = self.t;
         for _ in 0..self.physics_steps {
             let (thrust_n, moments_nm) = self.flight_controller.step(&self.state, self.physics_dt);
             let inputs = BodyInputs {
@@ -286,6 +429,17 @@ impl Trial {
             self.body.step(&mut self.state, &inputs, self.physics_dt);
             self.body.ground_contact(&mut self.state);
             self.wind.step();
+            physics_t = physics_t + self.physics_period;
+            if let (Some(p), Some(car)) = (&mut self.perception, &self.car) {
+                // Frames are exposed at multiples of the frame period; the state used is the one
+                // at the end of the physics step that contains the exposure (≤ 1 ms later).
+                while p.next_frame <= physics_t {
+                    let t_frame = p.next_frame;
+                    p.camera
+                        .capture(t_frame, &self.state, &car.interpolated_state(t_frame));
+                    p.next_frame = t_frame + p.camera.frame_period();
+                }
+            }
         }
         self.t = self.t + CONTROL_PERIOD;
     }
@@ -379,6 +533,22 @@ impl Trial {
                 );
                 put("follow_max_error_m", (m.n > 0).then_some(m.max));
             }
+        }
+        if let Some(p) = &self.perception {
+            let st = p.tracker.estimator().stats();
+            put("detections", Some(st.detections as f64));
+            put("detections_accepted", Some(st.accepted as f64));
+            put("detections_gated", Some(st.gated as f64));
+            put("track_initialisations", Some(st.initialisations as f64));
+            put("false_positives", Some(p.false_positives as f64));
+            put(
+                "false_positives_accepted",
+                Some(p.false_positives_accepted as f64),
+            );
+            put(
+                "false_positive_max_shift_m",
+                Some(p.false_positive_max_shift_m),
+            );
         }
         TrialResult {
             scenario: self.name,

@@ -45,7 +45,12 @@ fn allocations_in_steps(name: &str, solver: MpcSolverKind, steps: usize) -> usiz
 #[test]
 fn control_loop_does_not_allocate() {
     for solver in [MpcSolverKind::Exact, MpcSolverKind::Sequential] {
-        for (name, steps) in [("follow", 1500), ("step", 800), ("hover", 300)] {
+        for (name, steps) in [
+            ("follow", 1500),
+            ("follow-estimated", 1500),
+            ("step", 800),
+            ("hover", 300),
+        ] {
             let n = allocations_in_steps(name, solver, steps);
             assert_eq!(
                 n, 0,

@@ -28,7 +28,8 @@ struct Cli {
 enum Command {
     /// Run one simulated trial.
     Sim {
-        /// A built-in scenario name (hover, step, follow, follow-wind) or a path to a TOML file.
+        /// A built-in scenario name (hover, step, follow, follow-wind, follow-estimated, spline-road) or a
+        /// path to a TOML file.
         #[arg(long, default_value = "follow")]
         scenario: String,
         /// Seed of the trial's random streams.
@@ -122,8 +123,8 @@ fn print_summary(result: &TrialResult, wall_time_s: f64) {
     );
     for (name, value) in &result.metrics {
         match value {
-            Some(v) => println!("  {name:<22} {v:>10.4}"),
-            None => println!("  {name:<22} {:>10}", "—"),
+            Some(v) => println!("  {name:<28} {v:>10.4}"),
+            None => println!("  {name:<28} {:>10}", "—"),
         }
     }
 }
