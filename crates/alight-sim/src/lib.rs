@@ -14,6 +14,7 @@
 
 pub mod camera_standin;
 pub mod car;
+pub mod eval_estimation;
 pub mod flight_controller;
 pub mod rigid_body;
 pub mod rng;

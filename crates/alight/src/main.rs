@@ -8,6 +8,8 @@
 //!
 //! Exit codes: 0 success, 2 bad input (a malformed scenario, an unknown key, a value out of range).
 
+mod eval;
+
 use alight_sim::{Scenario, Trial, TrialResult};
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -41,6 +43,34 @@ enum Command {
     },
     /// Print the full default configuration (every key with its default) as TOML.
     Config,
+    /// Evaluate a component against ground truth.
+    Eval {
+        #[command(subcommand)]
+        what: EvalCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum EvalCommand {
+    /// The car estimator variants (lkf, ukf, ukf+curvature, ukf+curvature+snap): estimate and
+    /// prediction errors, following the car at 4 m and 8 m.
+    Estimation {
+        /// Scenario giving the road, car, camera and estimator settings.
+        #[arg(long, default_value = "follow")]
+        scenario: String,
+        /// Number of seeds per altitude.
+        #[arg(long, default_value_t = 10)]
+        seeds: u64,
+        /// First seed.
+        #[arg(long, default_value_t = 1)]
+        seed0: u64,
+        /// Altitudes to fly, m (comma-separated).
+        #[arg(long, value_delimiter = ',', default_value = "4,8")]
+        altitudes: Vec<f64>,
+        /// Print one JSON object instead of tables.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -54,6 +84,9 @@ fn main() -> ExitCode {
         Command::Config => {
             print!("{}", Scenario::default_toml());
             ExitCode::SUCCESS
+        }
+        Command::Eval { what: EvalCommand::Estimation { scenario, seeds, seed0, altitudes, json } } => {
+            eval::estimation(&scenario, seeds, seed0, &altitudes, json)
         }
     }
 }

@@ -1,0 +1,83 @@
+//! `alight eval …`: component evaluations against ground truth.
+
+use alight_sim::eval_estimation::{evaluate_estimation, EstimationReport, VariantReport, HORIZONS_S, VARIANTS};
+use alight_sim::Scenario;
+use std::process::ExitCode;
+
+/// `alight eval estimation`.
+pub fn estimation(scenario: &str, seeds: u64, seed0: u64, altitudes: &[f64], json: bool) -> ExitCode {
+    let scenario = match Scenario::load(scenario) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if seeds == 0 || altitudes.is_empty() || altitudes.iter().any(|a| !(2.0..=100.0).contains(a)) {
+        eprintln!("error: --seeds must be ≥ 1 and every --altitudes value in [2, 100] m");
+        return ExitCode::from(2);
+    }
+    let report = match evaluate_estimation(&scenario, seeds, seed0, altitudes) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: scenario {}: {e}", scenario.name);
+            return ExitCode::from(2);
+        }
+    };
+    if json {
+        match serde_json::to_string(&report) {
+            Ok(text) => println!("{text}"),
+            Err(e) => {
+                eprintln!("error: cannot write JSON: {e}");
+                return ExitCode::FAILURE;
+            }
+        }
+    } else {
+        print_tables(&report);
+    }
+    ExitCode::SUCCESS
+}
+
+fn cell(v: Option<f64>) -> String {
+    v.map_or_else(|| "—".to_string(), |x| format!("{x:.3}"))
+}
+
+fn print_tables(report: &EstimationReport) {
+    println!(
+        "alight eval estimation — scenario `{}`, {} seeds per altitude, track prior {}",
+        report.scenario,
+        report.seeds,
+        if report.prior_available { "available" } else { "not available (road unknown)" }
+    );
+    let mut groups: Vec<(String, &std::collections::BTreeMap<String, VariantReport>)> =
+        report.by_altitude.iter().map(|(a, m)| (format!("{a} m"), m)).collect();
+    groups.push(("all altitudes".to_string(), &report.variants));
+    for (label, variants) in groups {
+        println!("\n{label}:");
+        let horizons: Vec<String> = HORIZONS_S.iter().map(|h| format!("{h} s")).collect();
+        println!(
+            "  {:<20} {:>8} {:>8} {:>8}   prediction RMS, turns: {:<27} straights: {}",
+            "variant",
+            "pos m",
+            "speed",
+            "heading",
+            horizons.join("  "),
+            horizons.join("  ")
+        );
+        for (name, ..) in VARIANTS {
+            let Some(v) = variants.get(name) else { continue };
+            let row = |m: &std::collections::BTreeMap<String, Option<f64>>| {
+                HORIZONS_S.iter().map(|h| format!("{:>5}", cell(m[&h.to_string()]))).collect::<Vec<_>>().join(" ")
+            };
+            println!(
+                "  {:<20} {:>8} {:>8} {:>8}   {:<46} {}",
+                name,
+                cell(v.position_rms_m),
+                cell(v.speed_rms_mps),
+                cell(v.heading_rms_rad),
+                row(&v.prediction_error_m.turns),
+                row(&v.prediction_error_m.straights)
+            );
+        }
+    }
+}
