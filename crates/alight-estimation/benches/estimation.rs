@@ -141,5 +141,66 @@ fn bench_factor(c: &mut Criterion) {
 
 // Filter benches (src/filters/). Car-model / estimator / predictor benches: add their
 // functions to this group (or add a group and list it in `criterion_main!`).
-criterion_group!(benches, bench_ukf, bench_lkf, bench_factor);
+/// The production car estimator: one detection handled by the UKF with the car-like model
+/// (predict to the exposure time, gate, correct), and one full 8.2 s prediction with the track
+/// prior (five-region curvature machine + snapping) and without it.
+fn bench_car(c: &mut Criterion) {
+    use alight_estimation::car_estimator::{CarEstimatorConfig, CarTracker};
+    use alight_estimation::predictor::CarPredictor;
+    use alight_msgs::road::Track;
+    use alight_msgs::{PadDetection, Time, Vec3};
+
+    let track = Track::mbzirc2017();
+    let config = CarEstimatorConfig::default();
+    let detection = |k: i64| {
+        let t = Time(k * 33_333_333);
+        let p = track.point(20.0 + 15.0 / 3.6 * t.as_secs_f64());
+        PadDetection {
+            t_capture: t,
+            p_w: Vec3::new(p.x, p.y, 1.5),
+            pixel: [0.0; 2],
+            ring_diameter_px: 40.0,
+            sigma_m: 0.04,
+        }
+    };
+    let mut warmed = CarTracker::new(&config, Some(track.clone()), true);
+    for k in 0..100 {
+        warmed.handle(&detection(k), 8.0);
+    }
+    c.bench_function("car_ukf/handle_detection", |b| {
+        b.iter_batched(
+            || warmed.clone(),
+            |mut t| {
+                t.handle(black_box(&detection(100)), 8.0);
+                t
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    let start = warmed.estimator().prediction_start().expect("tracking");
+    let now = Time(100 * 33_333_333);
+    for (name, prior) in [
+        ("car_prediction/with_prior", true),
+        ("car_prediction/no_prior", false),
+    ] {
+        let mut cfg = config.predictor.clone();
+        cfg.prior.curvature = prior;
+        cfg.prior.snap = prior;
+        let mut predictor = CarPredictor::new(
+            &cfg,
+            &config.process_noise,
+            prior.then(|| track.clone()),
+            true,
+            1.5,
+        );
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                predictor.predict(black_box(now), black_box(&start));
+                black_box(predictor.prediction().points().len())
+            })
+        });
+    }
+}
+
+criterion_group!(benches, bench_ukf, bench_lkf, bench_factor, bench_car);
 criterion_main!(benches);

@@ -81,14 +81,22 @@ impl VariantAccumulator {
 
     fn report(&self) -> VariantReport {
         let split = |class: usize| -> BTreeMap<String, Option<f64>> {
-            HORIZONS_S.iter().zip(&self.prediction).map(|(h, p)| (h.to_string(), p[class].value())).collect()
+            HORIZONS_S
+                .iter()
+                .zip(&self.prediction)
+                .map(|(h, p)| (h.to_string(), p[class].value()))
+                .collect()
         };
         VariantReport {
             position_rms_m: self.position.value(),
             speed_rms_mps: self.speed.value(),
             heading_rms_rad: self.heading.value(),
-            tracking_fraction: (self.ticks > 0).then(|| self.tracking_ticks as f64 / self.ticks as f64),
-            prediction_error_m: PredictionErrors { turns: split(1), straights: split(0) },
+            tracking_fraction: (self.ticks > 0)
+                .then(|| self.tracking_ticks as f64 / self.ticks as f64),
+            prediction_error_m: PredictionErrors {
+                turns: split(1),
+                straights: split(0),
+            },
         }
     }
 }
@@ -143,10 +151,13 @@ pub fn evaluate_estimation(
     seed0: u64,
     altitudes_m: &[f64],
 ) -> Result<EstimationReport, TrialError> {
-    let runs: Vec<(usize, u64)> =
-        (0..altitudes_m.len()).flat_map(|a| (seed0..seed0 + seeds).map(move |s| (a, s))).collect();
-    let results: Vec<Result<[VariantAccumulator; 4], TrialError>> =
-        runs.par_iter().map(|&(a, seed)| run_one(scenario, altitudes_m[a], seed)).collect();
+    let runs: Vec<(usize, u64)> = (0..altitudes_m.len())
+        .flat_map(|a| (seed0..seed0 + seeds).map(move |s| (a, s)))
+        .collect();
+    let results: Vec<Result<[VariantAccumulator; 4], TrialError>> = runs
+        .par_iter()
+        .map(|&(a, seed)| run_one(scenario, altitudes_m[a], seed))
+        .collect();
     let mut per_altitude = vec![[VariantAccumulator::default(); 4]; altitudes_m.len()];
     for (&(a, _), result) in runs.iter().zip(results) {
         let acc = result?;
@@ -164,7 +175,11 @@ pub fn evaluate_estimation(
         }
         by_altitude.insert(format!("{alt}"), map);
     }
-    let variants = VARIANTS.iter().zip(&overall).map(|(v, acc)| (v.0.to_string(), acc.report())).collect();
+    let variants = VARIANTS
+        .iter()
+        .zip(&overall)
+        .map(|(v, acc)| (v.0.to_string(), acc.report()))
+        .collect();
     Ok(EstimationReport {
         scenario: scenario.name.clone(),
         seeds,
@@ -175,13 +190,19 @@ pub fn evaluate_estimation(
     })
 }
 
-fn run_one(base: &Scenario, altitude_m: f64, seed: u64) -> Result<[VariantAccumulator; 4], TrialError> {
+fn run_one(
+    base: &Scenario,
+    altitude_m: f64,
+    seed: u64,
+) -> Result<[VariantAccumulator; 4], TrialError> {
     let mut scenario = base.clone();
     scenario.task = Task::Follow;
     scenario.follow.altitude_m = altitude_m;
     scenario.follow.setpoint = FollowSetpoint::Truth;
     let c = &scenario.car;
-    let road = c.known_in_advance.then(|| Track::of_kind(c.track, c.straight_length_m));
+    let road = c
+        .known_in_advance
+        .then(|| Track::of_kind(c.track, c.straight_length_m));
     let regions = c.track == TrackKind::Mbzirc2017;
     let mut trackers: Vec<CarTracker> = VARIANTS
         .iter()
@@ -190,7 +211,15 @@ fn run_one(base: &Scenario, altitude_m: f64, seed: u64) -> Result<[VariantAccumu
             cfg.kind = kind;
             cfg.predictor.prior.curvature = curvature;
             cfg.predictor.prior.snap = snap;
-            CarTracker::new(&cfg, if curvature || snap { road.clone() } else { None }, regions)
+            CarTracker::new(
+                &cfg,
+                if curvature || snap {
+                    road.clone()
+                } else {
+                    None
+                },
+                regions,
+            )
         })
         .collect();
     let mut trial = Trial::with_options(&scenario, seed, &TrialOptions { perception: true })?;

@@ -69,3 +69,34 @@ fn step_with_the_sequential_solver_stays_near_the_limits() {
     assert!(metric(&r, "max_accel_ratio") < 1.15, "{r:?}");
     assert!(metric(&r, "settle_time_s") < 15.0, "{r:?}");
 }
+
+#[test]
+fn follow_estimated_tracks_the_car_from_detections() {
+    let r = run("follow-estimated", 8, |s| s.follow.laps = 1.0);
+    assert!(metric(&r, "follow_rms_error_m") < 0.3, "{r:?}");
+    assert!(metric(&r, "false_positive_max_shift_m") < 0.2, "{r:?}");
+    assert_eq!(metric(&r, "false_positives_accepted"), 0.0, "{r:?}");
+    assert!(metric(&r, "detections_accepted") > 1000.0, "{r:?}");
+}
+
+#[test]
+fn eval_estimation_ranks_the_variants_as_the_paper_found() {
+    use alight_sim::eval_estimation::evaluate_estimation;
+    let mut scenario = Scenario::load("follow").unwrap();
+    scenario.follow.laps = 1.0;
+    let report = evaluate_estimation(&scenario, 1, 3, &[8.0]).unwrap();
+    let turns = |v: &str, h: &str| report.variants[v].prediction_error_m.turns[h].unwrap();
+    for h in ["1", "2", "4", "8"] {
+        assert!(turns("ukf", h) < turns("lkf", h), "horizon {h}: {report:?}");
+        assert!(
+            turns("ukf+curvature+snap", h) < turns("ukf", h),
+            "horizon {h}: {report:?}"
+        );
+    }
+    assert!(report.variants["ukf"].position_rms_m.unwrap() < 0.1);
+    // Deterministic: the same evaluation again gives the same figures.
+    assert_eq!(
+        report,
+        evaluate_estimation(&scenario, 1, 3, &[8.0]).unwrap()
+    );
+}

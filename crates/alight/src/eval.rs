@@ -1,11 +1,19 @@
 //! `alight eval …`: component evaluations against ground truth.
 
-use alight_sim::eval_estimation::{evaluate_estimation, EstimationReport, VariantReport, HORIZONS_S, VARIANTS};
+use alight_sim::eval_estimation::{
+    evaluate_estimation, EstimationReport, VariantReport, HORIZONS_S, VARIANTS,
+};
 use alight_sim::Scenario;
 use std::process::ExitCode;
 
 /// `alight eval estimation`.
-pub fn estimation(scenario: &str, seeds: u64, seed0: u64, altitudes: &[f64], json: bool) -> ExitCode {
+pub fn estimation(
+    scenario: &str,
+    seeds: u64,
+    seed0: u64,
+    altitudes: &[f64],
+    json: bool,
+) -> ExitCode {
     let scenario = match Scenario::load(scenario) {
         Ok(s) => s,
         Err(e) => {
@@ -47,10 +55,17 @@ fn print_tables(report: &EstimationReport) {
         "alight eval estimation — scenario `{}`, {} seeds per altitude, track prior {}",
         report.scenario,
         report.seeds,
-        if report.prior_available { "available" } else { "not available (road unknown)" }
+        if report.prior_available {
+            "available"
+        } else {
+            "not available (road unknown)"
+        }
     );
-    let mut groups: Vec<(String, &std::collections::BTreeMap<String, VariantReport>)> =
-        report.by_altitude.iter().map(|(a, m)| (format!("{a} m"), m)).collect();
+    let mut groups: Vec<(String, &std::collections::BTreeMap<String, VariantReport>)> = report
+        .by_altitude
+        .iter()
+        .map(|(a, m)| (format!("{a} m"), m))
+        .collect();
     groups.push(("all altitudes".to_string(), &report.variants));
     for (label, variants) in groups {
         println!("\n{label}:");
@@ -65,9 +80,15 @@ fn print_tables(report: &EstimationReport) {
             horizons.join("  ")
         );
         for (name, ..) in VARIANTS {
-            let Some(v) = variants.get(name) else { continue };
+            let Some(v) = variants.get(name) else {
+                continue;
+            };
             let row = |m: &std::collections::BTreeMap<String, Option<f64>>| {
-                HORIZONS_S.iter().map(|h| format!("{:>5}", cell(m[&h.to_string()]))).collect::<Vec<_>>().join(" ")
+                HORIZONS_S
+                    .iter()
+                    .map(|h| format!("{:>5}", cell(m[&h.to_string()])))
+                    .collect::<Vec<_>>()
+                    .join(" ")
             };
             println!(
                 "  {:<20} {:>8} {:>8} {:>8}   {:<46} {}",

@@ -85,9 +85,16 @@ fn main() -> ExitCode {
             print!("{}", Scenario::default_toml());
             ExitCode::SUCCESS
         }
-        Command::Eval { what: EvalCommand::Estimation { scenario, seeds, seed0, altitudes, json } } => {
-            eval::estimation(&scenario, seeds, seed0, &altitudes, json)
-        }
+        Command::Eval {
+            what:
+                EvalCommand::Estimation {
+                    scenario,
+                    seeds,
+                    seed0,
+                    altitudes,
+                    json,
+                },
+        } => eval::estimation(&scenario, seeds, seed0, &altitudes, json),
     }
 }
 
