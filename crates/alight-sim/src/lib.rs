@@ -16,6 +16,8 @@ pub mod camera_standin;
 pub mod car;
 pub mod eval_estimation;
 pub mod flight_controller;
+pub mod log;
+pub mod report;
 pub mod rigid_body;
 pub mod rng;
 pub mod scenario;
