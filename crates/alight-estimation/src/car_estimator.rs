@@ -231,6 +231,11 @@ impl CarEstimator {
         self.filter.is_some()
     }
 
+    /// Exposure time of the last accepted detection, while tracking.
+    pub fn last_accepted(&self) -> Option<Time> {
+        self.filter.as_ref().map(|_| self.last_accepted)
+    }
+
     /// Time of the filter's state (the exposure time of the last detection used).
     pub fn filter_time(&self) -> Option<Time> {
         self.filter.as_ref().map(|_| self.t_filter)

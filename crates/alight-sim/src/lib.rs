@@ -14,9 +14,12 @@
 
 pub mod camera_standin;
 pub mod car;
+pub mod contact;
 pub mod eval_estimation;
 pub mod flight_controller;
 pub mod log;
+pub mod mission;
+pub mod oracle;
 pub mod report;
 pub mod rigid_body;
 pub mod rng;

@@ -21,7 +21,12 @@ pub enum Outcome {
 
 impl Outcome {
     /// All outcomes, in report order.
-    pub const ALL: [Outcome; 4] = [Outcome::Landed, Outcome::FellOff, Outcome::Crashed, Outcome::Timeout];
+    pub const ALL: [Outcome; 4] = [
+        Outcome::Landed,
+        Outcome::FellOff,
+        Outcome::Crashed,
+        Outcome::Timeout,
+    ];
 
     /// The name used in JSON.
     pub fn name(self) -> &'static str {

@@ -5,12 +5,14 @@
 
 use crate::camera_standin::CameraStandInConfig;
 use crate::car::CarConfig;
+use crate::contact::{ContactConfig, RangefinderConfig};
 use crate::vehicle::VehicleConfig;
 use crate::wind::WindConfig;
 use alight_control::attitude::AttitudeGains;
 use alight_control::mpc::MpcConfig;
 use alight_control::so3::So3Config;
 use alight_estimation::car_estimator::CarEstimatorConfig;
+use alight_mission::MissionConfig;
 use serde::{Deserialize, Serialize};
 
 /// What the trial does.
@@ -23,6 +25,27 @@ pub enum Task {
     Step,
     /// Follow the car, given its true future trajectory as the setpoint.
     Follow,
+    /// The landing mission: from the ground to the pad on the moving car.
+    Mission,
+}
+
+/// `[arena]`: where the mission starts and how long it may take.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ArenaConfig {
+    /// Start of the UAV, on the ground: 5 m inside the middle of the 90 × 60 m arena's south edge.
+    pub start_m: [f64; 3],
+    /// Time limit of a trial, s (MBZIRC: 15 minutes).
+    pub duration_s: f64,
+}
+
+impl Default for ArenaConfig {
+    fn default() -> Self {
+        ArenaConfig {
+            start_m: [0.0, -25.0, 0.0],
+            duration_s: 900.0,
+        }
+    }
 }
 
 /// `[hover]`: hold `position_m`.
@@ -143,6 +166,14 @@ pub struct Scenario {
     pub camera: CameraStandInConfig,
     /// The car estimator and predictor.
     pub estimator: CarEstimatorConfig,
+    /// The landing mission's state machine and strategy.
+    pub mission: MissionConfig,
+    /// Start and time limit of the mission.
+    pub arena: ArenaConfig,
+    /// The car's body and the touchdown rules.
+    pub contact: ContactConfig,
+    /// The rangefinder.
+    pub rangefinder: RangefinderConfig,
     /// Parameters of the hover task.
     pub hover: HoverConfig,
     /// Parameters of the step task.
@@ -165,6 +196,10 @@ impl Default for Scenario {
             mpc: MpcConfig::default(),
             camera: CameraStandInConfig::default(),
             estimator: CarEstimatorConfig::default(),
+            mission: MissionConfig::default(),
+            arena: ArenaConfig::default(),
+            contact: ContactConfig::default(),
+            rangefinder: RangefinderConfig::default(),
             hover: HoverConfig::default(),
             step: StepConfig::default(),
             follow: FollowConfig::default(),
@@ -220,6 +255,26 @@ const BUILTIN: &[(&str, &str)] = &[
     (
         "spline-road",
         include_str!("../../../scenarios/spline-road.toml"),
+    ),
+    (
+        "mbzirc2017",
+        include_str!("../../../scenarios/mbzirc2017.toml"),
+    ),
+    (
+        "mbzirc2017-wind",
+        include_str!("../../../scenarios/mbzirc2017-wind.toml"),
+    ),
+    (
+        "mbzirc2017-baseline",
+        include_str!("../../../scenarios/mbzirc2017-baseline.toml"),
+    ),
+    (
+        "straight-road-50kmh",
+        include_str!("../../../scenarios/straight-road-50kmh.toml"),
+    ),
+    (
+        "unknown-road",
+        include_str!("../../../scenarios/unknown-road.toml"),
     ),
 ];
 
@@ -284,6 +339,27 @@ impl Scenario {
         out.extend(self.car.problems());
         out.extend(self.camera.problems());
         out.extend(self.estimator.problems("estimator"));
+        out.extend(self.mission.problems("mission"));
+        out.extend(self.contact.problems());
+        if !(self.arena.duration_s > 0.0 && self.arena.duration_s <= 7200.0) {
+            out.push(format!(
+                "arena.duration_s must be in (0, 7200], got {}",
+                self.arena.duration_s
+            ));
+        }
+        if self.arena.start_m.iter().any(|x| !x.is_finite())
+            || !(0.0..=50.0).contains(&self.arena.start_m[2])
+        {
+            out.push(format!(
+                "arena.start_m must be finite with z in [0, 50], got {:?}",
+                self.arena.start_m
+            ));
+        }
+        if !(self.rangefinder.max_range_m > 0.0 && self.rangefinder.offset_m >= 0.0) {
+            out.push(
+                "rangefinder.max_range_m must be > 0 and rangefinder.offset_m ≥ 0".to_string(),
+            );
+        }
         if let Err(e) = self.controller.validate() {
             out.push(e.to_string());
         }

@@ -38,6 +38,9 @@ pub enum TrialError {
     /// The camera stand-in rejected its configuration.
     #[error(transparent)]
     Camera(#[from] CameraStandInError),
+    /// A mission scenario was given to the task trial (run it with `mission::MissionTrial`).
+    #[error("scenario task `mission` runs as a mission trial, not a task trial")]
+    MissionTask,
 }
 
 /// What a trial simulates beyond what its scenario needs.
@@ -192,6 +195,7 @@ impl Trial {
         )?;
         let offsets = MpcTracker::horizon_offsets().map(Time::from_secs_f64);
         let (state, reference, monitor, car, end) = match scenario.task {
+            Task::Mission => return Err(TrialError::MissionTask),
             Task::Hover => {
                 let p = Vec3::from(scenario.hover.position_m);
                 let monitor = Monitor::Hover {

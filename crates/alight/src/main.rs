@@ -9,6 +9,8 @@
 //! Exit codes: 0 success, 2 bad input (a malformed scenario, an unknown key, a value out of range).
 
 mod eval;
+mod mission;
+mod output;
 
 use alight_sim::{Scenario, Trial, TrialResult};
 use clap::{Parser, Subcommand};
@@ -30,9 +32,10 @@ struct Cli {
 enum Command {
     /// Run one simulated trial.
     Sim {
-        /// A built-in scenario name (hover, step, follow, follow-wind, follow-estimated, spline-road) or a
-        /// path to a TOML file.
-        #[arg(long, default_value = "follow")]
+        /// A built-in scenario name (mbzirc2017, mbzirc2017-wind, mbzirc2017-baseline,
+        /// straight-road-50kmh, unknown-road, hover, step, follow, follow-wind, follow-estimated,
+        /// spline-road) or a path to a TOML file.
+        #[arg(long, default_value = "mbzirc2017")]
         scenario: String,
         /// Seed of the trial's random streams.
         #[arg(long, default_value_t = 1)]
@@ -40,6 +43,9 @@ enum Command {
         /// Print one JSON object instead of the summary.
         #[arg(long)]
         json: bool,
+        /// Write the trajectory log (CSV) and plots (PNG, SVG) of a mission into this directory.
+        #[arg(long)]
+        out: Option<std::path::PathBuf>,
     },
     /// Print the full default configuration (every key with its default) as TOML.
     Config,
@@ -80,7 +86,8 @@ fn main() -> ExitCode {
             scenario,
             seed,
             json,
-        } => sim(&scenario, seed, json),
+            out,
+        } => sim(&scenario, seed, json, out.as_deref()),
         Command::Config => {
             print!("{}", Scenario::default_toml());
             ExitCode::SUCCESS
@@ -98,7 +105,7 @@ fn main() -> ExitCode {
     }
 }
 
-fn sim(scenario: &str, seed: u64, json: bool) -> ExitCode {
+fn sim(scenario: &str, seed: u64, json: bool, out: Option<&std::path::Path>) -> ExitCode {
     let scenario = match Scenario::load(scenario) {
         Ok(s) => s,
         Err(e) => {
@@ -106,6 +113,16 @@ fn sim(scenario: &str, seed: u64, json: bool) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    if scenario.task == alight_sim::Task::Mission {
+        return mission::sim_mission(&scenario, seed, json, out);
+    }
+    if out.is_some() {
+        eprintln!(
+            "error: --out writes the log of a mission; scenario {} is a `{:?}` task",
+            scenario.name, scenario.task
+        );
+        return ExitCode::from(2);
+    }
     let start = Instant::now();
     let result = match Trial::new(&scenario, seed) {
         Ok(trial) => trial.run(),

@@ -1,0 +1,253 @@
+//! The Autopilot: the whole onboard pipeline at its rates, from time-stamped inputs.
+//!
+//! Every 10 ms (100 Hz) [`Autopilot::update`] takes the time, the UAV state, the pad detections
+//! that arrived since the last call and the rangefinder reading; it runs the car tracker
+//! (estimator every detection, predictor at 30 Hz), the state machine, the MPC tracker and the
+//! SO(3) controller, and returns the attitude command for the flight controller. It is exactly what
+//! the simulator runs and what the MAVLink bridge will run ("the same instances of software in
+//! simulation and in the field", §10). It reads no clock and allocates nothing after `new`.
+
+use crate::approach::{follow_setpoint, meeting_point_setpoint};
+use crate::config::{MissionConfig, SearchStrategy};
+use crate::machine::{transition, MachineInputs};
+use crate::phase::Phase;
+use alight_control::mpc::{MpcConfig, MpcError, MpcSetpoint, MpcTracker, HORIZON_LEN};
+use alight_control::so3::{So3Config, So3Controller, So3Error};
+use alight_estimation::car_estimator::{CarEstimatorConfig, CarTracker};
+use alight_msgs::road::Track;
+use alight_msgs::{AttitudeCommand, CarState, PadDetection, Reference, Time, UavState, Vec3};
+
+/// Why the autopilot could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum AutopilotError {
+    /// The MPC rejected its configuration.
+    #[error(transparent)]
+    Mpc(#[from] MpcError),
+    /// The controller rejected its configuration.
+    #[error(transparent)]
+    So3(#[from] So3Error),
+}
+
+/// Inputs of one 100 Hz step.
+#[derive(Debug, Clone, Copy)]
+pub struct AutopilotInputs<'a> {
+    /// Now.
+    pub t: Time,
+    /// The UAV state (from the flight controller / UAV estimator).
+    pub uav: &'a UavState,
+    /// Pad detections that arrived since the last step, in arrival order.
+    pub detections: &'a [PadDetection],
+    /// Rangefinder distance along −b3, m (None: no return).
+    pub range_m: Option<f64>,
+}
+
+/// Output of one step.
+#[derive(Debug, Clone, Copy)]
+pub struct AutopilotOutput {
+    /// The attitude target for the flight controller.
+    pub command: AttitudeCommand,
+    /// Whether the motors run (false after touchdown: motors off).
+    pub motors_on: bool,
+    /// The phase after this step.
+    pub phase: Phase,
+    /// The reference the controller tracked.
+    pub reference: Reference,
+    /// The car estimate at `t`, when tracking.
+    pub car_estimate: Option<CarState>,
+}
+
+/// The onboard pipeline.
+pub struct Autopilot {
+    config: MissionConfig,
+    tracker: CarTracker,
+    mpc: MpcTracker,
+    controller: So3Controller,
+    phase: Phase,
+    started: bool,
+    start_p: Vec3,
+    setpoint: MpcSetpoint,
+    offsets: [Time; HORIZON_LEN],
+    last_t: Time,
+}
+
+impl Autopilot {
+    /// `track`: the road when known in advance (for the track prior), `regions`: whether it is the
+    /// MBZIRC 2017 figure 8; `mass_kg` and `max_thrust_n` of the vehicle.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        mission: &MissionConfig,
+        estimator: &CarEstimatorConfig,
+        mpc: &MpcConfig,
+        controller: &So3Config,
+        track: Option<Track>,
+        regions: bool,
+        mass_kg: f64,
+        max_thrust_n: f64,
+    ) -> Result<Self, AutopilotError> {
+        Ok(Autopilot {
+            config: mission.clone(),
+            tracker: CarTracker::new(estimator, track, regions),
+            mpc: MpcTracker::new(mpc)?,
+            controller: So3Controller::new(controller, mass_kg, max_thrust_n)?,
+            phase: Phase::Takeoff,
+            started: false,
+            start_p: Vec3::zeros(),
+            setpoint: MpcSetpoint::hold(Vec3::zeros(), 0.0),
+            offsets: MpcTracker::horizon_offsets().map(Time::from_secs_f64),
+            last_t: Time::ZERO,
+        })
+    }
+
+    /// Current phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The car tracker.
+    pub fn car_tracker(&self) -> &CarTracker {
+        &self.tracker
+    }
+
+    /// One 100 Hz step.
+    pub fn update(&mut self, inputs: &AutopilotInputs) -> AutopilotOutput {
+        let (t, uav) = (inputs.t, inputs.uav);
+        let dt = if self.started {
+            (t - self.last_t).as_secs_f64().max(1e-3)
+        } else {
+            0.01
+        };
+        self.last_t = t;
+        if !self.started {
+            self.started = true;
+            self.start_p = uav.p_w;
+            self.mpc.reset(&Reference::hold(uav.p_w, 0.0));
+        }
+        let c = &self.config;
+        let height_above_pad = uav.p_w.z - c.pad_height_m;
+        for d in inputs.detections {
+            self.tracker.handle(d, height_above_pad);
+        }
+        self.tracker.update(t);
+        let estimate = self.tracker.estimate(t);
+        let machine = self.machine_inputs(t, uav, estimate.as_ref(), inputs.range_m);
+        self.phase = transition(self.phase, &machine, &self.config);
+
+        let reference = self.reference(t, uav);
+        if self.phase == Phase::Takeoff && uav.p_w.z < 0.3 {
+            // On the ground the integrators would wind up against the ground reaction.
+            self.controller.reset();
+        }
+        let command = self.controller.update(uav, &reference, dt);
+        AutopilotOutput {
+            command,
+            motors_on: self.phase != Phase::Landed,
+            phase: self.phase,
+            reference,
+            car_estimate: estimate,
+        }
+    }
+
+    fn target_point(&self) -> Vec3 {
+        let c = &self.config;
+        match (self.phase, c.strategy) {
+            (Phase::Takeoff, SearchStrategy::Baseline) => {
+                Vec3::new(self.start_p.x, self.start_p.y, c.takeoff_height_m + 0.5)
+            }
+            (Phase::Takeoff, SearchStrategy::Intercept) => {
+                Vec3::new(self.start_p.x, self.start_p.y, c.search_point_m[2])
+            }
+            (_, SearchStrategy::Baseline) => Vec3::from(c.waiting_point_m),
+            (_, SearchStrategy::Intercept) => Vec3::from(c.search_point_m),
+        }
+    }
+
+    fn machine_inputs(
+        &self,
+        t: Time,
+        uav: &UavState,
+        estimate: Option<&CarState>,
+        range_m: Option<f64>,
+    ) -> MachineInputs {
+        let c = &self.config;
+        let at_target = match self.phase {
+            Phase::Failsafe => uav.p_w.z >= c.safe_height_m - 0.3,
+            _ => (uav.p_w - self.target_point()).norm() <= c.waiting_point_tolerance_m,
+        };
+        let detection_age_s = self
+            .tracker
+            .estimator()
+            .last_accepted()
+            .map_or(f64::INFINITY, |last| (t - last).as_secs_f64().max(0.0));
+        let (horizontal_error_m, relative_speed_mps) = match estimate {
+            Some(e) => (
+                (uav.p_w - e.p_w).xy().norm(),
+                (uav.v_w - e.v_w()).xy().norm(),
+            ),
+            None => (f64::INFINITY, f64::INFINITY),
+        };
+        let straight_ahead = !c.land_only_on_straights || self.road_straight_ahead(t);
+        MachineInputs {
+            height_m: uav.p_w.z,
+            at_target,
+            car_tracked: estimate.is_some() && !self.tracker.prediction().is_empty(),
+            detection_age_s,
+            horizontal_error_m,
+            relative_speed_mps,
+            straight_ahead,
+            touchdown: self.phase == Phase::Land
+                && range_m.is_some_and(|r| r <= c.touchdown_range_m),
+        }
+    }
+
+    /// Whether the predicted road stays straight over the landing's look-ahead.
+    fn road_straight_ahead(&self, t: Time) -> bool {
+        let c = &self.config;
+        let end = t + Time::from_secs_f64(c.straight_lookahead_s);
+        let points = self.tracker.prediction().points();
+        !points.is_empty()
+            && points
+                .iter()
+                .filter(|p| p.t >= t && p.t <= end)
+                .all(|p| p.curvature.abs() < c.straight_curvature_per_m)
+    }
+
+    fn reference(&mut self, t: Time, uav: &UavState) -> Reference {
+        let c = &self.config;
+        let cruise = match c.strategy {
+            SearchStrategy::Baseline => c.waiting_point_m[2],
+            SearchStrategy::Intercept => c.search_point_m[2],
+        };
+        let z_follow = match self.phase {
+            Phase::AlignHorizontally => cruise,
+            Phase::Descend | Phase::AlignForLanding => c.approach_height_m,
+            Phase::Land => c.pad_height_m + c.leg_length_m - c.land_target_below_roof_m,
+            _ => c.safe_height_m.max(cruise),
+        };
+        let prediction = self.tracker.prediction();
+        let following = match self.phase {
+            Phase::AlignHorizontally => meeting_point_setpoint(
+                t,
+                &uav.p_w,
+                prediction,
+                z_follow,
+                &self.offsets,
+                &mut self.setpoint,
+            ),
+            p if p.follows_car() => {
+                follow_setpoint(t, prediction, z_follow, &self.offsets, &mut self.setpoint)
+            }
+            _ => false,
+        };
+        if following {
+            return self.mpc.update_following(&self.setpoint);
+        }
+        let target = match self.phase {
+            Phase::Failsafe | Phase::AscendAndRepeat => {
+                Vec3::new(uav.p_w.x, uav.p_w.y, c.safe_height_m)
+            }
+            Phase::Landed => uav.p_w,
+            _ => self.target_point(),
+        };
+        self.mpc.update_positioning(target, 0.0)
+    }
+}

@@ -1,0 +1,175 @@
+//! Mission parameters: every threshold of the state machine (§5) and the search strategy.
+
+use serde::{Deserialize, Serialize};
+
+/// How the UAV finds the car.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SearchStrategy {
+    /// The paper's: take off, fly to 8 m above the track crossing, wait there until the car is
+    /// tracked, align at 8 m, descend to 4 m within 1.5 m, align, land.
+    Baseline,
+    /// Faster: climb while flying toward the track crossing at a low search height (the fisheye
+    /// sees the car within ≈ 15 m slant range, so lower sees as far and leaves less to descend),
+    /// react to the car from the moment it is tracked, descend while aligning.
+    #[default]
+    Intercept,
+}
+
+/// Thresholds and set points of the mission.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MissionConfig {
+    /// The search strategy.
+    pub strategy: SearchStrategy,
+    /// Takeoff ends at this height above ground, m.
+    pub takeoff_height_m: f64,
+    /// Waiting point of the baseline (8 m above the track crossing), world ENU, m.
+    pub waiting_point_m: [f64; 3],
+    /// Search point of the intercept strategy, world ENU, m.
+    pub search_point_m: [f64; 3],
+    /// Within this distance of the waiting point the UAV waits, m.
+    pub waiting_point_tolerance_m: f64,
+    /// Baseline: descend once aligned within this horizontal distance, m (§5: 1.5 m).
+    pub descend_within_m: f64,
+    /// Height of the approach (align for landing), m (§5: 4 m).
+    pub approach_height_m: f64,
+    /// Descend ends within this of the approach height, m.
+    pub approach_height_tolerance_m: f64,
+    /// Land once aligned within this horizontal distance, m (§5: 0.3 m).
+    pub land_within_m: f64,
+    /// … and moving with the car within this relative horizontal speed, m/s.
+    pub land_max_relative_speed_mps: f64,
+    /// Land only over straight parts of the road (§5). The paper needed it; with the exact MPC
+    /// and the UKF the intercept strategy lands in turns as precisely (docs/mission.md), so its
+    /// default is off; the baseline keeps it on.
+    pub land_only_on_straights: bool,
+    /// A road is straight below this curvature, 1/m.
+    pub straight_curvature_per_m: f64,
+    /// The predicted road must stay straight for this long after the landing starts, s.
+    pub straight_lookahead_s: f64,
+    /// Landing: the set point lies this far below the roof so the descent does not slow, m.
+    pub land_target_below_roof_m: f64,
+    /// Motors off when the rangefinder reads at most this (the legs are on the roof), m.
+    pub touchdown_range_m: f64,
+    /// Abort the landing below this height above the ground (§5: 1.5 m).
+    pub abort_height_m: f64,
+    /// Abort the landing when the horizontal error grows beyond this, m.
+    pub abort_error_m: f64,
+    /// The car counts as lost without an accepted detection for this long, s.
+    pub lost_after_s: f64,
+    /// A detection this recent means the car is seen again, s.
+    pub reacquired_within_s: f64,
+    /// Failsafe and ascend-and-repeat climb to this height, m.
+    pub safe_height_m: f64,
+    /// Height of the landing pad above the ground, m.
+    pub pad_height_m: f64,
+    /// Distance from the UAV's centre of mass down to the bottom of its legs, m.
+    pub leg_length_m: f64,
+}
+
+impl Default for MissionConfig {
+    fn default() -> Self {
+        MissionConfig {
+            strategy: SearchStrategy::Intercept,
+            takeoff_height_m: 1.0,
+            waiting_point_m: [0.0, 0.0, 8.0],
+            search_point_m: [0.0, 0.0, 5.0],
+            waiting_point_tolerance_m: 1.0,
+            descend_within_m: 1.5,
+            approach_height_m: 4.0,
+            approach_height_tolerance_m: 0.3,
+            land_within_m: 0.3,
+            land_max_relative_speed_mps: 0.5,
+            land_only_on_straights: false,
+            straight_curvature_per_m: 0.02,
+            straight_lookahead_s: 3.5,
+            land_target_below_roof_m: 0.5,
+            touchdown_range_m: 0.15,
+            abort_height_m: 1.5,
+            abort_error_m: 0.6,
+            lost_after_s: 1.0,
+            reacquired_within_s: 0.2,
+            safe_height_m: 6.0,
+            pad_height_m: 1.5,
+            leg_length_m: 0.2,
+        }
+    }
+}
+
+impl MissionConfig {
+    /// The paper's settings (the `baseline` strategy).
+    pub fn baseline() -> Self {
+        MissionConfig {
+            strategy: SearchStrategy::Baseline,
+            takeoff_height_m: 3.0,
+            safe_height_m: 8.0,
+            land_only_on_straights: true,
+            ..Self::default()
+        }
+    }
+
+    /// Problems with the values, each naming its key under `prefix`.
+    pub fn problems(&self, prefix: &str) -> Vec<String> {
+        let mut out = Vec::new();
+        let positive = [
+            ("takeoff_height_m", self.takeoff_height_m),
+            ("waiting_point_tolerance_m", self.waiting_point_tolerance_m),
+            ("descend_within_m", self.descend_within_m),
+            ("approach_height_m", self.approach_height_m),
+            (
+                "approach_height_tolerance_m",
+                self.approach_height_tolerance_m,
+            ),
+            ("land_within_m", self.land_within_m),
+            (
+                "land_max_relative_speed_mps",
+                self.land_max_relative_speed_mps,
+            ),
+            ("straight_curvature_per_m", self.straight_curvature_per_m),
+            ("touchdown_range_m", self.touchdown_range_m),
+            ("abort_height_m", self.abort_height_m),
+            ("abort_error_m", self.abort_error_m),
+            ("lost_after_s", self.lost_after_s),
+            ("reacquired_within_s", self.reacquired_within_s),
+            ("safe_height_m", self.safe_height_m),
+            ("leg_length_m", self.leg_length_m),
+        ];
+        for (k, v) in positive {
+            if !(v > 0.0 && v.is_finite()) {
+                out.push(format!("{prefix}.{k} must be > 0, got {v}"));
+            }
+        }
+        for (k, v) in [
+            ("straight_lookahead_s", self.straight_lookahead_s),
+            ("land_target_below_roof_m", self.land_target_below_roof_m),
+            ("pad_height_m", self.pad_height_m),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                out.push(format!("{prefix}.{k} must be ≥ 0, got {v}"));
+            }
+        }
+        if self.approach_height_m <= self.pad_height_m + self.leg_length_m + 0.5 {
+            out.push(format!(
+                "{prefix}.approach_height_m must be at least 0.5 m above the pad, got {}",
+                self.approach_height_m
+            ));
+        }
+        if self.land_within_m >= self.abort_error_m {
+            out.push(format!(
+                "{prefix}.land_within_m must be below {prefix}.abort_error_m"
+            ));
+        }
+        for (k, p) in [
+            ("waiting_point_m", self.waiting_point_m),
+            ("search_point_m", self.search_point_m),
+        ] {
+            if p.iter().any(|x| !x.is_finite()) || p[2] < self.approach_height_m.min(3.0) {
+                out.push(format!(
+                    "{prefix}.{k} must be finite and at least 3 m high, got {p:?}"
+                ));
+            }
+        }
+        out
+    }
+}

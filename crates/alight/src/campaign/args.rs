@@ -1,0 +1,222 @@
+//! Command-line arguments of `alight campaign` (embedded in the CLI as `Campaign(CampaignArgs)`).
+//!
+//! Flag names are an interface that scripts rely on: add, never rename.
+
+use clap::Args;
+use std::fmt;
+use std::path::PathBuf;
+use std::str::FromStr;
+
+/// `alight campaign --scenario S --trials N [--jobs J] [--seed0 K] [--out DIR] [--shard I/N] [--json]`,
+/// or `alight campaign --merge FILES… [--out DIR] [--json]`.
+#[derive(Args, Debug, Clone, PartialEq)]
+pub struct CampaignArgs {
+    /// Scenario: a built-in name or a path to a TOML file.
+    #[arg(long, required_unless_present = "merge")]
+    pub scenario: Option<String>,
+    /// Number of trials: seeds seed0 .. seed0 + trials.
+    #[arg(long, required_unless_present = "merge")]
+    pub trials: Option<u64>,
+    /// Trials run in parallel [default: the number of CPUs].
+    #[arg(long, value_parser = parse_jobs)]
+    pub jobs: Option<usize>,
+    /// First seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed0: u64,
+    /// Campaign directory (results.jsonl, summary.json) [default: campaign-<scenario>]. With --merge:
+    /// where to write the merged results.jsonl and summary.json (nothing is written without it).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Run only shard I of N (0-based: I in 0..N): the trials whose index seed − seed0 ≡ I (mod N).
+    /// Writes DIR/results.shard-I-of-N.jsonl.
+    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    pub shard: Option<Shard>,
+    /// Print the summary as one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Merge result files (union by scenario and seed) and print their summary instead of running.
+    #[arg(
+        long,
+        value_name = "FILES",
+        num_args = 1..,
+        conflicts_with_all = ["scenario", "trials", "jobs", "seed0", "shard"]
+    )]
+    pub merge: Vec<PathBuf>,
+}
+
+impl CampaignArgs {
+    /// Whether this is `alight campaign --merge …` (no scenario to load, no trial to run).
+    pub fn is_merge(&self) -> bool {
+        !self.merge.is_empty()
+    }
+}
+
+/// `--shard I/N`: this process runs the trials whose index (seed − seed0) ≡ I (mod N). I is 0-based,
+/// in 0..N, so that `$SLURM_ARRAY_TASK_ID` of `--array=0-(N-1)` can be passed as it is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Shard {
+    /// I, in 0..count.
+    pub index: u64,
+    /// N, at least 1.
+    pub count: u64,
+}
+
+impl Shard {
+    /// The whole campaign: shard 0 of 1.
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+
+    /// Whether the trial with this index (seed − seed0) belongs to this shard.
+    pub fn contains(self, trial_index: u64) -> bool {
+        trial_index % self.count == self.index
+    }
+
+    /// Whether this is the whole campaign (N = 1).
+    pub fn is_whole(self) -> bool {
+        self.count == 1
+    }
+}
+
+impl fmt::Display for Shard {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+impl FromStr for Shard {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (i, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("`{s}` is not of the form I/N (e.g. 0/4)"))?;
+        let index: u64 = i
+            .trim()
+            .parse()
+            .map_err(|_| format!("shard index `{i}` is not a whole number ≥ 0"))?;
+        let count: u64 = n
+            .trim()
+            .parse()
+            .map_err(|_| format!("shard count `{n}` is not a whole number ≥ 1"))?;
+        if count == 0 {
+            return Err("the shard count N must be at least 1".to_string());
+        }
+        if index >= count {
+            return Err(format!(
+                "shard index {index} out of range: shards are 0-based, so with N = {count} the index \
+                 must be in 0..={}",
+                count - 1
+            ));
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+fn parse_shard(s: &str) -> Result<Shard, String> {
+    s.parse()
+}
+
+fn parse_jobs(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(0) => Err("--jobs must be at least 1".to_string()),
+        Ok(j) => Ok(j),
+        Err(_) => Err(format!("`{s}` is not a whole number ≥ 1")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser, Debug)]
+    struct TestCli {
+        #[command(flatten)]
+        args: CampaignArgs,
+    }
+
+    fn parse(args: &[&str]) -> Result<CampaignArgs, clap::Error> {
+        let mut all = vec!["alight-campaign"];
+        all.extend_from_slice(args);
+        TestCli::try_parse_from(all).map(|c| c.args)
+    }
+
+    #[test]
+    fn shard_parses_and_validates() {
+        assert_eq!("0/3".parse::<Shard>(), Ok(Shard { index: 0, count: 3 }));
+        assert_eq!("2/3".parse::<Shard>(), Ok(Shard { index: 2, count: 3 }));
+        assert_eq!("0/1".parse::<Shard>(), Ok(Shard::WHOLE));
+        for bad in ["3/3", "1/0", "0/0", "x", "1", "-1/3", "1/x", "1/3/4", ""] {
+            let e = bad.parse::<Shard>();
+            assert!(e.is_err(), "{bad} accepted");
+        }
+        let e = "3/3".parse::<Shard>().unwrap_err();
+        assert!(e.contains("0-based") && e.contains("0..=2"), "{e}");
+        let s = Shard { index: 1, count: 3 };
+        assert_eq!(s.to_string(), "1/3");
+        let picked: Vec<u64> = (0..9).filter(|&i| s.contains(i)).collect();
+        assert_eq!(picked, vec![1, 4, 7]);
+    }
+
+    #[test]
+    fn campaign_flags_and_defaults() {
+        let a = parse(&["--scenario", "follow", "--trials", "10"]).unwrap();
+        assert_eq!(a.scenario.as_deref(), Some("follow"));
+        assert_eq!(a.trials, Some(10));
+        assert_eq!(a.seed0, 1);
+        assert_eq!(a.jobs, None);
+        assert_eq!(a.shard, None);
+        assert_eq!(a.out, None);
+        assert!(!a.json && !a.is_merge());
+
+        let a = parse(&[
+            "--scenario",
+            "step",
+            "--trials",
+            "5",
+            "--jobs",
+            "2",
+            "--seed0",
+            "7",
+            "--out",
+            "d",
+            "--shard",
+            "1/4",
+            "--json",
+        ])
+        .unwrap();
+        assert_eq!(a.jobs, Some(2));
+        assert_eq!(a.seed0, 7);
+        assert_eq!(a.out, Some(PathBuf::from("d")));
+        assert_eq!(a.shard, Some(Shard { index: 1, count: 4 }));
+        assert!(a.json);
+    }
+
+    #[test]
+    fn bad_campaign_flags_are_rejected() {
+        assert!(parse(&["--trials", "10"]).is_err(), "scenario required");
+        assert!(parse(&["--scenario", "follow"]).is_err(), "trials required");
+        assert!(parse(&["--scenario", "f", "--trials", "1", "--jobs", "0"]).is_err());
+        assert!(parse(&["--scenario", "f", "--trials", "-1"]).is_err());
+        let e = parse(&["--scenario", "f", "--trials", "1", "--shard", "4/4"]).unwrap_err();
+        assert!(e.to_string().contains("0-based"), "{e}");
+    }
+
+    #[test]
+    fn merge_flags() {
+        let a = parse(&["--merge", "a.jsonl", "b.jsonl", "--json"]).unwrap();
+        assert!(a.is_merge() && a.json);
+        assert_eq!(
+            a.merge,
+            vec![PathBuf::from("a.jsonl"), PathBuf::from("b.jsonl")]
+        );
+        let a = parse(&["--merge", "a.jsonl", "--out", "m"]).unwrap();
+        assert_eq!(a.out, Some(PathBuf::from("m")));
+        assert!(parse(&["--merge", "a", "--scenario", "f"]).is_err());
+        assert!(parse(&["--merge", "a", "--shard", "0/2"]).is_err());
+        assert!(parse(&["--merge", "a", "--seed0", "3"]).is_err());
+        assert!(
+            parse(&["--merge"]).is_err(),
+            "merge needs at least one file"
+        );
+    }
+}

@@ -1,0 +1,476 @@
+//! The summary of a campaign: computed from the set of results sorted by seed, so that it does not
+//! depend on completion order, `--jobs`, resuming or sharding. Only `wall_time_s` and
+//! `trial_wall_time_s_total` are not deterministic.
+//!
+//! Percentiles use linear interpolation between closest ranks (Hyndman–Fan type 7, NumPy's
+//! default): over n sorted values x₀ ≤ … ≤ xₙ₋₁, the p-quantile is at h = (n − 1)·p, i.e.
+//! x⌊h⌋ + (h − ⌊h⌋)·(x⌊h⌋₊₁ − x⌊h⌋). The median is p = 0.5 (the mean of the two middle values when
+//! n is even). A statistic over no values is `null`.
+
+use alight_sim::report::{MissionReport, Outcome};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+/// Trial counts by outcome.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Outcomes {
+    /// Landed.
+    pub landed: usize,
+    /// Fell off the pad.
+    pub fell_off: usize,
+    /// Crashed.
+    pub crashed: usize,
+    /// No landing within the time limit.
+    pub timeout: usize,
+}
+
+impl Outcomes {
+    fn count(&mut self, outcome: Outcome) {
+        match outcome {
+            Outcome::Landed => self.landed += 1,
+            Outcome::FellOff => self.fell_off += 1,
+            Outcome::Crashed => self.crashed += 1,
+            Outcome::Timeout => self.timeout += 1,
+        }
+    }
+
+    fn get(&self, outcome: Outcome) -> usize {
+        match outcome {
+            Outcome::Landed => self.landed,
+            Outcome::FellOff => self.fell_off,
+            Outcome::Crashed => self.crashed,
+            Outcome::Timeout => self.timeout,
+        }
+    }
+}
+
+/// Landing-time statistics over landed trials, s.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct LandingTimeStats {
+    /// Fastest.
+    pub min: Option<f64>,
+    /// Median.
+    pub median: Option<f64>,
+    /// 90th percentile.
+    pub p90: Option<f64>,
+    /// Slowest.
+    pub max: Option<f64>,
+    /// Mean.
+    pub mean: Option<f64>,
+}
+
+/// Median, 95th percentile and maximum.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TailStats {
+    /// Median.
+    pub median: Option<f64>,
+    /// 95th percentile.
+    pub p95: Option<f64>,
+    /// Maximum.
+    pub max: Option<f64>,
+}
+
+/// Landing time over the oracle's lower bound, over landed trials that have an oracle time.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct RatioStats {
+    /// Median.
+    pub median: Option<f64>,
+    /// 90th percentile.
+    pub p90: Option<f64>,
+    /// Number of trials with a ratio.
+    pub n: usize,
+}
+
+/// The summary of a set of trials, as `--json` prints it and `summary.json` holds it. Field names
+/// are an interface: add, never rename.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Scenario name (`null` when there are no results, e.g. merging empty files).
+    pub scenario: Option<String>,
+    /// Trials with a result (errored trials are not counted here but in `errors`).
+    pub trials: usize,
+    /// Landed / trials (`null` with no trials).
+    pub success_rate: Option<f64>,
+    /// Counts by outcome.
+    pub outcomes: Outcomes,
+    /// Time to land from the start of the trial, over landed trials, s.
+    pub landing_time_s: LandingTimeStats,
+    /// Touchdown distance from the pad centre, over landed trials, m.
+    pub touchdown_error_m: TailStats,
+    /// Touchdown speed relative to the pad, over landed trials, m/s.
+    pub touchdown_relative_speed_mps: TailStats,
+    /// landing_time_s / oracle_landing_time_s, over landed trials with an oracle.
+    pub oracle_ratio: RatioStats,
+    /// Mean time per trial in each phase of the state machine, over all trials (a phase a trial
+    /// never entered counts as 0 s), s.
+    pub phases_mean_s: BTreeMap<String, f64>,
+    /// Seeds of the trials that did not land, ascending.
+    pub failed_trials: Vec<u64>,
+    /// Trials whose trial function returned an error (they have no result).
+    pub errors: usize,
+    /// Seeds of those trials, ascending.
+    pub errored_seeds: Vec<u64>,
+    /// Sum of the trials' wall-clock times, s (not deterministic).
+    pub trial_wall_time_s_total: f64,
+    /// Wall-clock time of this command, s (`null` for a merge; not deterministic).
+    pub wall_time_s: Option<f64>,
+}
+
+/// The p-quantile (p in [0, 1]) of ascending `sorted` values by linear interpolation between closest
+/// ranks (type 7); `None` when empty.
+pub fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
+    let last = sorted.len().checked_sub(1)?;
+    let h = last as f64 * p.clamp(0.0, 1.0);
+    let lo = (h.floor() as usize).min(last);
+    let hi = (lo + 1).min(last);
+    let frac = h - lo as f64;
+    if frac == 0.0 {
+        return Some(sorted[lo]);
+    }
+    Some(sorted[lo] + frac * (sorted[hi] - sorted[lo]))
+}
+
+fn sorted_finite(values: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = values.filter(|x| x.is_finite()).collect();
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+fn mean(v: &[f64]) -> Option<f64> {
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+fn tail_stats(v: &[f64]) -> TailStats {
+    TailStats {
+        median: percentile(v, 0.5),
+        p95: percentile(v, 0.95),
+        max: v.last().copied(),
+    }
+}
+
+impl Summary {
+    /// Summarises `reports` (any order: they are sorted by seed first) and the seeds whose trial
+    /// errored. `scenario` names the campaign when there are no reports.
+    pub fn compute(
+        scenario: Option<&str>,
+        reports: &[MissionReport],
+        errored_seeds: &[u64],
+    ) -> Summary {
+        let mut reports: Vec<&MissionReport> = reports.iter().collect();
+        reports.sort_by_key(|r| r.seed);
+        let mut outcomes = Outcomes::default();
+        for r in &reports {
+            outcomes.count(r.outcome);
+        }
+        let landed: Vec<&MissionReport> = reports
+            .iter()
+            .copied()
+            .filter(|r| r.outcome == Outcome::Landed)
+            .collect();
+        let landing = sorted_finite(landed.iter().filter_map(|r| r.landing_time_s));
+        let error = sorted_finite(landed.iter().filter_map(|r| r.touchdown_error_m));
+        let speed = sorted_finite(landed.iter().filter_map(|r| r.touchdown_relative_speed_mps));
+        let ratio = sorted_finite(landed.iter().filter_map(|r| {
+            match (r.landing_time_s, r.oracle_landing_time_s) {
+                (Some(t), Some(o)) if o > 0.0 => Some(t / o),
+                _ => None,
+            }
+        }));
+        // Phase means: sums in seed order, so the float result does not depend on completion order.
+        let mut phases: BTreeMap<String, f64> = BTreeMap::new();
+        for r in &reports {
+            for (name, t) in &r.phases {
+                *phases.entry(name.clone()).or_insert(0.0) += t;
+            }
+        }
+        for t in phases.values_mut() {
+            *t /= reports.len() as f64;
+        }
+        let mut errored: Vec<u64> = errored_seeds.to_vec();
+        errored.sort_unstable();
+        errored.dedup();
+        Summary {
+            scenario: reports
+                .first()
+                .map(|r| r.scenario.clone())
+                .or_else(|| scenario.map(str::to_string)),
+            trials: reports.len(),
+            success_rate: (!reports.is_empty())
+                .then(|| outcomes.landed as f64 / reports.len() as f64),
+            outcomes,
+            landing_time_s: LandingTimeStats {
+                min: landing.first().copied(),
+                median: percentile(&landing, 0.5),
+                p90: percentile(&landing, 0.9),
+                max: landing.last().copied(),
+                mean: mean(&landing),
+            },
+            touchdown_error_m: tail_stats(&error),
+            touchdown_relative_speed_mps: tail_stats(&speed),
+            oracle_ratio: RatioStats {
+                median: percentile(&ratio, 0.5),
+                p90: percentile(&ratio, 0.9),
+                n: ratio.len(),
+            },
+            phases_mean_s: phases,
+            failed_trials: reports
+                .iter()
+                .filter(|r| r.outcome != Outcome::Landed)
+                .map(|r| r.seed)
+                .collect(),
+            errors: errored.len(),
+            errored_seeds: errored,
+            trial_wall_time_s_total: reports.iter().map(|r| r.wall_time_s).sum(),
+            wall_time_s: None,
+        }
+    }
+
+    /// This summary without its wall-clock fields: what must be identical across `--jobs`,
+    /// resumes and shards + merge.
+    pub fn deterministic(&self) -> Summary {
+        Summary {
+            trial_wall_time_s_total: 0.0,
+            wall_time_s: None,
+            ..self.clone()
+        }
+    }
+
+    /// The readable table printed without `--json`.
+    pub fn to_text(&self) -> String {
+        let mut s = String::new();
+        let name = self.scenario.as_deref().unwrap_or("—");
+        let _ = writeln!(
+            s,
+            "alight campaign — scenario `{name}`, {} trials",
+            self.trials
+        );
+        let rate = self
+            .success_rate
+            .map_or_else(|| "—".to_string(), |r| format!("{:.1}%", 100.0 * r));
+        let _ = writeln!(s, "  success rate {rate}");
+        let _ = writeln!(s, "  {:<10} {:>7} {:>7}", "outcome", "trials", "share");
+        for o in Outcome::ALL {
+            let n = self.outcomes.get(o);
+            let share = if self.trials > 0 {
+                format!("{:.1}%", 100.0 * n as f64 / self.trials as f64)
+            } else {
+                "—".to_string()
+            };
+            let _ = writeln!(s, "  {:<10} {n:>7} {share:>7}", o.name());
+        }
+        if self.errors > 0 {
+            let _ = writeln!(
+                s,
+                "  {:<10} {:>7}   seeds {}",
+                "errors",
+                self.errors,
+                seeds(&self.errored_seeds)
+            );
+        }
+        let c = |v: Option<f64>| v.map_or_else(|| "—".to_string(), |x| format!("{x:.3}"));
+        let _ = writeln!(
+            s,
+            "  {:<32} {:>9} {:>9} {:>9} {:>9} {:>9}",
+            "over landed trials", "min", "median", "p90", "p95", "max"
+        );
+        let lt = &self.landing_time_s;
+        let _ = writeln!(
+            s,
+            "  {:<32} {:>9} {:>9} {:>9} {:>9} {:>9}",
+            "landing time, s",
+            c(lt.min),
+            c(lt.median),
+            c(lt.p90),
+            "",
+            c(lt.max)
+        );
+        for (label, t) in [
+            ("touchdown error, m", &self.touchdown_error_m),
+            (
+                "touchdown relative speed, m/s",
+                &self.touchdown_relative_speed_mps,
+            ),
+        ] {
+            let _ = writeln!(
+                s,
+                "  {label:<32} {:>9} {:>9} {:>9} {:>9} {:>9}",
+                "",
+                c(t.median),
+                "",
+                c(t.p95),
+                c(t.max)
+            );
+        }
+        let _ = writeln!(
+            s,
+            "  {:<32} {:>9} {:>9} {:>9} {:>9} {:>9}",
+            format!("landing time / oracle ({} trials)", self.oracle_ratio.n),
+            "",
+            c(self.oracle_ratio.median),
+            c(self.oracle_ratio.p90),
+            "",
+            ""
+        );
+        if !self.phases_mean_s.is_empty() {
+            let _ = writeln!(s, "  mean time per trial by phase, s");
+            for (phase, t) in &self.phases_mean_s {
+                let _ = writeln!(s, "    {phase:<30} {t:>9.3}");
+            }
+        }
+        if !self.failed_trials.is_empty() {
+            let _ = writeln!(s, "  not landed: seeds {}", seeds(&self.failed_trials));
+        }
+        match self.wall_time_s {
+            Some(w) => {
+                let _ = writeln!(
+                    s,
+                    "  wall time {w:.1} s ({:.1} s of trials)",
+                    self.trial_wall_time_s_total
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "  {:.1} s of trials (wall time)",
+                    self.trial_wall_time_s_total
+                );
+            }
+        }
+        s
+    }
+}
+
+/// A short list of seeds: all of them up to 20, else the first 20 and a count.
+fn seeds(v: &[u64]) -> String {
+    const SHOWN: usize = 20;
+    let head: Vec<String> = v.iter().take(SHOWN).map(u64::to_string).collect();
+    if v.len() > SHOWN {
+        format!("{} … ({} in all)", head.join(" "), v.len())
+    } else {
+        head.join(" ")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::campaign::testing::fake_report;
+
+    #[test]
+    fn percentile_is_linear_interpolation_between_ranks() {
+        assert_eq!(percentile(&[], 0.5), None);
+        assert_eq!(percentile(&[3.0], 0.9), Some(3.0));
+        let v = [1.0, 2.0, 3.0, 4.0];
+        assert_eq!(percentile(&v, 0.5), Some(2.5));
+        assert_eq!(percentile(&v, 0.0), Some(1.0));
+        assert_eq!(percentile(&v, 1.0), Some(4.0));
+        let v: Vec<f64> = (1..=11).map(f64::from).collect();
+        assert_eq!(percentile(&v, 0.5), Some(6.0));
+        assert_eq!(percentile(&v, 0.9), Some(10.0));
+        let p95 = percentile(&v, 0.95).unwrap();
+        assert!((p95 - 10.5).abs() < 1e-12, "{p95}");
+    }
+
+    fn report(seed: u64, outcome: Outcome, t: Option<f64>, oracle: Option<f64>) -> MissionReport {
+        MissionReport {
+            outcome,
+            landing_time_s: t,
+            touchdown_error_m: t.map(|t| t / 100.0),
+            touchdown_relative_speed_mps: t.map(|t| t / 1000.0),
+            oracle_landing_time_s: oracle,
+            ..fake_report("s", seed)
+        }
+    }
+
+    #[test]
+    fn summary_counts_and_stats_over_landed_trials() {
+        let reports = vec![
+            report(4, Outcome::Landed, Some(40.0), Some(20.0)),
+            report(1, Outcome::Landed, Some(10.0), Some(10.0)),
+            report(2, Outcome::Crashed, None, Some(5.0)),
+            report(3, Outcome::Landed, Some(30.0), None),
+            report(5, Outcome::Timeout, None, None),
+            report(6, Outcome::FellOff, None, None),
+        ];
+        let s = Summary::compute(Some("s"), &reports, &[9, 7]);
+        assert_eq!(s.trials, 6);
+        assert_eq!(s.success_rate, Some(0.5));
+        assert_eq!(
+            s.outcomes,
+            Outcomes {
+                landed: 3,
+                fell_off: 1,
+                crashed: 1,
+                timeout: 1
+            }
+        );
+        assert_eq!(s.landing_time_s.min, Some(10.0));
+        assert_eq!(s.landing_time_s.median, Some(30.0));
+        assert_eq!(s.landing_time_s.max, Some(40.0));
+        assert_eq!(s.landing_time_s.mean, Some(80.0 / 3.0));
+        assert_eq!(s.touchdown_error_m.median, Some(0.3));
+        assert_eq!(s.oracle_ratio.n, 2);
+        assert_eq!(s.oracle_ratio.median, Some(1.5));
+        assert_eq!(s.failed_trials, vec![2, 5, 6]);
+        assert_eq!(s.errors, 2);
+        assert_eq!(s.errored_seeds, vec![7, 9]);
+        let mut shuffled = reports.clone();
+        shuffled.reverse();
+        assert_eq!(Summary::compute(Some("s"), &shuffled, &[7, 9]), s);
+        let text = s.to_text();
+        assert!(
+            text.contains("success rate 50.0%") && text.contains("errors"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn summary_json_has_the_documented_fields() {
+        let s = Summary::compute(
+            Some("s"),
+            &[report(1, Outcome::Landed, Some(9.0), Some(3.0))],
+            &[],
+        );
+        let v = serde_json::to_value(&s).unwrap();
+        for key in [
+            "trials",
+            "success_rate",
+            "outcomes",
+            "landing_time_s",
+            "touchdown_error_m",
+            "oracle_ratio",
+            "errors",
+            "scenario",
+        ] {
+            assert!(v.get(key).is_some(), "{key}");
+        }
+        for key in ["landed", "fell_off", "crashed", "timeout"] {
+            assert!(v["outcomes"][key].is_u64(), "{key}");
+        }
+        for key in ["min", "median", "p90", "max"] {
+            assert!(v["landing_time_s"][key].is_f64(), "{key}");
+        }
+        assert!(v["touchdown_error_m"]["median"].is_f64());
+        assert!(v["touchdown_error_m"]["p95"].is_f64());
+        assert_eq!(v["oracle_ratio"]["median"], 3.0);
+        let back: Summary = serde_json::from_value(v).unwrap();
+        assert_eq!(back, s);
+    }
+
+    #[test]
+    fn empty_summary_is_nulls_not_a_panic() {
+        let s = Summary::compute(None, &[], &[]);
+        assert_eq!(s.trials, 0);
+        let v = serde_json::to_value(&s).unwrap();
+        assert!(v["success_rate"].is_null());
+        assert!(v["landing_time_s"]["median"].is_null());
+        assert!(v["oracle_ratio"]["median"].is_null());
+        assert!(v["scenario"].is_null());
+        let text = s.to_text();
+        assert!(text.contains("0 trials"), "{text}");
+        let s = Summary::compute(Some("x"), &[report(1, Outcome::Crashed, None, None)], &[]);
+        assert_eq!(s.success_rate, Some(0.0));
+        assert!(s.landing_time_s.min.is_none());
+    }
+}

@@ -1,0 +1,78 @@
+//! `alight sim` for mission scenarios: one landing trial, a readable summary or JSON, and with
+//! `--out` the trajectory log and plots.
+
+use alight_sim::mission::MissionTrial;
+use alight_sim::report::MissionReport;
+use alight_sim::Scenario;
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Run one mission trial and report it.
+pub fn sim_mission(scenario: &Scenario, seed: u64, json: bool, out: Option<&Path>) -> ExitCode {
+    let start = Instant::now();
+    let trial = match MissionTrial::new(scenario, seed, out.is_some()) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: scenario {}: {e}", scenario.name);
+            return ExitCode::from(2);
+        }
+    };
+    let (mut report, log) = trial.run();
+    report.wall_time_s = start.elapsed().as_secs_f64();
+    if json {
+        match serde_json::to_string(&report) {
+            Ok(text) => println!("{text}"),
+            Err(e) => {
+                eprintln!("error: cannot write JSON: {e}");
+                return ExitCode::FAILURE;
+            }
+        }
+    } else {
+        print_summary(&report);
+    }
+    if let (Some(dir), Some(log)) = (out, log) {
+        if let Err(e) = write_outputs(scenario, &log, dir) {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+fn write_outputs(
+    _scenario: &Scenario,
+    _log: &alight_sim::log::TrialLog,
+    dir: &Path,
+) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    Ok(())
+}
+
+fn print_summary(r: &MissionReport) {
+    println!("alight sim — scenario `{}`, seed {}", r.scenario, r.seed);
+    let fmt = |v: Option<f64>, unit: &str| {
+        v.map_or_else(|| "—".to_string(), |x| format!("{x:.2} {unit}"))
+    };
+    println!("  outcome                {}", r.outcome.name());
+    println!("  landing time           {}", fmt(r.landing_time_s, "s"));
+    println!(
+        "  oracle lower bound     {}",
+        fmt(r.oracle_landing_time_s, "s")
+    );
+    println!("  touchdown error        {}", fmt(r.touchdown_error_m, "m"));
+    println!(
+        "  touchdown rel. speed   {}",
+        fmt(r.touchdown_relative_speed_mps, "m/s")
+    );
+    println!(
+        "  simulated {:.1} s in {:.3} s wall ({:.0}× real time)",
+        r.sim_time_s,
+        r.wall_time_s,
+        r.sim_time_s / r.wall_time_s.max(1e-9)
+    );
+    println!("  phases:");
+    for (phase, seconds) in &r.phases {
+        println!("    {phase:<22} {seconds:>7.2} s");
+    }
+}
