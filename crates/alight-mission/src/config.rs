@@ -40,6 +40,9 @@ pub struct MissionConfig {
     pub land_within_m: f64,
     /// … and moving with the car within this relative horizontal speed, m/s.
     pub land_max_relative_speed_mps: f64,
+    /// … and with the UAV tilted at most this much (in wind the tilt at touchdown follows the
+    /// air speed; the magnetic legs need a near-level touchdown), degrees.
+    pub land_max_tilt_deg: f64,
     /// Land only over straight parts of the road (§5). The paper needed it; with the exact MPC
     /// and the UKF the intercept strategy lands in turns as precisely (docs/mission.md), so its
     /// default is off; the baseline keeps it on.
@@ -81,6 +84,7 @@ impl Default for MissionConfig {
             approach_height_tolerance_m: 0.3,
             land_within_m: 0.3,
             land_max_relative_speed_mps: 0.5,
+            land_max_tilt_deg: 18.0,
             land_only_on_straights: false,
             straight_curvature_per_m: 0.02,
             straight_lookahead_s: 3.5,

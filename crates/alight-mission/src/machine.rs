@@ -26,6 +26,8 @@ pub struct MachineInputs {
     pub straight_ahead: bool,
     /// The rangefinder reads the touchdown distance (legs on the roof).
     pub touchdown: bool,
+    /// Tilt of the UAV from level, degrees.
+    pub tilt_deg: f64,
 }
 
 /// The next phase (Fig. 8). Order of the checks in each phase: success first, then loss, then
@@ -83,6 +85,7 @@ pub fn transition(phase: Phase, i: &MachineInputs, c: &MissionConfig) -> Phase {
                 AscendAndRepeat
             } else if i.horizontal_error_m <= c.land_within_m
                 && i.relative_speed_mps <= c.land_max_relative_speed_mps
+                && i.tilt_deg <= c.land_max_tilt_deg
                 && i.straight_ahead
             {
                 Land
@@ -141,16 +144,19 @@ mod tests {
                             for &relative_speed_mps in &[0.1, 2.0] {
                                 for straight_ahead in [false, true] {
                                     for touchdown in [false, true] {
-                                        out.push(MachineInputs {
-                                            height_m,
-                                            at_target,
-                                            car_tracked,
-                                            detection_age_s,
-                                            horizontal_error_m,
-                                            relative_speed_mps,
-                                            straight_ahead,
-                                            touchdown,
-                                        });
+                                        for &tilt_deg in &[5.0, 25.0] {
+                                            out.push(MachineInputs {
+                                                height_m,
+                                                at_target,
+                                                car_tracked,
+                                                detection_age_s,
+                                                horizontal_error_m,
+                                                relative_speed_mps,
+                                                straight_ahead,
+                                                touchdown,
+                                                tilt_deg,
+                                            });
+                                        }
                                     }
                                 }
                             }
@@ -192,6 +198,7 @@ mod tests {
                                 && i.straight_ahead
                         );
                         assert!(i.relative_speed_mps <= config.land_max_relative_speed_mps);
+                        assert!(i.tilt_deg <= config.land_max_tilt_deg);
                     }
                     // Losing the car while following always leads to ascend-and-repeat.
                     if phase.follows_car()
@@ -245,6 +252,7 @@ mod tests {
             relative_speed_mps: 3.0,
             straight_ahead: false,
             touchdown: false,
+            tilt_deg: 3.0,
         };
         let mut p = Takeoff;
         let steps = [

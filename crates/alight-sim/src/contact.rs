@@ -32,7 +32,7 @@ impl Default for ContactConfig {
             leg_length_m: 0.2,
             max_vertical_speed_mps: 2.5,
             max_horizontal_speed_mps: 1.0,
-            max_tilt_deg: 25.0,
+            max_tilt_deg: 30.0,
         }
     }
 }

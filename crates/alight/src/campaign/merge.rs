@@ -11,6 +11,7 @@ use super::results::{read_results, same_result, Tail};
 use super::CampaignError;
 use alight_sim::report::MissionReport;
 use std::collections::BTreeMap;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The union of result files.
@@ -18,6 +19,8 @@ use std::path::{Path, PathBuf};
 pub struct Merged {
     /// The results, one per seed, sorted by seed.
     pub reports: Vec<MissionReport>,
+    /// Their lines as read (same order).
+    pub lines: Vec<String>,
     /// Later results of a seed identical to the kept one.
     pub duplicates: usize,
     /// Later results of a seed that differ from the kept one (kept: the first).
@@ -26,13 +29,13 @@ pub struct Merged {
     pub warnings: Vec<String>,
 }
 
+/// A kept result: file, line, report, line text.
+type Kept = (PathBuf, usize, MissionReport, String);
+
 /// Merges `paths` (see the module docs).
 pub fn merge_files(paths: &[PathBuf]) -> Result<Merged, CampaignError> {
-    // scenario → (first file naming it, seed → (file, line, report))
-    let mut by_scenario: BTreeMap<
-        String,
-        (PathBuf, BTreeMap<u64, (PathBuf, usize, MissionReport)>),
-    > = BTreeMap::new();
+    // scenario → (first file naming it, seed → the kept result and where it was read)
+    let mut by_scenario: BTreeMap<String, (PathBuf, BTreeMap<u64, Kept>)> = BTreeMap::new();
     let mut duplicates = 0;
     let mut conflicts = 0;
     let mut warnings = Vec::new();
@@ -50,9 +53,12 @@ pub fn merge_files(paths: &[PathBuf]) -> Result<Merged, CampaignError> {
                 .or_insert_with(|| (path.clone(), BTreeMap::new()));
             match seeds.get(&rec.report.seed) {
                 None => {
-                    seeds.insert(rec.report.seed, (path.clone(), rec.line, rec.report));
+                    seeds.insert(
+                        rec.report.seed,
+                        (path.clone(), rec.line, rec.report, rec.text),
+                    );
                 }
-                Some((file, line, kept)) => {
+                Some((file, line, kept, _)) => {
                     if same_result(kept, &rec.report) {
                         duplicates += 1;
                     } else {
@@ -83,32 +89,30 @@ pub fn merge_files(paths: &[PathBuf]) -> Result<Merged, CampaignError> {
     for w in &warnings {
         eprintln!("warning: {w}");
     }
-    let reports = by_scenario
+    let (reports, lines) = by_scenario
         .into_values()
-        .flat_map(|(_, seeds)| seeds.into_values().map(|(_, _, r)| r))
-        .collect();
+        .flat_map(|(_, seeds)| seeds.into_values().map(|(_, _, r, text)| (r, text)))
+        .unzip();
     Ok(Merged {
         reports,
+        lines,
         duplicates,
         conflicts,
         warnings,
     })
 }
 
-/// Writes merged results to `dir/results.jsonl`, sorted by seed; refuses to overwrite an existing
-/// file (it may be one of the inputs).
-pub fn write_merged(dir: &Path, reports: &[MissionReport]) -> Result<PathBuf, CampaignError> {
+/// Writes merged results to `dir/results.jsonl`, sorted by seed, each line as it was read; refuses
+/// to overwrite an existing file (it may be one of the inputs).
+pub fn write_merged(dir: &Path, merged: &Merged) -> Result<PathBuf, CampaignError> {
     std::fs::create_dir_all(dir)
         .map_err(|e| CampaignError::new(format!("cannot create {}: {e}", dir.display())))?;
     let path = dir.join("results.jsonl");
     let mut text = String::new();
-    for r in reports {
-        let line = serde_json::to_string(r)
-            .map_err(|e| CampaignError::new(format!("cannot write JSON: {e}")))?;
-        text.push_str(&line);
+    for line in &merged.lines {
+        text.push_str(line);
         text.push('\n');
     }
-    use std::io::Write as _;
     let mut file = std::fs::OpenOptions::new()
         .write(true)
         .create_new(true)
@@ -129,6 +133,7 @@ pub fn write_merged(dir: &Path, reports: &[MissionReport]) -> Result<PathBuf, Ca
 mod tests {
     use super::*;
     use crate::campaign::args::Shard;
+    use crate::campaign::results::read_results;
     use crate::campaign::runner::{run_campaign, Plan};
     use crate::campaign::summary::Summary;
     use crate::campaign::testing::{fake_report, fake_trial, TempDir};
@@ -168,9 +173,16 @@ mod tests {
                 &fake_trial,
             )
             .unwrap();
-            assert!(run.reports.iter().all(|r| (r.seed - 3) % 3 == index));
-            all_seeds.extend(run.reports.iter().map(|r| r.seed));
             let file = dir.path().join(format!("results.shard-{index}-of-3.jsonl"));
+            let seeds: Vec<u64> = read_results(&file)
+                .unwrap()
+                .records
+                .iter()
+                .map(|r| r.report.seed)
+                .collect();
+            assert_eq!(seeds.len(), run.ran);
+            assert!(seeds.iter().all(|s| (s - 3) % 3 == index));
+            all_seeds.extend(seeds);
             assert!(file.exists());
             assert!(dir
                 .path()
@@ -193,7 +205,7 @@ mod tests {
 
         // Merging the merge with a shard again changes nothing (duplicates kept once).
         let out = TempDir::new("merged-out");
-        let written = write_merged(out.path(), &merged.reports).unwrap();
+        let written = write_merged(out.path(), &merged).unwrap();
         let mut again_files = vec![written.clone()];
         again_files.extend(files.iter().cloned());
         let again = merge_files(&again_files).unwrap();
@@ -203,7 +215,7 @@ mod tests {
             Summary::compute(None, &again.reports, &[]).deterministic(),
             single.summary.deterministic()
         );
-        let e = write_merged(out.path(), &merged.reports).unwrap_err();
+        let e = write_merged(out.path(), &merged).unwrap_err();
         assert!(e.to_string().contains("never overwrites"), "{e}");
 
         // The merged file resumes as a finished campaign.

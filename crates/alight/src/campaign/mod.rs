@@ -95,6 +95,14 @@ fn print_summary(summary: &Summary, json: bool, files: &[String]) -> Result<(), 
         .map_err(|e| format!("cannot write to stdout: {e}"))
 }
 
+fn warnings_note(n: usize) -> String {
+    match n {
+        0 => String::new(),
+        1 => " (1 warning above)".to_string(),
+        n => format!(" ({n} warnings above)"),
+    }
+}
+
 // ─────────────────────────────────────────────────────────────────────────────────────────────────
 // The entry points main.rs calls.
 // ─────────────────────────────────────────────────────────────────────────────────────────────────
@@ -155,21 +163,24 @@ fn campaign_cli(args: &CampaignArgs, run_trial: &TrialFn, scenario_name: &str) -
         eprintln!("error: {e}");
         return EXIT_TRIAL_ERROR;
     }
+    eprintln!(
+        "{} trials run now, {} taken from {}{}",
+        run.ran,
+        run.resumed,
+        plan.results_path().display(),
+        warnings_note(run.warnings.len())
+    );
     if run.failures.is_empty() {
-        0
-    } else {
-        eprintln!(
-            "error: {} trials errored (seeds {}); they have no result and run again on resume",
-            run.failures.len(),
-            run.summary
-                .errored_seeds
-                .iter()
-                .map(u64::to_string)
-                .collect::<Vec<_>>()
-                .join(" ")
-        );
-        EXIT_TRIAL_ERROR
+        return 0;
     }
+    eprintln!(
+        "error: {} trials errored; they have no result and run again on resume:",
+        run.failures.len()
+    );
+    for f in &run.failures {
+        eprintln!("  seed {}: {}", f.seed, f.message);
+    }
+    EXIT_TRIAL_ERROR
 }
 
 fn merge_cli(args: &CampaignArgs) -> u8 {
@@ -180,16 +191,19 @@ fn merge_cli(args: &CampaignArgs) -> u8 {
             return EXIT_BAD_INPUT;
         }
     };
-    if merged.conflicts > 0 {
-        eprintln!(
-            "warning: {} conflicting results (the first of each seed is kept)",
-            merged.conflicts
-        );
-    }
+    eprintln!(
+        "merged {} results from {} files ({} duplicates dropped, {} conflicts: the first of each \
+         seed kept){}",
+        merged.reports.len(),
+        args.merge.len(),
+        merged.duplicates,
+        merged.conflicts,
+        warnings_note(merged.warnings.len())
+    );
     let summary = Summary::compute(None, &merged.reports, &[]);
     let mut files = Vec::new();
     if let Some(dir) = &args.out {
-        match merge::write_merged(dir, &merged.reports) {
+        match merge::write_merged(dir, &merged) {
             Ok(path) => files.push(format!("results in {}", path.display())),
             Err(e) => {
                 eprintln!("error: {e}");
@@ -250,7 +264,7 @@ pub(crate) mod testing {
             landing_time_s: landed.then_some(landing),
             touchdown_error_m: landed.then(|| 0.4 * u(5)),
             touchdown_relative_speed_mps: landed.then(|| 0.5 * u(6)),
-            oracle_landing_time_s: (h % 4 != 0).then(|| landing * (0.3 + 0.5 * u(7))),
+            oracle_landing_time_s: ((h >> 8) & 3 != 0).then(|| landing * (0.3 + 0.5 * u(7))),
             phases,
             sim_time_s: if landed { landing } else { 900.0 },
             wall_time_s: 0.5,

@@ -19,6 +19,10 @@ pub struct Record {
     pub line: usize,
     /// The trial.
     pub report: MissionReport,
+    /// The line as it is in the file (without the newline and surrounding whitespace). Copied
+    /// as it is by a merge, so that a result's numbers are always parsed from the text first
+    /// written (serde_json's float parsing is not guaranteed to round-trip every last bit).
+    pub text: String,
 }
 
 /// How a results file ends.
@@ -72,20 +76,22 @@ pub fn parse_results(path: &Path, bytes: &[u8]) -> Result<Loaded, CampaignError>
         let parsed = std::str::from_utf8(raw)
             .map_err(|e| e.to_string())
             .and_then(|text| {
-                if text.trim().is_empty() {
+                let text = text.trim();
+                if text.is_empty() {
                     Ok(None)
                 } else {
                     serde_json::from_str::<MissionReport>(text)
-                        .map(Some)
+                        .map(|r| Some((r, text.to_string())))
                         .map_err(|e| e.to_string())
                 }
             });
         match parsed {
             Ok(None) => {}
-            Ok(Some(report)) => {
+            Ok(Some((report, text))) => {
                 records.push(Record {
                     line: line_no,
                     report,
+                    text,
                 });
                 if !terminated {
                     tail = Tail::MissingNewline;

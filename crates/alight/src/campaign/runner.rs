@@ -97,8 +97,6 @@ pub struct Run {
     /// The summary over every result of this campaign (resumed and new), also written to
     /// [`Plan::summary_path`].
     pub summary: Summary,
-    /// Results of this campaign, sorted by seed.
-    pub reports: Vec<MissionReport>,
     /// Trials taken from the results file.
     pub resumed: usize,
     /// Trials run now that gave a result.
@@ -312,7 +310,6 @@ where
     write_summary(&plan.summary_path(), &summary)?;
     Ok(Run {
         summary,
-        reports,
         resumed,
         ran,
         failures,
@@ -391,18 +388,27 @@ mod tests {
         assert_eq!(r1.ran, 40);
         assert_eq!(r2.ran, 40);
         assert_eq!(r1.summary.trials, 40);
-        assert!(r1.summary.outcomes.landed > 0 && r1.summary.failed_trials.len() > 0);
+        assert!(r1.summary.outcomes.landed > 0 && !r1.summary.failed_trials.is_empty());
         assert_eq!(r1.summary.deterministic(), r2.summary.deterministic());
-        assert_eq!(
-            r1.reports,
-            r2.reports
-                .iter()
+        let no_wall = |rs: &[MissionReport]| -> Vec<MissionReport> {
+            rs.iter()
                 .map(|r| MissionReport {
-                    wall_time_s: r1.reports[(r.seed - 1) as usize].wall_time_s,
+                    wall_time_s: 0.0,
                     ..r.clone()
                 })
-                .collect::<Vec<_>>()
-        );
+                .collect()
+        };
+        let from_file = |d: &TempDir| {
+            let mut rs: Vec<MissionReport> = read_results(&d.path().join("results.jsonl"))
+                .unwrap()
+                .records
+                .into_iter()
+                .map(|r| r.report)
+                .collect();
+            rs.sort_by_key(|r| r.seed);
+            rs
+        };
+        assert_eq!(no_wall(&from_file(&d1)), no_wall(&from_file(&d2)));
         for d in [&d1, &d2] {
             let text = std::fs::read_to_string(d.path().join("results.jsonl")).unwrap();
             assert!(text.ends_with('\n'));
@@ -411,11 +417,15 @@ mod tests {
                 file_seeds(&d.path().join("results.jsonl")),
                 (1..=40).collect::<Vec<_>>()
             );
+            // Compared through JSON text both ways: serde_json's float parsing need not
+            // round-trip every last bit.
             let on_disk: Summary = serde_json::from_str(
                 &std::fs::read_to_string(d.path().join("summary.json")).unwrap(),
             )
             .unwrap();
-            assert_eq!(on_disk.deterministic(), r1.summary.deterministic());
+            let in_memory: Summary =
+                serde_json::from_str(&serde_json::to_string_pretty(&r1.summary).unwrap()).unwrap();
+            assert_eq!(on_disk.deterministic(), in_memory.deterministic());
         }
     }
 

@@ -228,6 +228,7 @@ impl Summary {
 
     /// This summary without its wall-clock fields: what must be identical across `--jobs`,
     /// resumes and shards + merge.
+    #[cfg(test)]
     pub fn deterministic(&self) -> Summary {
         Summary {
             trial_wall_time_s_total: 0.0,

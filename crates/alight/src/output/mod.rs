@@ -95,6 +95,23 @@ fn create_parent_dir(path: &Path) -> Result<(), OutputError> {
     }
 }
 
+#[cfg(test)]
+mod tests {
+    use super::test_support::{synthetic_log, TestDir};
+    use super::*;
+
+    #[test]
+    fn trial_outputs_are_the_csv_and_six_plots() {
+        let dir = TestDir::new("all");
+        let out = dir.path().join("a").join("b");
+        let files =
+            write_trial_outputs(&synthetic_log(), Some(&Track::mbzirc2017()), &out).unwrap();
+        assert_eq!(files.len(), 7);
+        assert_eq!(files[0], out.join(LOG_CSV_NAME));
+        assert!(files.iter().all(|f| f.is_file() && f.starts_with(&out)));
+    }
+}
+
 /// Shared by the tests of the output modules: a synthetic trial and temporary directories.
 #[cfg(test)]
 pub(crate) mod test_support {

@@ -67,13 +67,18 @@ const PHASE_COLOURS: [RGBColor; 10] = [
 const BAND_ALPHA: f64 = 0.22;
 
 /// Width of the legend panel right of each chart, px.
-const LEGEND_WIDTH: u32 = 290;
+const LEGEND_WIDTH: u32 = 320;
 /// Height of the x label area (tick labels and axis name), px.
 const X_LABEL_AREA: u32 = 60;
 /// Width of the y label area, px.
 const Y_LABEL_AREA: u32 = 75;
 
-type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+/// The error of drawing on backend `DB`.
+type DrawError<DB> = DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>;
+/// The result of drawing on backend `DB`.
+type DrawResult<DB> = Result<(), DrawError<DB>>;
+/// A drawing area in pixel coordinates.
+type Area<DB> = DrawingArea<DB, Shift>;
 
 /// Writes the three plots of `log` into `dir` (created if needed), each as `STEM.png` and
 /// `STEM.svg` with the stems of [`PLOT_STEMS`]; returns the files written (PNG then SVG per
@@ -317,9 +322,9 @@ enum Swatch {
 
 /// Splits off the title and the legend panel: returns (chart area, legend area).
 fn layout<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
+    root: &Area<DB>,
     title: &str,
-) -> Result<(DrawingArea<DB, Shift>, DrawingArea<DB, Shift>), DrawingAreaErrorKind<DB::ErrorType>> {
+) -> Result<(Area<DB>, Area<DB>), DrawError<DB>> {
     let body = root
         .margin(12, 8, 10, 10)
         .titled(title, (FONT, 28).into_font())?;
@@ -392,20 +397,6 @@ fn draw_top_view<DB: DrawingBackend>(
 ) -> DrawResult<DB> {
     let (chart_area, legend_area) = layout(root, &d.title("Top view"))?;
 
-    let track_pts: Vec<(f64, f64)> = match d.track {
-        Some(track) => {
-            let n = (track.length() / 0.5).ceil().max(2.0) as usize;
-            let steps = if track.is_closed() { n } else { n - 1 };
-            (0..=steps)
-                .map(|i| {
-                    let p = track.point(track.length() * i as f64 / n as f64);
-                    (p.x, p.y)
-                })
-                .filter(|(x, y)| x.is_finite() && y.is_finite())
-                .collect()
-        }
-        None => Vec::new(),
-    };
     let finite = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
     let car: Vec<(f64, f64)> = d
         .rows
@@ -420,11 +411,10 @@ fn draw_top_view<DB: DrawingBackend>(
         .filter(finite)
         .collect();
 
-    // Bounds: the arena and everything drawn, padded; then widened to an equal aspect ratio.
+    // Bounds: the arena and the paths, padded; then widened to an equal aspect ratio. The track
+    // is clipped to the view (a straight road may be kilometres long).
     let all = || {
-        track_pts
-            .iter()
-            .chain(&car)
+        car.iter()
             .chain(&uav)
             .copied()
             .chain([(-ARENA_HALF.0, -ARENA_HALF.1), (ARENA_HALF.0, ARENA_HALF.1)])
@@ -444,6 +434,10 @@ fn draw_top_view<DB: DrawingBackend>(
         .x_label_area_size(X_LABEL_AREA)
         .y_label_area_size(Y_LABEL_AREA)
         .build_cartesian_2d(cx - hx..cx + hx, cy - hy..cy + hy)?;
+    let track_runs = d
+        .track
+        .map(|t| track_in_view(t, (cx - hx, cx + hx), (cy - hy, cy + hy)))
+        .unwrap_or_default();
     // Ticks at a common spacing: ask for about one label per 10 m on both axes.
     let labels = |span: f64| ((span / 10.0).round() as usize + 1).clamp(3, 20);
     chart
@@ -454,7 +448,7 @@ fn draw_top_view<DB: DrawingBackend>(
         .y_desc("y (north) [m]")
         .label_style((FONT, 16))
         .axis_desc_style((FONT, 18))
-        .light_line_style(GRID_COLOUR)
+        .max_light_lines(0)
         .bold_line_style(GRID_COLOUR)
         .x_label_formatter(&|v| tick_label(*v))
         .y_label_formatter(&|v| tick_label(*v))
@@ -466,11 +460,13 @@ fn draw_top_view<DB: DrawingBackend>(
         BLACK.stroke_width(2),
     )))?;
     legend.push(("arena 90 × 60 m".to_string(), Swatch::Outline(BLACK)));
-    if !track_pts.is_empty() {
-        chart.draw_series(LineSeries::new(
-            track_pts.iter().copied(),
-            TRACK_COLOUR.stroke_width(9),
-        ))?;
+    if !track_runs.is_empty() {
+        for run in &track_runs {
+            chart.draw_series(LineSeries::new(
+                run.iter().copied(),
+                TRACK_COLOUR.stroke_width(9),
+            ))?;
+        }
         legend.push((
             "track centre line".to_string(),
             Swatch::Line {
@@ -532,6 +528,44 @@ fn draw_top_view<DB: DrawingBackend>(
     draw_legend(&legend_area, &legend)
 }
 
+/// The track's centre line, sampled every 0.5 m (or finer than 20 000 samples), as the runs of
+/// points inside the view `x × y` (each run extended by one point on both sides so that it
+/// reaches the edge).
+fn track_in_view(track: &Track, x: (f64, f64), y: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let length = track.length();
+    if !length.is_finite() || length <= 0.0 {
+        return Vec::new();
+    }
+    let n = (length / 0.5).ceil().clamp(2.0, 20_000.0) as usize;
+    let last = if track.is_closed() { n } else { n - 1 };
+    let pts: Vec<(f64, f64)> = (0..=last)
+        .map(|i| {
+            let p = track.point(length * i as f64 / n as f64);
+            (p.x, p.y)
+        })
+        .collect();
+    let inside = |p: &(f64, f64)| p.0 >= x.0 && p.0 <= x.1 && p.1 >= y.0 && p.1 <= y.1;
+    let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut current: Vec<(f64, f64)> = Vec::new();
+    for (i, p) in pts.iter().enumerate() {
+        let near = [i.checked_sub(1), Some(i), Some(i + 1)]
+            .into_iter()
+            .flatten()
+            .filter_map(|j| pts.get(j))
+            .any(inside);
+        if near && p.0.is_finite() && p.1.is_finite() {
+            current.push(*p);
+        } else if !current.is_empty() {
+            runs.push(std::mem::take(&mut current));
+        }
+    }
+    if !current.is_empty() {
+        runs.push(current);
+    }
+    runs.retain(|r| r.len() >= 2);
+    runs
+}
+
 /// Draws the phase bands over the full height `[y0, y1]` of a time chart.
 fn draw_bands<DB, CT>(
     chart: &mut ChartContext<DB, CT>,
@@ -590,7 +624,7 @@ fn draw_height_phase<DB: DrawingBackend>(
         .y_desc("height [m]")
         .label_style((FONT, 16))
         .axis_desc_style((FONT, 18))
-        .light_line_style(GRID_COLOUR)
+        .max_light_lines(0)
         .bold_line_style(GRID_COLOUR)
         .x_label_formatter(&|v| tick_label(*v))
         .y_label_formatter(&|v| tick_label(*v))
@@ -689,7 +723,7 @@ fn draw_tracking_error<DB: DrawingBackend>(
         .y_desc("horizontal distance [m] (log scale)")
         .label_style((FONT, 16))
         .axis_desc_style((FONT, 18))
-        .light_line_style(GRID_COLOUR)
+        .max_light_lines(0)
         .bold_line_style(GRID_COLOUR)
         .x_label_formatter(&|v| tick_label(*v))
         .y_label_formatter(&|v| tick_label(*v))
@@ -835,6 +869,29 @@ mod tests {
         let err = write_plots(&synthetic_log(), None, &blocker.join("plots")).unwrap_err();
         assert!(matches!(err, OutputError::CreateDir { .. }), "{err:?}");
         assert!(err.to_string().contains("plain_file"), "{err}");
+    }
+
+    #[test]
+    fn unsavable_plot_file_names_the_file() {
+        let dir = TestDir::new("plots_unsavable");
+        // A directory where the PNG should go: the backend cannot save the image there.
+        std::fs::create_dir_all(dir.path().join("top_view.png")).unwrap();
+        let err = write_plots(&synthetic_log(), None, dir.path()).unwrap_err();
+        assert!(matches!(err, OutputError::Plot { .. }), "{err:?}");
+        assert!(err.to_string().contains("top_view.png"), "{err}");
+    }
+
+    #[test]
+    fn long_straight_road_is_clipped_to_the_view() {
+        let track = Track::of_kind(alight_msgs::road::TrackKind::Straight, 4000.0);
+        let runs = track_in_view(&track, (-60.0, 60.0), (-40.0, 40.0));
+        assert_eq!(runs.len(), 1);
+        let run = &runs[0];
+        assert!(run.len() < 300, "{} points", run.len());
+        assert!(run.iter().all(|p| p.0.abs() <= 61.0 && p.1.abs() <= 40.0));
+        let figure8 = track_in_view(&Track::mbzirc2017(), (-50.0, 50.0), (-40.0, 40.0));
+        assert_eq!(figure8.len(), 1);
+        assert!(figure8[0].len() > 400);
     }
 
     #[test]
