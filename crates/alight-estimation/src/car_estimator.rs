@@ -50,6 +50,10 @@ pub struct CarEstimatorConfig {
     pub measurement_sigma_per_height: f64,
     /// Squared Mahalanobis gate (χ²(2); 13.8 keeps 99.9 % of true detections).
     pub gate_chi2: f64,
+    /// Detections farther than this from the predicted position are rejected whatever the
+    /// covariance says (after a long coast the Mahalanobis gate grows wide enough to let false
+    /// positives in), m.
+    pub max_innovation_m: f64,
     /// Rejections in a row after which the track is dropped and re-initialised.
     pub max_rejections_in_a_row: u32,
     /// Without an accepted detection for this long the car is lost, s.
@@ -74,6 +78,7 @@ impl Default for CarEstimatorConfig {
             measurement_sigma_m: 0.02,
             measurement_sigma_per_height: 0.006,
             gate_chi2: 13.8,
+            max_innovation_m: 6.0,
             max_rejections_in_a_row: 12,
             lost_after_s: 2.0,
             confirm_detections: 4,
@@ -92,6 +97,7 @@ impl CarEstimatorConfig {
         let positive = [
             ("measurement_sigma_m", self.measurement_sigma_m),
             ("gate_chi2", self.gate_chi2),
+            ("max_innovation_m", self.max_innovation_m),
             ("lost_after_s", self.lost_after_s),
             ("confirm_window_s", self.confirm_window_s),
             ("max_car_speed_mps", self.max_car_speed_mps),
@@ -269,7 +275,10 @@ impl CarEstimator {
         let z = Vector2::new(detection.p_w.x, detection.p_w.y);
         let dt = (detection.t_capture - self.t_filter).as_secs_f64();
         let noise = self.config.process_noise.clone();
-        let gate = self.config.gate_chi2;
+        let gate = Gate {
+            chi2: self.config.gate_chi2,
+            max_distance_m: self.config.max_innovation_m,
+        };
         let outcome = match self.filter.as_mut() {
             Some(Filter::Ukf(f)) => {
                 predict_ukf(f, &noise, dt).and_then(|_| gated_ukf(f, &z, &r, gate))
@@ -454,14 +463,27 @@ fn predict_ukf(f: &mut Ukf<6, 2>, noise: &CarProcessNoise, dt: f64) -> Result<()
     f.predict(&CarLikeModel, &q, dt)
 }
 
+/// The two gates a detection must pass: Mahalanobis and absolute distance.
+#[derive(Clone, Copy)]
+struct Gate {
+    chi2: f64,
+    max_distance_m: f64,
+}
+
+impl Gate {
+    fn passes(&self, innovation: &Innovation<2>) -> bool {
+        innovation.within_gate(self.chi2) && innovation.residual.norm() <= self.max_distance_m
+    }
+}
+
 fn gated_ukf(
     f: &mut Ukf<6, 2>,
     z: &Vector2<f64>,
     r: &SMatrix<f64, 2, 2>,
-    gate: f64,
+    gate: Gate,
 ) -> Result<bool, FilterError> {
     let innovation: Innovation<2> = f.innovation(&CarLikeModel, z, r)?;
-    if !innovation.within_gate(gate) {
+    if !gate.passes(&innovation) {
         return Ok(false);
     }
     f.correct(&CarLikeModel, z, r).map(|_| true)
@@ -471,10 +493,10 @@ fn gated_lkf(
     f: &mut Lkf<6, 2>,
     z: &Vector2<f64>,
     r: &SMatrix<f64, 2, 2>,
-    gate: f64,
+    gate: Gate,
 ) -> Result<bool, FilterError> {
     let h = linear_measurement();
-    if !f.innovation(&h, z, r)?.within_gate(gate) {
+    if !gate.passes(&f.innovation(&h, z, r)?) {
         return Ok(false);
     }
     f.correct(&h, z, r).map(|_| true)

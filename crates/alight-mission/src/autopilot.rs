@@ -196,7 +196,11 @@ impl Autopilot {
             straight_ahead,
             touchdown: self.phase == Phase::Land
                 && range_m.is_some_and(|r| r <= c.touchdown_range_m),
-            tilt_deg: (uav.q_wb * Vec3::z()).z.clamp(-1.0, 1.0).acos().to_degrees(),
+            tilt_deg: (uav.q_wb * Vec3::z())
+                .z
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees(),
         }
     }
 

@@ -8,6 +8,7 @@
 //!
 //! Exit codes: 0 success, 2 bad input (a malformed scenario, an unknown key, a value out of range).
 
+mod campaign;
 mod eval;
 mod mission;
 mod output;
@@ -49,6 +50,9 @@ enum Command {
     },
     /// Print the full default configuration (every key with its default) as TOML.
     Config,
+    /// Run many seeded mission trials in parallel (resumable, shardable) and summarise; or merge
+    /// result files.
+    Campaign(campaign::CampaignArgs),
     /// Evaluate a component against ground truth.
     Eval {
         #[command(subcommand)]
@@ -88,6 +92,29 @@ fn main() -> ExitCode {
             json,
             out,
         } => sim(&scenario, seed, json, out.as_deref()),
+        Command::Campaign(args) => {
+            if args.is_merge() {
+                return campaign::run_merge_cli(&args);
+            }
+            let name = args.scenario.as_deref().unwrap_or("mbzirc2017");
+            let scenario = match Scenario::load(name) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            if scenario.task != alight_sim::Task::Mission {
+                eprintln!(
+                    "error: campaigns run mission scenarios; `{}` is a `{:?}` task",
+                    scenario.name, scenario.task
+                );
+                return ExitCode::from(2);
+            }
+            let run =
+                |seed| alight_sim::mission::run_mission(&scenario, seed).map_err(|e| e.to_string());
+            campaign::run_campaign_cli(&args, &run, &scenario.name)
+        }
         Command::Config => {
             print!("{}", Scenario::default_toml());
             ExitCode::SUCCESS

@@ -41,11 +41,17 @@ pub fn sim_mission(scenario: &Scenario, seed: u64, json: bool, out: Option<&Path
 }
 
 fn write_outputs(
-    _scenario: &Scenario,
-    _log: &alight_sim::log::TrialLog,
+    scenario: &Scenario,
+    log: &alight_sim::log::TrialLog,
     dir: &Path,
 ) -> Result<(), String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let c = &scenario.car;
+    let track = alight_sim::track::Track::of_kind(c.track, c.straight_length_m);
+    let written =
+        crate::output::write_trial_outputs(log, Some(&track), dir).map_err(|e| e.to_string())?;
+    for path in written {
+        eprintln!("wrote {}", path.display());
+    }
     Ok(())
 }
 

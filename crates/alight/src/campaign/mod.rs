@@ -29,7 +29,7 @@ use std::process::ExitCode;
 use summary::Summary;
 
 /// A trial function: seed → the trial's report, or an error message (recorded, never fatal).
-pub type TrialFn = dyn Fn(u64) -> Result<MissionReport, String> + Sync;
+pub type TrialFn<'a> = dyn Fn(u64) -> Result<MissionReport, String> + Sync + 'a;
 
 /// A campaign that cannot run, or a merge that cannot be done: bad arguments or an unusable file
 /// (exit code 2). The message names the file and line where there is one.
@@ -112,7 +112,11 @@ fn warnings_note(n: usize) -> String {
 /// scenario named `scenario_name` (the loaded scenario's name: it names the default directory and
 /// is checked against the reports and the results file). Prints the summary; returns the exit code.
 /// Delegates to [`run_merge_cli`] when `args` is a `--merge`.
-pub fn run_campaign_cli(args: &CampaignArgs, run_trial: &TrialFn, scenario_name: &str) -> ExitCode {
+pub fn run_campaign_cli(
+    args: &CampaignArgs,
+    run_trial: &TrialFn<'_>,
+    scenario_name: &str,
+) -> ExitCode {
     ExitCode::from(campaign_cli(args, run_trial, scenario_name))
 }
 
@@ -123,7 +127,7 @@ pub fn run_merge_cli(args: &CampaignArgs) -> ExitCode {
     ExitCode::from(merge_cli(args))
 }
 
-fn campaign_cli(args: &CampaignArgs, run_trial: &TrialFn, scenario_name: &str) -> u8 {
+fn campaign_cli(args: &CampaignArgs, run_trial: &TrialFn<'_>, scenario_name: &str) -> u8 {
     if args.is_merge() {
         return merge_cli(args);
     }

@@ -6,7 +6,6 @@
 //! directory concerned.
 
 // Not yet called from `main` (the `--out` flag is wired separately); remove once it is.
-#![allow(dead_code)]
 
 pub mod csv;
 pub mod plots;
