@@ -25,6 +25,14 @@ use std::collections::BTreeMap;
 /// Most detections handed to the autopilot in one control period.
 const DETECTIONS_PER_PERIOD: usize = 8;
 
+/// How and when the trial ended; touchdown (error, relative speed) when landed.
+#[derive(Debug, Clone, Copy)]
+struct Ending {
+    outcome: Outcome,
+    at: Time,
+    touchdown: Option<(f64, f64)>,
+}
+
 /// A running mission trial.
 pub struct MissionTrial {
     name: String,
@@ -45,7 +53,7 @@ pub struct MissionTrial {
     physics_steps: u32,
     motors_on: bool,
     airborne: bool,
-    outcome: Option<(Outcome, Time, Option<(f64, f64)>)>,
+    ending: Option<Ending>,
     phase_time: [Time; Phase::ALL.len()],
     log: Option<TrialLog>,
     last_range: Option<f64>,
@@ -123,7 +131,7 @@ impl MissionTrial {
             physics_steps,
             motors_on: true,
             airborne: false,
-            outcome: None,
+            ending: None,
             phase_time: [Time::ZERO; Phase::ALL.len()],
             log,
             last_range: None,
@@ -132,7 +140,7 @@ impl MissionTrial {
 
     /// Whether the trial is over.
     pub fn is_done(&self) -> bool {
-        self.outcome.is_some() || self.t >= self.end
+        self.ending.is_some() || self.t >= self.end
     }
 
     /// Simulated time.
@@ -210,17 +218,18 @@ impl MissionTrial {
                 self.airborne,
             );
             if let Some(contact) = contact {
-                self.outcome = Some(match contact {
+                let (outcome, touchdown) = match contact {
                     Contact::Landed {
                         error_m,
                         relative_speed_mps,
-                    } => (
-                        Outcome::Landed,
-                        physics_t,
-                        Some((error_m, relative_speed_mps)),
-                    ),
-                    Contact::FellOff => (Outcome::FellOff, physics_t, None),
-                    Contact::Crashed => (Outcome::Crashed, physics_t, None),
+                    } => (Outcome::Landed, Some((error_m, relative_speed_mps))),
+                    Contact::FellOff => (Outcome::FellOff, None),
+                    Contact::Crashed => (Outcome::Crashed, None),
+                };
+                self.ending = Some(Ending {
+                    outcome,
+                    at: physics_t,
+                    touchdown,
                 });
                 break;
             }
@@ -253,7 +262,15 @@ impl MissionTrial {
 
     /// The report so far.
     pub fn finish(self) -> (MissionReport, Option<TrialLog>) {
-        let (outcome, at, touchdown) = self.outcome.unwrap_or((Outcome::Timeout, self.t, None));
+        let Ending {
+            outcome,
+            at,
+            touchdown,
+        } = self.ending.unwrap_or(Ending {
+            outcome: Outcome::Timeout,
+            at: self.t,
+            touchdown: None,
+        });
         let landed = outcome == Outcome::Landed;
         let bounds = self.scenario.mpc.axis_bounds();
         let start = Vec3::from(self.scenario.arena.start_m);

@@ -41,9 +41,27 @@ fn allocations_in_steps(name: &str, solver: MpcSolverKind, steps: usize) -> usiz
     ALLOCATIONS.load(Ordering::SeqCst) - before
 }
 
+fn allocations_in_mission(steps: usize) -> usize {
+    let scenario = Scenario::load("mbzirc2017").unwrap();
+    let mut trial = alight_sim::mission::MissionTrial::new(&scenario, 2, false).unwrap();
+    trial.step();
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    for _ in 0..steps {
+        if !trial.is_done() {
+            trial.step();
+        }
+    }
+    ALLOCATIONS.load(Ordering::SeqCst) - before
+}
+
 // One test function: the counter is global, and tests in one binary run on parallel threads.
 #[test]
 fn control_loop_does_not_allocate() {
+    let n = allocations_in_mission(3000);
+    assert_eq!(
+        n, 0,
+        "mission: {n} allocations in 3000 control periods (Autopilot + physics)"
+    );
     for solver in [MpcSolverKind::Exact, MpcSolverKind::Sequential] {
         for (name, steps) in [
             ("follow", 1500),
