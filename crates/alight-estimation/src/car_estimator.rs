@@ -279,16 +279,36 @@ impl CarEstimator {
             chi2: self.config.gate_chi2,
             max_distance_m: self.config.max_innovation_m,
         };
-        let outcome = match self.filter.as_mut() {
-            Some(Filter::Ukf(f)) => {
-                predict_ukf(f, &noise, dt).and_then(|_| gated_ukf(f, &z, &r, gate))
-            }
-            Some(Filter::Lkf(f)) => f
-                .predict(&linear_transition(dt), &linear_process_noise(&noise, dt))
-                .and_then(|_| gated_lkf(f, &z, &r, gate)),
-            None => return,
+        // Predict and gate a copy: the filter moves only when the detection is accepted. A rejected
+        // detection (a false positive) then leaves the state where the last good one put it, so a
+        // long coast is extrapolated by the model alone (`estimate`, the predictor), not by
+        // unscented means over seconds of growing heading and curvature spread, which shorten the
+        // along-track progress (measured: 20 m after 2.6 s at 50 km/h).
+        let Some(mut candidate) = self.filter.clone() else {
+            return;
         };
-        self.t_filter = detection.t_capture;
+        let outcome = match &mut candidate {
+            Filter::Ukf(f) => {
+                let predicted = if dt > 0.0 {
+                    predict_ukf(f, &noise, dt)
+                } else {
+                    Ok(())
+                };
+                predicted.and_then(|_| gated_ukf(f, &z, &r, gate))
+            }
+            Filter::Lkf(f) => {
+                let predicted = if dt > 0.0 {
+                    f.predict(&linear_transition(dt), &linear_process_noise(&noise, dt))
+                } else {
+                    Ok(())
+                };
+                predicted.and_then(|_| gated_lkf(f, &z, &r, gate))
+            }
+        };
+        if matches!(outcome, Ok(true)) {
+            self.filter = Some(candidate);
+            self.t_filter = detection.t_capture;
+        }
         match outcome {
             Ok(true) => {
                 self.stats.accepted += 1;

@@ -35,6 +35,10 @@ pub struct TrackPriorConfig {
     pub snap: bool,
     /// Spread of the car around the track's centre line (1 σ), m.
     pub track_sigma_m: f64,
+    /// Predict at constant speed (acceleration zero): the rules give the car a constant speed
+    /// (MBZIRC: 15 km/h, stepping down twice), so an acceleration estimated from a few noisy
+    /// detections must not be extrapolated for seconds.
+    pub hold_speed: bool,
 }
 
 impl Default for TrackPriorConfig {
@@ -43,6 +47,7 @@ impl Default for TrackPriorConfig {
             curvature: true,
             snap: true,
             track_sigma_m: 0.25,
+            hold_speed: true,
         }
     }
 }
@@ -332,6 +337,9 @@ impl CarPredictor {
         let mut q = *q0;
         if let Some(m) = &regions {
             q[K] = m.curvature();
+        }
+        if prior.hold_speed && self.track.is_some() {
+            q[A] = 0.0;
         }
         // Lateral variance at the start: nᵀ P_xy n with n the left normal of the heading.
         let (sn, cs) = q0[PHI].sin_cos();
