@@ -64,6 +64,8 @@ pub struct CarEstimatorConfig {
     pub confirm_window_s: f64,
     /// Fastest car the confirmation accepts, m/s.
     pub max_car_speed_mps: f64,
+    /// The confirmation waits until the fitted velocity's σ is below this, m/s.
+    pub confirm_max_velocity_sigma_mps: f64,
     /// Height of the pad above the ground, m.
     pub pad_height_m: f64,
     /// The predictor.
@@ -82,8 +84,9 @@ impl Default for CarEstimatorConfig {
             max_rejections_in_a_row: 12,
             lost_after_s: 2.0,
             confirm_detections: 4,
-            confirm_window_s: 0.4,
+            confirm_window_s: 0.7,
             max_car_speed_mps: 25.0,
+            confirm_max_velocity_sigma_mps: 0.6,
             pad_height_m: 1.5,
             predictor: PredictorConfig::default(),
         }
@@ -101,6 +104,10 @@ impl CarEstimatorConfig {
             ("lost_after_s", self.lost_after_s),
             ("confirm_window_s", self.confirm_window_s),
             ("max_car_speed_mps", self.max_car_speed_mps),
+            (
+                "confirm_max_velocity_sigma_mps",
+                self.confirm_max_velocity_sigma_mps,
+            ),
         ];
         for (k, v) in positive {
             if !(v > 0.0 && v.is_finite()) {
@@ -137,7 +144,7 @@ impl CarEstimatorConfig {
 }
 
 /// Most detections kept for confirming a track.
-pub const CONFIRM_CAPACITY: usize = 12;
+pub const CONFIRM_CAPACITY: usize = 24;
 
 /// The car-like model for the UKF: Eq. (3) with (x, y) measured, heading-aware residuals.
 #[derive(Debug, Clone, Copy, Default)]
@@ -270,7 +277,7 @@ impl CarEstimator {
             self.stats.stale += 1;
             return;
         }
-        let sigma = self.measurement_sigma(height_m);
+        let sigma = self.measurement_sigma(height_m).max(detection.sigma_m);
         let r = SMatrix::<f64, 2, 2>::identity() * (sigma * sigma);
         let z = Vector2::new(detection.p_w.x, detection.p_w.y);
         let dt = (detection.t_capture - self.t_filter).as_secs_f64();
@@ -401,7 +408,7 @@ impl CarEstimator {
         self.candidates[kept] = *detection;
         self.candidate_count = kept + 1;
 
-        let sigma = self.measurement_sigma(height_m);
+        let sigma = self.measurement_sigma(height_m).max(detection.sigma_m);
         let tolerance = 4.0 * sigma + 0.15;
         let mut used = [true; CONFIRM_CAPACITY];
         loop {
@@ -417,7 +424,12 @@ impl CarEstimator {
                 return;
             };
             if fit.worst_residual <= tolerance {
-                if fit.velocity.norm() <= self.config.max_car_speed_mps {
+                // Start only once the velocity is known well enough for the heading: a short
+                // window of far, noisy detections gives σ_v of metres per second.
+                let max_var = self.config.confirm_max_velocity_sigma_mps.powi(2);
+                if fit.velocity.norm() <= self.config.max_car_speed_mps
+                    && fit.velocity_variance <= max_var
+                {
                     self.start_track(&fit, detection.t_capture, sigma);
                 }
                 return;
