@@ -39,6 +39,23 @@ pub struct TrackPriorConfig {
     /// (MBZIRC: 15 km/h, stepping down twice), so an acceleration estimated from a few noisy
     /// detections must not be extrapolated for seconds.
     pub hold_speed: bool,
+    /// The car's speed profile when the rules give it, as (from time s, speed m/s) steps in the
+    /// mission's time (MBZIRC: 15 km/h, 10 km/h after 6 min, 5 km/h after 12 min). Empty:
+    /// unknown. With `hold_speed`, the prediction drives at the profile's speed: a speed estimated
+    /// from a second of detections is off by a few tenths of a m/s, which a chase coasting for
+    /// ten seconds at 50 km/h cannot afford.
+    pub speed_profile: Vec<[f64; 2]>,
+}
+
+impl TrackPriorConfig {
+    /// The profile's speed at `t_s`, if a profile is given.
+    pub fn profile_speed(&self, t_s: f64) -> Option<f64> {
+        self.speed_profile
+            .iter()
+            .rev()
+            .find(|step| step[0] <= t_s)
+            .map(|step| step[1])
+    }
 }
 
 impl Default for TrackPriorConfig {
@@ -48,6 +65,7 @@ impl Default for TrackPriorConfig {
             snap: true,
             track_sigma_m: 0.25,
             hold_speed: true,
+            speed_profile: Vec::new(),
         }
     }
 }
@@ -331,7 +349,7 @@ impl CarPredictor {
 
     fn roll_car_like(&mut self, t0: Time, q0: &CarLikeState, p0: &SMatrix<f64, 6, 6>, n: usize) {
         let h = self.prediction.step.as_secs_f64();
-        let prior = self.config.prior.clone();
+        let prior = &self.config.prior;
         let mut regions = (self.uses_regions && prior.curvature)
             .then(|| CurvatureStateMachine::mbzirc2017(q0[X], q0[Y], q0[PHI]));
         let mut q = *q0;
@@ -340,6 +358,9 @@ impl CarPredictor {
         }
         if prior.hold_speed && self.track.is_some() {
             q[A] = 0.0;
+            if let Some(v) = prior.profile_speed(t0.as_secs_f64()) {
+                q[V] = v;
+            }
         }
         // Lateral variance at the start: nᵀ P_xy n with n the left normal of the heading.
         let (sn, cs) = q0[PHI].sin_cos();

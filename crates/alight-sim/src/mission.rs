@@ -82,7 +82,7 @@ impl MissionTrial {
         mission.leg_length_m = scenario.contact.leg_length_m;
         let autopilot = Autopilot::new(
             &mission,
-            &scenario.estimator,
+            &scenario.estimator_for_flight(),
             &scenario.mpc,
             &scenario.controller,
             road,

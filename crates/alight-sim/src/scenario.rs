@@ -317,6 +317,21 @@ impl Scenario {
         Err(ScenarioError::Unknown(name_or_path.to_string()))
     }
 
+    /// The estimator configuration the UAV flies with: when the road is known in advance, the
+    /// rules' speed profile joins the track prior (unless the scenario gives one itself).
+    pub fn estimator_for_flight(&self) -> CarEstimatorConfig {
+        let mut e = self.estimator.clone();
+        if self.car.known_in_advance && e.predictor.prior.speed_profile.is_empty() {
+            e.predictor.prior.speed_profile = self
+                .car
+                .speed_profile
+                .iter()
+                .map(|s| [s.from_s, s.speed_kmh / 3.6])
+                .collect();
+        }
+        e
+    }
+
     /// The full default configuration as TOML.
     pub fn default_toml() -> String {
         toml::to_string(&Scenario::default()).unwrap_or_else(|e| format!("# cannot serialise: {e}"))

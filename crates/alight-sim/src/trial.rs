@@ -286,7 +286,7 @@ impl Trial {
                 let regions = c.track == TrackKind::Mbzirc2017;
                 Some(Perception {
                     camera: CameraStandIn::new(&scenario.camera, seed)?,
-                    tracker: CarTracker::new(&scenario.estimator, road, regions),
+                    tracker: CarTracker::new(&scenario.estimator_for_flight(), road, regions),
                     next_frame: Time::ZERO,
                     pad_height_m: c.pad_height_m,
                     arrived: [None; ARRIVALS_CAPACITY],
