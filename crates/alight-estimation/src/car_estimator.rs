@@ -286,6 +286,21 @@ impl CarEstimator {
             chi2: self.config.gate_chi2,
             max_distance_m: self.config.max_innovation_m,
         };
+        // The absolute gate uses the model's extrapolation of the mean (what `estimate` reports):
+        // after a long coast the unscented mean of a widely spread heading and curvature falls
+        // short along the track, and a false positive near that biased mean would pass.
+        let far = self
+            .estimate(detection.t_capture)
+            .is_some_and(|e| (e.p_w - detection.p_w).xy().norm() > self.config.max_innovation_m);
+        if far {
+            self.stats.gated += 1;
+            self.rejections_in_a_row += 1;
+            if self.rejections_in_a_row >= self.config.max_rejections_in_a_row {
+                self.drop_track();
+                self.confirm(detection, height_m);
+            }
+            return;
+        }
         // Predict and gate a copy: the filter moves only when the detection is accepted. A rejected
         // detection (a false positive) then leaves the state where the last good one put it, so a
         // long coast is extrapolated by the model alone (`estimate`, the predictor), not by
