@@ -21,7 +21,7 @@ use crate::car_model::{
 use crate::filters::{FilterError, Innovation, Lkf, Ukf, UkfModel, UkfParams};
 use crate::predictor::{CarPrediction, CarPredictor, PredictionStart, PredictorConfig};
 use alight_msgs::road::{wrap_angle, Track};
-use alight_msgs::{CarState, PadDetection, Time};
+use alight_msgs::{check, CarState, PadDetection, Time};
 use nalgebra::{SMatrix, SVector, Vector2};
 use serde::{Deserialize, Serialize};
 
@@ -97,23 +97,22 @@ impl CarEstimatorConfig {
     /// Problems with the values, each naming its key under `prefix`.
     pub fn problems(&self, prefix: &str) -> Vec<String> {
         let mut out = Vec::new();
-        let positive = [
-            ("measurement_sigma_m", self.measurement_sigma_m),
-            ("gate_chi2", self.gate_chi2),
-            ("max_innovation_m", self.max_innovation_m),
-            ("lost_after_s", self.lost_after_s),
-            ("confirm_window_s", self.confirm_window_s),
-            ("max_car_speed_mps", self.max_car_speed_mps),
-            (
-                "confirm_max_velocity_sigma_mps",
-                self.confirm_max_velocity_sigma_mps,
-            ),
-        ];
-        for (k, v) in positive {
-            if !(v > 0.0 && v.is_finite()) {
-                out.push(format!("{prefix}.{k} must be > 0, got {v}"));
-            }
-        }
+        check::positive(
+            prefix,
+            &[
+                ("measurement_sigma_m", self.measurement_sigma_m),
+                ("gate_chi2", self.gate_chi2),
+                ("max_innovation_m", self.max_innovation_m),
+                ("lost_after_s", self.lost_after_s),
+                ("confirm_window_s", self.confirm_window_s),
+                ("max_car_speed_mps", self.max_car_speed_mps),
+                (
+                    "confirm_max_velocity_sigma_mps",
+                    self.confirm_max_velocity_sigma_mps,
+                ),
+            ],
+            &mut out,
+        );
         if !(self.measurement_sigma_per_height >= 0.0 && self.measurement_sigma_per_height < 1.0) {
             out.push(format!(
                 "{prefix}.measurement_sigma_per_height must be in [0, 1), got {}",
@@ -127,17 +126,17 @@ impl CarEstimatorConfig {
             ));
         }
         let noise = &self.process_noise;
-        for (k, v) in [
-            ("curvature_rate_psd", noise.curvature_rate_psd),
-            ("jerk_psd", noise.jerk_psd),
-            ("heading_rate_psd", noise.heading_rate_psd),
-            ("position_psd", noise.position_psd),
-            ("linear_jerk_psd", noise.linear_jerk_psd),
-        ] {
-            if !(v > 0.0 && v.is_finite()) {
-                out.push(format!("{prefix}.process_noise.{k} must be > 0, got {v}"));
-            }
-        }
+        check::positive(
+            &format!("{prefix}.process_noise"),
+            &[
+                ("curvature_rate_psd", noise.curvature_rate_psd),
+                ("jerk_psd", noise.jerk_psd),
+                ("heading_rate_psd", noise.heading_rate_psd),
+                ("position_psd", noise.position_psd),
+                ("linear_jerk_psd", noise.linear_jerk_psd),
+            ],
+            &mut out,
+        );
         out.extend(self.predictor.problems(&format!("{prefix}.predictor")));
         out
     }

@@ -1,5 +1,6 @@
 //! Mission parameters: every threshold of the state machine (§5) and the search strategy.
 
+use alight_msgs::check;
 use serde::{Deserialize, Serialize};
 
 /// How the UAV finds the car.
@@ -116,43 +117,43 @@ impl MissionConfig {
     /// Problems with the values, each naming its key under `prefix`.
     pub fn problems(&self, prefix: &str) -> Vec<String> {
         let mut out = Vec::new();
-        let positive = [
-            ("takeoff_height_m", self.takeoff_height_m),
-            ("waiting_point_tolerance_m", self.waiting_point_tolerance_m),
-            ("descend_within_m", self.descend_within_m),
-            ("approach_height_m", self.approach_height_m),
-            (
-                "approach_height_tolerance_m",
-                self.approach_height_tolerance_m,
-            ),
-            ("land_within_m", self.land_within_m),
-            (
-                "land_max_relative_speed_mps",
-                self.land_max_relative_speed_mps,
-            ),
-            ("straight_curvature_per_m", self.straight_curvature_per_m),
-            ("touchdown_range_m", self.touchdown_range_m),
-            ("abort_height_m", self.abort_height_m),
-            ("abort_error_m", self.abort_error_m),
-            ("lost_after_s", self.lost_after_s),
-            ("reacquired_within_s", self.reacquired_within_s),
-            ("safe_height_m", self.safe_height_m),
-            ("leg_length_m", self.leg_length_m),
-        ];
-        for (k, v) in positive {
-            if !(v > 0.0 && v.is_finite()) {
-                out.push(format!("{prefix}.{k} must be > 0, got {v}"));
-            }
-        }
-        for (k, v) in [
-            ("straight_lookahead_s", self.straight_lookahead_s),
-            ("land_target_below_roof_m", self.land_target_below_roof_m),
-            ("pad_height_m", self.pad_height_m),
-        ] {
-            if !(v >= 0.0 && v.is_finite()) {
-                out.push(format!("{prefix}.{k} must be ≥ 0, got {v}"));
-            }
-        }
+        check::positive(
+            prefix,
+            &[
+                ("takeoff_height_m", self.takeoff_height_m),
+                ("waiting_point_tolerance_m", self.waiting_point_tolerance_m),
+                ("descend_within_m", self.descend_within_m),
+                ("approach_height_m", self.approach_height_m),
+                (
+                    "approach_height_tolerance_m",
+                    self.approach_height_tolerance_m,
+                ),
+                ("land_within_m", self.land_within_m),
+                (
+                    "land_max_relative_speed_mps",
+                    self.land_max_relative_speed_mps,
+                ),
+                ("straight_curvature_per_m", self.straight_curvature_per_m),
+                ("touchdown_range_m", self.touchdown_range_m),
+                ("abort_height_m", self.abort_height_m),
+                ("abort_error_m", self.abort_error_m),
+                ("lost_after_s", self.lost_after_s),
+                ("reacquired_within_s", self.reacquired_within_s),
+                ("safe_height_m", self.safe_height_m),
+                ("leg_length_m", self.leg_length_m),
+                ("land_max_tilt_deg", self.land_max_tilt_deg),
+            ],
+            &mut out,
+        );
+        check::non_negative(
+            prefix,
+            &[
+                ("straight_lookahead_s", self.straight_lookahead_s),
+                ("land_target_below_roof_m", self.land_target_below_roof_m),
+                ("pad_height_m", self.pad_height_m),
+            ],
+            &mut out,
+        );
         if self.approach_height_m <= self.pad_height_m + self.leg_length_m + 0.5 {
             out.push(format!(
                 "{prefix}.approach_height_m must be at least 0.5 m above the pad, got {}",

@@ -14,6 +14,7 @@
 //! No logic lives here beyond constructors, conversions and interpolation.
 
 mod car;
+pub mod check;
 mod command;
 mod detection;
 mod reference;

@@ -10,7 +10,7 @@
 
 use crate::rng::{stream, Stream};
 use crate::track::{wrap, Track, TrackKind};
-use alight_msgs::{CarState, Time, Trajectory, TrajectorySample, Vec3};
+use alight_msgs::{check, CarState, Time, Trajectory, TrajectorySample, Vec3};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
@@ -103,20 +103,19 @@ impl CarConfig {
                 ));
             }
         }
-        let positive = [
-            ("max_accel_mps2", self.max_accel_mps2),
-            ("straight_length_m", self.straight_length_m),
-            ("steering_time_constant_s", self.steering_time_constant_s),
-            (
-                "steering_noise_time_constant_s",
-                self.steering_noise_time_constant_s,
-            ),
-        ];
-        for (k, v) in positive {
-            if !(v > 0.0 && v.is_finite()) {
-                out.push(format!("car.{k} must be > 0, got {v}"));
-            }
-        }
+        check::positive(
+            "car",
+            &[
+                ("max_accel_mps2", self.max_accel_mps2),
+                ("straight_length_m", self.straight_length_m),
+                ("steering_time_constant_s", self.steering_time_constant_s),
+                (
+                    "steering_noise_time_constant_s",
+                    self.steering_noise_time_constant_s,
+                ),
+            ],
+            &mut out,
+        );
         if !(0.0..=5.0).contains(&self.pad_height_m) {
             out.push(format!(
                 "car.pad_height_m must be in [0, 5], got {}",

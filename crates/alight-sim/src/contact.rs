@@ -1,6 +1,6 @@
 //! The car as a solid body, the rangefinder, and touchdown contact (DESIGN.md §4).
 
-use alight_msgs::{CarState, UavState, Vec3};
+use alight_msgs::{check, CarState, UavState, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// The car's body and the rules of a landing on its roof.
@@ -41,19 +41,19 @@ impl ContactConfig {
     /// Problems with the values, each naming its key.
     pub fn problems(&self) -> Vec<String> {
         let mut out = Vec::new();
-        for (k, v) in [
-            ("car_length_m", self.car_length_m),
-            ("car_width_m", self.car_width_m),
-            ("pad_size_m", self.pad_size_m),
-            ("leg_length_m", self.leg_length_m),
-            ("max_vertical_speed_mps", self.max_vertical_speed_mps),
-            ("max_horizontal_speed_mps", self.max_horizontal_speed_mps),
-            ("max_tilt_deg", self.max_tilt_deg),
-        ] {
-            if !(v > 0.0 && v.is_finite()) {
-                out.push(format!("contact.{k} must be > 0, got {v}"));
-            }
-        }
+        check::positive(
+            "contact",
+            &[
+                ("car_length_m", self.car_length_m),
+                ("car_width_m", self.car_width_m),
+                ("pad_size_m", self.pad_size_m),
+                ("leg_length_m", self.leg_length_m),
+                ("max_vertical_speed_mps", self.max_vertical_speed_mps),
+                ("max_horizontal_speed_mps", self.max_horizontal_speed_mps),
+                ("max_tilt_deg", self.max_tilt_deg),
+            ],
+            &mut out,
+        );
         if self.pad_size_m > self.car_width_m.min(self.car_length_m) {
             out.push(
                 "contact.pad_size_m must fit on the roof (≤ car_width_m and car_length_m)"

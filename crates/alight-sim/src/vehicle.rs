@@ -1,7 +1,7 @@
 //! Vehicle parameters (DJI F550-class hexacopter by default) and the motor model.
 
 use alight_control::mixer::{HexaMixer, RotorThrusts, ROTORS};
-use alight_msgs::GRAVITY_MPS2;
+use alight_msgs::{check, GRAVITY_MPS2};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -77,18 +77,17 @@ impl VehicleConfig {
     /// Problems with the values, each naming its key.
     pub fn problems(&self) -> Vec<String> {
         let mut out = Vec::new();
-        let positive = [
-            ("mass_kg", self.mass_kg),
-            ("arm_length_m", self.arm_length_m),
-            ("motor_time_constant_s", self.motor_time_constant_s),
-            ("torque_coefficient_m", self.torque_coefficient_m),
-            ("air_density_kgpm3", self.air_density_kgpm3),
-        ];
-        for (k, v) in positive {
-            if !(v > 0.0 && v.is_finite()) {
-                out.push(format!("vehicle.{k} must be > 0, got {v}"));
-            }
-        }
+        check::positive(
+            "vehicle",
+            &[
+                ("mass_kg", self.mass_kg),
+                ("arm_length_m", self.arm_length_m),
+                ("motor_time_constant_s", self.motor_time_constant_s),
+                ("torque_coefficient_m", self.torque_coefficient_m),
+                ("air_density_kgpm3", self.air_density_kgpm3),
+            ],
+            &mut out,
+        );
         for (i, v) in self.inertia_kgm2.iter().enumerate() {
             if !(*v > 0.0 && v.is_finite()) {
                 out.push(format!("vehicle.inertia_kgm2[{i}] must be > 0, got {v}"));
@@ -100,19 +99,18 @@ impl VehicleConfig {
                 self.thrust_to_weight
             ));
         }
-        let non_negative = [
-            ("drag_area_m2", self.drag_area_m2),
-            (
-                "rotor_drag_coefficient_nspm",
-                self.rotor_drag_coefficient_nspm,
-            ),
-            ("angular_damping_nmsprad", self.angular_damping_nmsprad),
-        ];
-        for (k, v) in non_negative {
-            if !(v >= 0.0 && v.is_finite()) {
-                out.push(format!("vehicle.{k} must be ≥ 0, got {v}"));
-            }
-        }
+        check::non_negative(
+            "vehicle",
+            &[
+                ("drag_area_m2", self.drag_area_m2),
+                (
+                    "rotor_drag_coefficient_nspm",
+                    self.rotor_drag_coefficient_nspm,
+                ),
+                ("angular_damping_nmsprad", self.angular_damping_nmsprad),
+            ],
+            &mut out,
+        );
         out
     }
 }
