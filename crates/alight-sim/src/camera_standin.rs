@@ -375,6 +375,22 @@ impl CameraStandIn {
         queued
     }
 
+    /// Expose every frame due by `now` (frames at multiples of the frame period, from `*next`):
+    /// the UAV state is the one at `now`, at most one physics step after the exposure.
+    pub fn capture_due(
+        &mut self,
+        next: &mut Time,
+        now: Time,
+        uav: &UavState,
+        car: &crate::car::CarTrajectory,
+    ) {
+        while *next <= now {
+            let t_frame = *next;
+            self.capture(t_frame, uav, &car.interpolated_state(t_frame));
+            *next = t_frame + self.frame_period();
+        }
+    }
+
     /// The next detection available at `now`, in capture order; `None` if there is none yet.
     pub fn poll(&mut self, now: Time) -> Option<StandInFrame> {
         if self.len == 0 || self.buffer[self.head].available_at > now {

@@ -12,6 +12,7 @@
 //! Frames: world ENU (m), body FLU. Time: [`alight_msgs::Time`], integer nanoseconds.
 //! Randomness: every noise source has its own seeded ChaCha stream ([`rng::stream`]).
 
+pub mod airframe;
 pub mod camera_standin;
 pub mod car;
 pub mod contact;

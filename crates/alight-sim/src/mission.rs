@@ -6,18 +6,16 @@
 //! flight controller; the physics runs at 1 kHz with the car as a solid box. The trial ends on a
 //! touchdown (landed or fell off), a crash, or the time limit.
 
+use crate::airframe::Airframe;
 use crate::camera_standin::CameraStandIn;
 use crate::car::CarTrajectory;
 use crate::contact::{check_contact, rangefinder, Contact};
-use crate::flight_controller::FlightController;
 use crate::log::{LogRow, TrialLog};
 use crate::oracle::oracle_landing_time;
 use crate::report::{MissionReport, Outcome};
-use crate::rigid_body::{BodyInputs, RigidBody};
 use crate::scenario::Scenario;
 use crate::track::{Track, TrackKind};
 use crate::trial::{TrialError, CONTROL_PERIOD};
-use crate::wind::Wind;
 use alight_mission::{Autopilot, AutopilotInputs, Phase};
 use alight_msgs::{AttitudeCommand, PadDetection, Time, UavState, Vec3};
 use std::collections::BTreeMap;
@@ -38,10 +36,7 @@ pub struct MissionTrial {
     name: String,
     seed: u64,
     scenario: Scenario,
-    body: RigidBody,
-    state: UavState,
-    flight_controller: FlightController,
-    wind: Wind,
+    airframe: Airframe,
     car: CarTrajectory,
     camera: CameraStandIn,
     autopilot: Autopilot,
@@ -49,7 +44,6 @@ pub struct MissionTrial {
     next_frame: Time,
     t: Time,
     end: Time,
-    physics_period: Time,
     physics_steps: u32,
     motors_on: bool,
     airborne: bool,
@@ -97,8 +91,8 @@ impl MissionTrial {
         let start = Vec3::from(scenario.arena.start_m);
         let mut state = UavState::at_rest(start);
         state.p_w.z = start.z + scenario.contact.leg_length_m;
-        let mut flight_controller = FlightController::new(vehicle, &scenario.attitude);
-        flight_controller.set_command(AttitudeCommand::level(0.0));
+        let mut airframe = Airframe::new(scenario, seed, state);
+        airframe.set_command(AttitudeCommand::level(0.0));
         let empty = PadDetection {
             t_capture: Time::ZERO,
             p_w: Vec3::zeros(),
@@ -116,10 +110,7 @@ impl MissionTrial {
             name: scenario.name.clone(),
             seed,
             scenario: scenario.clone(),
-            body: RigidBody::new(vehicle),
-            state,
-            flight_controller,
-            wind: Wind::new(&scenario.wind, seed, physics_period.as_secs_f64()),
+            airframe,
             car,
             camera: CameraStandIn::new(&scenario.camera, seed)?,
             autopilot,
@@ -127,7 +118,6 @@ impl MissionTrial {
             next_frame: Time::ZERO,
             t: Time::ZERO,
             end,
-            physics_period,
             physics_steps,
             motors_on: true,
             airborne: false,
@@ -161,13 +151,13 @@ impl MissionTrial {
         let range = rangefinder(
             &self.scenario.rangefinder,
             &self.scenario.contact,
-            &self.state,
+            self.airframe.state(),
             &car_now,
         );
         self.last_range = range;
         let out = self.autopilot.update(&AutopilotInputs {
             t: self.t,
-            uav: &self.state,
+            uav: self.airframe.state(),
             detections: &self.detections[..n],
             range_m: range,
         });
@@ -175,7 +165,11 @@ impl MissionTrial {
         let phase = out.phase;
         self.phase_time[phase.index()] = self.phase_time[phase.index()] + CONTROL_PERIOD;
         if let Some(log) = &mut self.log {
-            let (p, v, r) = (self.state.p_w, self.state.v_w, out.reference.p_w);
+            let (p, v, r) = (
+                self.airframe.state().p_w,
+                self.airframe.state().v_w,
+                out.reference.p_w,
+            );
             log.rows.push(LogRow {
                 t_s: self.t.as_secs_f64(),
                 uav_p: [p.x, p.y, p.z],
@@ -194,24 +188,16 @@ impl MissionTrial {
         } else {
             AttitudeCommand::level(0.0)
         };
-        self.flight_controller.set_command(command);
-        let dt = self.physics_period.as_secs_f64();
+        self.airframe.set_command(command);
         let mut physics_t = self.t;
         for _ in 0..self.physics_steps {
-            let previous_leg_z = self.state.p_w.z - self.scenario.contact.leg_length_m;
-            let (thrust_n, moments_nm) = self.flight_controller.step(&self.state, dt);
-            let inputs = BodyInputs {
-                thrust_n,
-                moments_nm,
-                wind_w: self.wind.velocity(),
-            };
-            self.body.step(&mut self.state, &inputs, dt);
-            self.wind.step();
-            physics_t = physics_t + self.physics_period;
+            let previous_leg_z = self.airframe.state().p_w.z - self.scenario.contact.leg_length_m;
+            self.airframe.step();
+            physics_t = physics_t + self.airframe.period();
             let car = self.car.interpolated_state(physics_t);
             let contact = check_contact(
                 &self.scenario.contact,
-                &self.state,
+                self.airframe.state(),
                 previous_leg_z,
                 &car,
                 &car.v_w(),
@@ -235,19 +221,20 @@ impl MissionTrial {
             }
             // The ground holds the UAV before takeoff (legs on the ground).
             let leg = self.scenario.contact.leg_length_m;
-            if self.state.p_w.z < leg {
-                self.state.p_w.z = leg;
-                if self.state.v_w.z < 0.0 {
-                    self.state.v_w = Vec3::zeros();
+            let state = self.airframe.state_mut();
+            if state.p_w.z < leg {
+                state.p_w.z = leg;
+                if state.v_w.z < 0.0 {
+                    state.v_w = Vec3::zeros();
                 }
             }
-            self.airborne |= self.state.p_w.z > leg + 0.5;
-            while self.next_frame <= physics_t {
-                let t_frame = self.next_frame;
-                self.camera
-                    .capture(t_frame, &self.state, &self.car.interpolated_state(t_frame));
-                self.next_frame = t_frame + self.camera.frame_period();
-            }
+            self.airborne |= state.p_w.z > leg + 0.5;
+            self.camera.capture_due(
+                &mut self.next_frame,
+                physics_t,
+                self.airframe.state(),
+                &self.car,
+            );
         }
         self.t = self.t + CONTROL_PERIOD;
     }

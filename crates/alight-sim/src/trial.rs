@@ -8,14 +8,12 @@
 //!
 //! After [`Trial::new`] nothing allocates: [`Trial::step`] is the real-time loop.
 
+use crate::airframe::Airframe;
 use crate::camera_standin::{CameraStandIn, CameraStandInError, StandInFrame};
 use crate::car::CarTrajectory;
-use crate::flight_controller::FlightController;
-use crate::rigid_body::{BodyInputs, RigidBody};
 use crate::scenario::FollowSetpoint;
 use crate::scenario::{Scenario, Task};
 use crate::track::{Track, TrackKind};
-use crate::wind::Wind;
 use alight_control::mpc::{AxisBounds, MpcError, MpcSetpoint, MpcTracker, HORIZON_LEN};
 use alight_control::so3::{So3Controller, So3Error};
 use alight_estimation::car_estimator::CarTracker;
@@ -151,10 +149,7 @@ struct FollowMonitor {
 pub struct Trial {
     name: String,
     seed: u64,
-    body: RigidBody,
-    state: UavState,
-    flight_controller: FlightController,
-    wind: Wind,
+    airframe: Airframe,
     tracker: MpcTracker,
     controller: So3Controller,
     car: Option<CarTrajectory>,
@@ -166,8 +161,6 @@ pub struct Trial {
     monitor: Monitor,
     t: Time,
     end: Time,
-    physics_dt: f64,
-    physics_period: Time,
     physics_steps: u32,
 }
 
@@ -185,7 +178,6 @@ impl Trial {
     ) -> Result<Self, TrialError> {
         let physics_period = Time::period_of_hz(scenario.physics_rate_hz);
         let physics_steps = (CONTROL_PERIOD.as_nanos() / physics_period.as_nanos()) as u32;
-        let physics_dt = physics_period.as_secs_f64();
         let vehicle = &scenario.vehicle;
         let mut tracker = MpcTracker::new(&scenario.mpc)?;
         let controller = So3Controller::new(
@@ -298,17 +290,14 @@ impl Trial {
             }
             _ => None,
         };
-        let mut flight_controller = FlightController::new(vehicle, &scenario.attitude);
-        flight_controller.set_command(alight_msgs::AttitudeCommand::level(
+        let mut airframe = Airframe::new(scenario, seed, state);
+        airframe.set_command(alight_msgs::AttitudeCommand::level(
             vehicle.mass_kg * alight_msgs::GRAVITY_MPS2,
         ));
         Ok(Trial {
             name: scenario.name.clone(),
             seed,
-            body: RigidBody::new(vehicle),
-            state,
-            flight_controller,
-            wind: Wind::new(&scenario.wind, seed, physics_dt),
+            airframe,
             tracker,
             controller,
             car,
@@ -321,8 +310,6 @@ impl Trial {
             monitor,
             t: Time::ZERO,
             end,
-            physics_dt,
-            physics_period,
             physics_steps,
         })
     }
@@ -334,7 +321,7 @@ impl Trial {
 
     /// The UAV's true state.
     pub fn uav_state(&self) -> &UavState {
-        &self.state
+        self.airframe.state()
     }
 
     /// The reference the controller tracks (the MPC's virtual UAV).
@@ -368,7 +355,7 @@ impl Trial {
     pub fn step(&mut self) {
         self.observe();
         if let Some(p) = &mut self.perception {
-            p.receive(self.t, &self.state);
+            p.receive(self.t, self.airframe.state());
         }
         self.reference = match &self.monitor {
             Monitor::Hover { target, .. } => self.tracker.update_positioning(*target, 0.0),
@@ -420,29 +407,16 @@ impl Trial {
         let dt_control = CONTROL_PERIOD.as_secs_f64();
         let command = self
             .controller
-            .update(&self.state, &self.reference, dt_control);
-        self.flight_controller.set_command(command);
+            .update(self.airframe.state(), &self.reference, dt_control);
+        self.airframe.set_command(command);
         let mut physics_t = self.t;
         for _ in 0..self.physics_steps {
-            let (thrust_n, moments_nm) = self.flight_controller.step(&self.state, self.physics_dt);
-            let inputs = BodyInputs {
-                thrust_n,
-                moments_nm,
-                wind_w: self.wind.velocity(),
-            };
-            self.body.step(&mut self.state, &inputs, self.physics_dt);
-            self.body.ground_contact(&mut self.state);
-            self.wind.step();
-            physics_t = physics_t + self.physics_period;
+            self.airframe.step();
+            self.airframe.ground_contact();
+            physics_t = physics_t + self.airframe.period();
             if let (Some(p), Some(car)) = (&mut self.perception, &self.car) {
-                // Frames are exposed at multiples of the frame period; the state used is the one
-                // at the end of the physics step that contains the exposure (≤ 1 ms later).
-                while p.next_frame <= physics_t {
-                    let t_frame = p.next_frame;
-                    p.camera
-                        .capture(t_frame, &self.state, &car.interpolated_state(t_frame));
-                    p.next_frame = t_frame + p.camera.frame_period();
-                }
+                p.camera
+                    .capture_due(&mut p.next_frame, physics_t, self.airframe.state(), car);
             }
         }
         self.t = self.t + CONTROL_PERIOD;
@@ -450,7 +424,7 @@ impl Trial {
 
     /// Update the task's metrics with the state at the current time.
     fn observe(&mut self) {
-        let (t, p, v) = (self.t, self.state.p_w, self.state.v_w);
+        let (t, p, v) = (self.t, self.airframe.state().p_w, self.airframe.state().v_w);
         match &mut self.monitor {
             Monitor::Hover {
                 target,
@@ -522,7 +496,7 @@ impl Trial {
                 put("max_accel_ratio", Some(m.max_accel_ratio));
                 put("uav_max_speed_mps", Some(m.uav_max_speed));
                 put("overshoot_m", Some(m.overshoot.max(0.0)));
-                let settled = (self.state.p_w - m.target).norm() <= m.band;
+                let settled = (self.airframe.state().p_w - m.target).norm() <= m.band;
                 let settle = match m.last_outside {
                     _ if !settled => None,
                     None => Some(0.0),
