@@ -21,6 +21,7 @@ pub mod flight_controller;
 pub mod log;
 pub mod mission;
 pub mod oracle;
+pub mod render;
 pub mod report;
 pub mod rigid_body;
 pub mod rng;

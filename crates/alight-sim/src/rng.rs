@@ -15,6 +15,8 @@ pub enum Stream {
     CarDriver = 3,
     /// The camera stand-in: detection noise, dropouts, latency, false positives.
     Camera = 4,
+    /// The image renderer: ground textures, random distractors, sensor noise.
+    Render = 5,
 }
 
 /// The random stream `id` of the trial with `seed`.

@@ -10,6 +10,9 @@
 //!   from OpenCV `FileStorage` YAML.
 //! - [`UndistortionTable`]: precomputed unit rays for every pixel (the paper: library undistortion
 //!   is too slow); lookups allocate nothing.
+//! - [`Detector`] (module [`detector`]): the landing-pattern detector of §4 (adaptive threshold →
+//!   contours → ring ellipse → cross confirmation by regime) and [`localize`] (detection → world
+//!   position with σ growing with range).
 //! - [`CameraMount`]: the down-facing camera's pose on the UAV; world point → camera frame, pixel →
 //!   world [`Ray`].
 //!
@@ -21,12 +24,17 @@
 //! Errors: [`CameraError`], naming the offending key; bad input never panics.
 
 mod calibration;
+pub mod detector;
 mod error;
 mod fisheye;
 mod mount;
 mod table;
 
 pub use calibration::{CameraMatrix, FisheyeCalibration};
+pub use detector::{
+    localize, pad_detection, Detection, Detector, DetectorConfig, DetectorError, Ellipse,
+    Localization, LocalizerConfig, PatternGeometry, Regime,
+};
 pub use error::CameraError;
 pub use fisheye::{
     FisheyeCamera, Intrinsics, DEFAULT_FOCAL_PX, DEFAULT_HEIGHT_PX, DEFAULT_MAX_HALF_ANGLE_DEG,

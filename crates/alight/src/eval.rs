@@ -33,12 +33,8 @@ pub fn estimation(
         }
     };
     if json {
-        match serde_json::to_string(&report) {
-            Ok(text) => println!("{text}"),
-            Err(e) => {
-                eprintln!("error: cannot write JSON: {e}");
-                return ExitCode::FAILURE;
-            }
+        if !crate::json::print_line(&report) {
+            return ExitCode::FAILURE;
         }
     } else {
         print_tables(&report);

@@ -10,6 +10,7 @@
 
 mod campaign;
 mod eval;
+mod json;
 mod mission;
 mod output;
 
@@ -160,12 +161,8 @@ fn sim(scenario: &str, seed: u64, json: bool, out: Option<&std::path::Path>) -> 
     };
     let wall_time_s = start.elapsed().as_secs_f64();
     if json {
-        match serde_json::to_string(&SimReport::of(&result, wall_time_s)) {
-            Ok(text) => println!("{text}"),
-            Err(e) => {
-                eprintln!("error: cannot write JSON: {e}");
-                return ExitCode::FAILURE;
-            }
+        if !crate::json::print_line(&SimReport::of(&result, wall_time_s)) {
+            return ExitCode::FAILURE;
         }
     } else {
         print_summary(&result, wall_time_s);

@@ -21,12 +21,8 @@ pub fn sim_mission(scenario: &Scenario, seed: u64, json: bool, out: Option<&Path
     let (mut report, log) = trial.run();
     report.wall_time_s = start.elapsed().as_secs_f64();
     if json {
-        match serde_json::to_string(&report) {
-            Ok(text) => println!("{text}"),
-            Err(e) => {
-                eprintln!("error: cannot write JSON: {e}");
-                return ExitCode::FAILURE;
-            }
+        if !crate::json::print_line(&report) {
+            return ExitCode::FAILURE;
         }
     } else {
         print_summary(&report);

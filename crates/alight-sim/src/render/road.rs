@@ -1,0 +1,189 @@
+//! The road's distance field: the distance from the track's centre line at the nodes of a sparse
+//! grid (0.1 m spacing, allocated only in blocks near the road), built once from a dense polyline
+//! of `Track::point`; a pixel reads it with one bilinear lookup instead of projecting onto the
+//! track. Distances beyond the stamped radius read as "far".
+
+use alight_msgs::road::Track;
+
+/// Grid spacing, m. The distance field is almost linear across a line, so bilinear
+/// interpolation errs by ≈ h²/(8R) (0.08 mm on a 16 m radius).
+const H: f32 = 0.1;
+/// Nodes per block side, plus one shared with the next block so bilinear reads stay in a block.
+const B: usize = 32;
+const BN: usize = B + 1;
+/// Stored value meaning "farther than the stamped radius".
+const FAR: u16 = u16::MAX;
+/// Polyline step along the track, m (chord sagitta 0.5 mm on a 16 m radius).
+const STEP: f64 = 0.25;
+/// At most this many blocks (≈ 2 kB each): 64 MB.
+const MAX_BLOCKS: usize = 32_768;
+
+/// Sparse distance-to-centre-line grid.
+#[derive(Debug, Clone)]
+pub struct RoadField {
+    x0: f32,
+    y0: f32,
+    blocks_x: usize,
+    blocks_y: usize,
+    /// Block index per block cell, `u32::MAX` when empty.
+    index: Vec<u32>,
+    /// BN × BN distances in millimetres per block.
+    data: Vec<u16>,
+}
+
+impl RoadField {
+    /// Stamp every node within `radius_m` of the track. `None` if the road is too large for the
+    /// block budget.
+    pub fn new(track: &Track, radius_m: f64) -> Option<Self> {
+        let n = ((track.length() / STEP).ceil() as usize).max(1);
+        let pts: Vec<(f64, f64)> = (0..=n)
+            .map(|i| {
+                let p = track.point(track.length() * i as f64 / n as f64);
+                (p.x, p.y)
+            })
+            .collect();
+        let (mut xmin, mut ymin, mut xmax, mut ymax) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+        for &(x, y) in &pts {
+            if !(x.is_finite() && y.is_finite()) {
+                return None;
+            }
+            xmin = xmin.min(x);
+            ymin = ymin.min(y);
+            xmax = xmax.max(x);
+            ymax = ymax.max(y);
+        }
+        let r = radius_m;
+        let (x0, y0) = (xmin - r - 1.0, ymin - r - 1.0);
+        let bsize = H as f64 * B as f64;
+        let blocks_x = ((xmax + r + 1.0 - x0) / bsize).ceil() as usize + 1;
+        let blocks_y = ((ymax + r + 1.0 - y0) / bsize).ceil() as usize + 1;
+        if blocks_x.saturating_mul(blocks_y) > 64 * MAX_BLOCKS {
+            return None;
+        }
+        let mut index = vec![u32::MAX; blocks_x * blocks_y];
+        let mut dist: Vec<f32> = Vec::new();
+        for w in pts.windows(2) {
+            let ((ax, ay), (bx, by)) = (w[0], w[1]);
+            let lo_x = ((ax.min(bx) - r - x0) / bsize).floor().max(0.0) as usize;
+            let hi_x = (((ax.max(bx) + r - x0) / bsize).floor() as usize).min(blocks_x - 1);
+            let lo_y = ((ay.min(by) - r - y0) / bsize).floor().max(0.0) as usize;
+            let hi_y = (((ay.max(by) + r - y0) / bsize).floor() as usize).min(blocks_y - 1);
+            let (dx, dy) = (bx - ax, by - ay);
+            let len2 = (dx * dx + dy * dy).max(1e-18);
+            for byi in lo_y..=hi_y {
+                for bxi in lo_x..=hi_x {
+                    let cell = byi * blocks_x + bxi;
+                    if index[cell] == u32::MAX {
+                        if dist.len() / (BN * BN) >= MAX_BLOCKS {
+                            return None;
+                        }
+                        index[cell] = (dist.len() / (BN * BN)) as u32;
+                        dist.resize(dist.len() + BN * BN, f32::INFINITY);
+                    }
+                    let base = index[cell] as usize * BN * BN;
+                    let (ox, oy) = (x0 + bxi as f64 * bsize, y0 + byi as f64 * bsize);
+                    for j in 0..BN {
+                        let py = oy + j as f64 * H as f64;
+                        if py < ay.min(by) - r || py > ay.max(by) + r {
+                            continue;
+                        }
+                        for i in 0..BN {
+                            let px = ox + i as f64 * H as f64;
+                            let u = (((px - ax) * dx + (py - ay) * dy) / len2).clamp(0.0, 1.0);
+                            let (ex, ey) = (px - ax - u * dx, py - ay - u * dy);
+                            let d = (ex * ex + ey * ey).sqrt() as f32;
+                            let slot = &mut dist[base + j * BN + i];
+                            if d < *slot {
+                                *slot = d;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let data = dist
+            .iter()
+            .map(|&d| {
+                if d as f64 <= r {
+                    (d * 1000.0).round() as u16
+                } else {
+                    FAR
+                }
+            })
+            .collect();
+        Some(RoadField {
+            x0: x0 as f32,
+            y0: y0 as f32,
+            blocks_x,
+            blocks_y,
+            index,
+            data,
+        })
+    }
+
+    /// Distance from the centre line at (x, y), m; `None` when farther than the stamped radius.
+    #[inline]
+    pub fn distance(&self, x: f32, y: f32) -> Option<f32> {
+        let gx = (x - self.x0) * (1.0 / H);
+        let gy = (y - self.y0) * (1.0 / H);
+        if !(gx >= 0.0 && gy >= 0.0) {
+            return None;
+        }
+        let (ix, iy) = (gx as usize, gy as usize);
+        let (bxi, byi) = (ix / B, iy / B);
+        if bxi >= self.blocks_x || byi >= self.blocks_y {
+            return None;
+        }
+        let b = self.index[byi * self.blocks_x + bxi];
+        if b == u32::MAX {
+            return None;
+        }
+        let (i, j) = (ix - bxi * B, iy - byi * B);
+        let base = b as usize * BN * BN + j * BN + i;
+        let (d00, d10) = (self.data[base], self.data[base + 1]);
+        let (d01, d11) = (self.data[base + BN], self.data[base + BN + 1]);
+        if d00 == FAR || d10 == FAR || d01 == FAR || d11 == FAR {
+            return None;
+        }
+        let (fx, fy) = (gx - ix as f32, gy - iy as f32);
+        let top = d00 as f32 + fx * (d10 as f32 - d00 as f32);
+        let bottom = d01 as f32 + fx * (d11 as f32 - d01 as f32);
+        Some((top + fy * (bottom - top)) * 1e-3)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distance_matches_the_track_projection() {
+        let track = Track::mbzirc2017();
+        let field = RoadField::new(&track, 3.0).expect("fits");
+        let mut checked = 0;
+        for k in 0..400 {
+            let s = track.length() * k as f64 / 400.0;
+            let p = track.point(s);
+            let off = -2.4 + 4.8 * ((k * 37) % 100) as f64 / 100.0;
+            // The field has a kink on the centre line, where bilinear reads round it off.
+            if off.abs() < 0.2 {
+                continue;
+            }
+            let (x, y) = (p.x - off * p.heading.sin(), p.y + off * p.heading.cos());
+            // Skip the crossing at the origin, where the other straight is nearer.
+            if x.hypot(y) < 5.0 {
+                continue;
+            }
+            let d = field.distance(x as f32, y as f32).expect("near the road");
+            assert!(
+                (d as f64 - off.abs()).abs() < 0.005,
+                "s {s} off {off} d {d}"
+            );
+            checked += 1;
+        }
+        assert!(checked > 250);
+        assert!(field.distance(0.0, 10.0).is_none());
+        assert!(field.distance(-1e4, 1e4).is_none());
+        assert!(field.distance(f32::NAN, 0.0).is_none());
+    }
+}

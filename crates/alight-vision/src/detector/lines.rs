@@ -1,0 +1,246 @@
+//! Straight lines in point sets: a small (θ, ρ) Hough transform with total-least-squares
+//! refinement, and the undistortion of pixels to the pinhole image of the same camera (where
+//! lines of the pad plane are straight).
+
+use crate::FisheyeCamera;
+use nalgebra::Vector3;
+
+/// A line through `p` with unit direction `d`, and the points that support it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Line {
+    /// A point on the line (the centroid of its inliers).
+    pub p: [f64; 2],
+    /// Unit direction.
+    pub d: [f64; 2],
+    /// Number of inliers.
+    pub votes: usize,
+    /// Extent of the inliers along `d`.
+    pub extent: f64,
+}
+
+impl Line {
+    /// Unit normal (d rotated by +90°).
+    pub fn normal(&self) -> [f64; 2] {
+        [-self.d[1], self.d[0]]
+    }
+
+    /// Signed distance of `q` from the line.
+    pub fn signed_distance(&self, q: [f64; 2]) -> f64 {
+        let n = self.normal();
+        (q[0] - self.p[0]) * n[0] + (q[1] - self.p[1]) * n[1]
+    }
+
+    /// Acute angle between the two lines' directions, radians in [0, π/2].
+    pub fn angle_to(&self, other: &Line) -> f64 {
+        let c = (self.d[0] * other.d[0] + self.d[1] * other.d[1]).abs();
+        c.min(1.0).acos()
+    }
+
+    /// Intersection with `other`; `None` when (nearly) parallel.
+    pub fn intersect(&self, other: &Line) -> Option<[f64; 2]> {
+        let den = self.d[0] * other.d[1] - self.d[1] * other.d[0];
+        if den.abs() < 1e-6 {
+            return None;
+        }
+        let dx = other.p[0] - self.p[0];
+        let dy = other.p[1] - self.p[1];
+        let t = (dx * other.d[1] - dy * other.d[0]) / den;
+        Some([self.p[0] + t * self.d[0], self.p[1] + t * self.d[1]])
+    }
+}
+
+/// Number of θ bins of the Hough transform (2° each).
+const N_THETA: usize = 90;
+
+/// Find up to `max_lines` lines in `points`, strongest first, each with at least `min_votes`
+/// inliers within `band` of it. The inliers of each line found are removed from `points` before
+/// the next search. `acc` is the reusable accumulator; `out` receives the lines.
+pub fn hough_lines(
+    points: &mut Vec<[f64; 2]>,
+    acc: &mut Vec<u32>,
+    band: f64,
+    min_votes: usize,
+    max_lines: usize,
+    out: &mut Vec<Line>,
+) {
+    out.clear();
+    if points.is_empty() || !(band.is_finite() && band > 0.0) {
+        return;
+    }
+    let res = band;
+    let mut cs = [[0.0f64; 2]; N_THETA];
+    for (i, c) in cs.iter_mut().enumerate() {
+        let t = i as f64 * std::f64::consts::PI / N_THETA as f64;
+        *c = [t.cos(), t.sin()];
+    }
+    for _ in 0..max_lines {
+        if points.len() < min_votes.max(2) {
+            break;
+        }
+        // Origin at the centroid keeps ρ small.
+        let n = points.len() as f64;
+        let o = points
+            .iter()
+            .fold([0.0, 0.0], |a, p| [a[0] + p[0], a[1] + p[1]]);
+        let o = [o[0] / n, o[1] / n];
+        let r_max = points
+            .iter()
+            .map(|p| (p[0] - o[0]).hypot(p[1] - o[1]))
+            .fold(0.0, f64::max);
+        if !r_max.is_finite() {
+            return;
+        }
+        let n_rho = ((2.0 * r_max / res).ceil() as usize + 3).min(1 << 16);
+        acc.clear();
+        acc.resize(N_THETA * n_rho, 0);
+        for p in points.iter() {
+            let (x, y) = (p[0] - o[0], p[1] - o[1]);
+            for (ti, c) in cs.iter().enumerate() {
+                let rho = x * c[0] + y * c[1];
+                let ri = ((rho + r_max) / res + 1.0) as usize;
+                if ri < n_rho {
+                    acc[ti * n_rho + ri] += 1;
+                }
+            }
+        }
+        // Peak with a 3-bin ρ smoothing (a line straddling two bins).
+        let mut best = (0u32, 0usize, 0usize);
+        for ti in 0..N_THETA {
+            let row = &acc[ti * n_rho..(ti + 1) * n_rho];
+            for ri in 1..n_rho.saturating_sub(1) {
+                let v = row[ri - 1] / 2 + row[ri] + row[ri + 1] / 2;
+                if v > best.0 {
+                    best = (v, ti, ri);
+                }
+            }
+        }
+        if (best.0 as usize) < min_votes / 2 {
+            break;
+        }
+        let c = cs[best.1];
+        let rho = (best.2 as f64 - 1.0 + 0.5) * res - r_max;
+        let mut line = Line {
+            p: [o[0] + rho * c[0], o[1] + rho * c[1]],
+            d: [-c[1], c[0]],
+            votes: 0,
+            extent: 0.0,
+        };
+        // Two rounds of total-least-squares refinement on the points within the band.
+        for _ in 0..2 {
+            if let Some(l) = refine(points, &line, 1.5 * band) {
+                line = l;
+            }
+        }
+        let (votes, extent) = support(points, &line, 1.5 * band);
+        line.votes = votes;
+        line.extent = extent;
+        if votes < min_votes {
+            break;
+        }
+        out.push(line);
+        points.retain(|q| line.signed_distance(*q).abs() > 1.5 * band);
+    }
+}
+
+fn support(points: &[[f64; 2]], line: &Line, band: f64) -> (usize, f64) {
+    let (mut n, mut lo, mut hi) = (0usize, f64::INFINITY, f64::NEG_INFINITY);
+    for q in points {
+        if line.signed_distance(*q).abs() <= band {
+            n += 1;
+            let t = (q[0] - line.p[0]) * line.d[0] + (q[1] - line.p[1]) * line.d[1];
+            lo = lo.min(t);
+            hi = hi.max(t);
+        }
+    }
+    (n, if n > 0 { hi - lo } else { 0.0 })
+}
+
+fn refine(points: &[[f64; 2]], line: &Line, band: f64) -> Option<Line> {
+    let (mut n, mut sx, mut sy) = (0.0, 0.0, 0.0);
+    for q in points {
+        if line.signed_distance(*q).abs() <= band {
+            n += 1.0;
+            sx += q[0];
+            sy += q[1];
+        }
+    }
+    if n < 2.0 {
+        return None;
+    }
+    let (mx, my) = (sx / n, sy / n);
+    let (mut cxx, mut cxy, mut cyy) = (0.0, 0.0, 0.0);
+    for q in points {
+        if line.signed_distance(*q).abs() <= band {
+            let (dx, dy) = (q[0] - mx, q[1] - my);
+            cxx += dx * dx;
+            cxy += dx * dy;
+            cyy += dy * dy;
+        }
+    }
+    // Principal direction of the 2 × 2 scatter.
+    let t = 0.5 * (2.0 * cxy).atan2(cxx - cyy);
+    let d = [t.cos(), t.sin()];
+    (d[0].is_finite() && d[1].is_finite()).then_some(Line {
+        p: [mx, my],
+        d,
+        votes: 0,
+        extent: 0.0,
+    })
+}
+
+/// The pinhole image of the same camera: pixel → (cx + fx·x/z, cy + fy·y/z) of its ray; `None`
+/// outside the valid circle or for rays more than ~78° off the axis.
+pub fn undistort(camera: &FisheyeCamera, px: [f64; 2]) -> Option<[f64; 2]> {
+    let r = camera.unproject(px)?;
+    if r.z < 0.2 {
+        return None;
+    }
+    let k = camera.intrinsics();
+    Some([k.cx + k.fx * r.x / r.z, k.cy + k.fy * r.y / r.z])
+}
+
+/// Inverse of [`undistort`].
+pub fn distort(camera: &FisheyeCamera, q: [f64; 2]) -> Option<[f64; 2]> {
+    let k = camera.intrinsics();
+    camera.project(&Vector3::new(
+        (q[0] - k.cx) / k.fx,
+        (q[1] - k.cy) / k.fy,
+        1.0,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finds_two_crossing_lines() {
+        let mut pts = Vec::new();
+        for i in -40..=40 {
+            let t = i as f64;
+            pts.push([10.0 + t * 0.8, 20.0 + t * 0.6]);
+            pts.push([10.0 - t * 0.6, 20.0 + t * 0.8]);
+        }
+        pts.push([100.0, -50.0]);
+        let mut acc = Vec::new();
+        let mut out = Vec::new();
+        hough_lines(&mut pts, &mut acc, 1.0, 20, 3, &mut out);
+        assert_eq!(out.len(), 2, "{out:?}");
+        let x = out[0].intersect(&out[1]).unwrap();
+        assert!(
+            (x[0] - 10.0).abs() < 0.2 && (x[1] - 20.0).abs() < 0.2,
+            "{x:?}"
+        );
+        assert!((out[0].angle_to(&out[1]) - std::f64::consts::FRAC_PI_2).abs() < 0.01);
+    }
+
+    #[test]
+    fn undistort_round_trip() {
+        let cam = FisheyeCamera::mbzirc();
+        for px in [[376.0, 240.0], [200.0, 100.0], [550.0, 400.0]] {
+            let q = undistort(&cam, px).unwrap();
+            let b = distort(&cam, q).unwrap();
+            assert!((b[0] - px[0]).abs() < 1e-6 && (b[1] - px[1]).abs() < 1e-6);
+        }
+    }
+}
