@@ -9,6 +9,7 @@
 //! Exit codes: 0 success, 2 bad input (a malformed scenario, an unknown key, a value out of range).
 
 mod campaign;
+mod detect;
 mod eval;
 mod json;
 mod mission;
@@ -54,6 +55,8 @@ enum Command {
     /// Run many seeded mission trials in parallel (resumable, shardable) and summarise; or merge
     /// result files.
     Campaign(campaign::CampaignArgs),
+    /// Detect the landing pattern in image files (PNG, JPEG, PGM).
+    Detect(detect::DetectArgs),
     /// Evaluate a component against ground truth.
     Eval {
         #[command(subcommand)]
@@ -116,6 +119,7 @@ fn main() -> ExitCode {
                 |seed| alight_sim::mission::run_mission(&scenario, seed).map_err(|e| e.to_string());
             campaign::run_campaign_cli(&args, &run, &scenario.name)
         }
+        Command::Detect(args) => detect::run(&args),
         Command::Config => {
             print!("{}", Scenario::default_toml());
             ExitCode::SUCCESS
