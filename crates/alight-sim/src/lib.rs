@@ -17,6 +17,7 @@ pub mod camera_standin;
 pub mod car;
 pub mod contact;
 pub mod eval_estimation;
+pub mod eval_vision;
 pub mod flight_controller;
 pub mod log;
 pub mod mission;

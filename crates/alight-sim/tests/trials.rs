@@ -100,3 +100,13 @@ fn eval_estimation_ranks_the_variants_as_the_paper_found() {
         evaluate_estimation(&scenario, 1, 3, &[8.0]).unwrap()
     );
 }
+
+#[test]
+fn eval_vision_detects_and_localizes_rendered_patterns() {
+    let r = alight_sim::eval_vision::evaluate_vision(60, 3).unwrap();
+    assert_eq!(r.frames, 60);
+    assert!(r.recall_full_view.unwrap() > 0.5, "{r:?}");
+    assert!(r.false_positives_per_1000_frames < 50.0, "{r:?}");
+    assert!(r.localization_error_rel.median.unwrap() < 0.02, "{r:?}");
+    assert_eq!(r.by_height.len(), 7);
+}

@@ -58,20 +58,27 @@ fn load_camera(path: Option<&Path>) -> Result<FisheyeCamera, String> {
     let calibration = match path {
         None => return Ok(FisheyeCamera::default()),
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| format!("cannot read camera file {}: {e}", p.display()))?;
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| format!("cannot read camera file {}: {e}", p.display()))?;
             let is_toml = p.extension().is_some_and(|e| e == "toml");
             if is_toml {
-                toml::from_str::<FisheyeCalibration>(&text).map_err(|e| format!("camera file {}: {e}", p.display()))?
+                toml::from_str::<FisheyeCalibration>(&text)
+                    .map_err(|e| format!("camera file {}: {e}", p.display()))?
             } else {
-                FisheyeCalibration::from_opencv_yaml(&text).map_err(|e| format!("camera file {}: {e}", p.display()))?
+                FisheyeCalibration::from_opencv_yaml(&text)
+                    .map_err(|e| format!("camera file {}: {e}", p.display()))?
             }
         }
     };
-    calibration.to_camera().map_err(|e| format!("camera calibration: {e}"))
+    calibration
+        .to_camera()
+        .map_err(|e| format!("camera calibration: {e}"))
 }
 
 fn load_gray(path: &Path, camera: &FisheyeCamera) -> Result<GrayImage, String> {
-    let img = image::open(path).map_err(|e| format!("cannot read image: {e}"))?.into_luma8();
+    let img = image::open(path)
+        .map_err(|e| format!("cannot read image: {e}"))?
+        .into_luma8();
     if img.width() != camera.width() || img.height() != camera.height() {
         return Err(format!(
             "image is {}×{}, the camera is {}×{}",
@@ -112,7 +119,8 @@ fn annotate(gray: &GrayImage, d: Option<&Detection>, out: &Path) -> Result<(), S
             put(d.centre_px[0], d.centre_px[1] + f64::from(i));
         }
     }
-    rgb.save(out).map_err(|e| format!("cannot write {}: {e}", out.display()))
+    rgb.save(out)
+        .map_err(|e| format!("cannot write {}: {e}", out.display()))
 }
 
 /// Run `alight detect`.
@@ -124,13 +132,14 @@ pub fn run(args: &DetectArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let mut detector = match Detector::new(&DetectorConfig::default(), camera.width(), camera.height()) {
-        Ok(d) => d,
-        Err(e) => {
-            eprintln!("error: detector: {e}");
-            return ExitCode::from(2);
-        }
-    };
+    let mut detector =
+        match Detector::new(&DetectorConfig::default(), camera.width(), camera.height()) {
+            Ok(d) => d,
+            Err(e) => {
+                eprintln!("error: detector: {e}");
+                return ExitCode::from(2);
+            }
+        };
     if let Some(dir) = &args.annotate {
         if let Err(e) = std::fs::create_dir_all(dir) {
             eprintln!("error: cannot create {}: {e}", dir.display());
@@ -141,10 +150,18 @@ pub fn run(args: &DetectArgs) -> ExitCode {
     for path in &args.images {
         let name = path.display().to_string();
         let result = load_gray(path, &camera).and_then(|gray| {
-            let found = detector.try_detect(gray.as_raw(), args.height, &camera).map_err(|e| e.to_string())?;
+            let found = detector
+                .try_detect(gray.as_raw(), args.height, &camera)
+                .map_err(|e| e.to_string())?;
             if let Some(dir) = &args.annotate {
-                let stem = path.file_stem().map_or_else(|| "image".into(), |s| s.to_string_lossy().into_owned());
-                annotate(&gray, found.as_ref(), &dir.join(format!("{stem}.annotated.png")))?;
+                let stem = path
+                    .file_stem()
+                    .map_or_else(|| "image".into(), |s| s.to_string_lossy().into_owned());
+                annotate(
+                    &gray,
+                    found.as_ref(),
+                    &dir.join(format!("{stem}.annotated.png")),
+                )?;
             }
             Ok(found)
         });
@@ -165,7 +182,11 @@ pub fn run(args: &DetectArgs) -> ExitCode {
                     }),
                     error: None,
                 },
-                Err(e) => FileJson { file: &name, detection: None, error: Some(e.clone()) },
+                Err(e) => FileJson {
+                    file: &name,
+                    detection: None,
+                    error: Some(e.clone()),
+                },
             };
             if !crate::json::print_line(&line) {
                 return ExitCode::FAILURE;

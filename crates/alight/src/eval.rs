@@ -98,3 +98,66 @@ fn print_tables(report: &EstimationReport) {
         }
     }
 }
+
+/// `alight eval vision`.
+pub fn vision(frames: u64, seed: u64, json: bool) -> ExitCode {
+    if frames == 0 {
+        eprintln!("error: --frames must be ≥ 1");
+        return ExitCode::from(2);
+    }
+    let report = match alight_sim::eval_vision::evaluate_vision(frames, seed) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if json {
+        return if crate::json::print_line(&report) {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::FAILURE
+        };
+    }
+    let pct = |v: Option<f64>| v.map_or_else(|| "—".to_string(), |x| format!("{:.1} %", 100.0 * x));
+    let num = |v: Option<f64>| v.map_or_else(|| "—".to_string(), |x| format!("{x:.3}"));
+    println!(
+        "alight eval vision — {} rendered frames, seed {seed}",
+        report.frames
+    );
+    println!(
+        "  recall, full view (1.5–10 m)     {}",
+        pct(report.recall_full_view)
+    );
+    println!(
+        "  recall, partial view (< 2 m)     {}",
+        pct(report.recall_partial_view)
+    );
+    println!(
+        "  false positives per 1000 frames  {:.1}",
+        report.false_positives_per_1000_frames
+    );
+    println!(
+        "  localization error / range       median {} %, p95 {} %",
+        num(report.localization_error_rel.median.map(|x| 100.0 * x)),
+        num(report.localization_error_rel.p95.map(|x| 100.0 * x))
+    );
+    println!(
+        "  detect time                      median {} ms, p99 {} ms (render: median {} ms)",
+        num(report.detect_time_ms.median),
+        num(report.detect_time_ms.p99),
+        num(report.render_time_ms.median)
+    );
+    println!("  by height above the pad:");
+    for b in &report.by_height {
+        println!(
+            "    {:>4.1}–{:<4.1} m  frames {:>5}  recall {:>8}  error/range {}",
+            b.from_m,
+            b.to_m,
+            b.full_view_frames,
+            pct(b.recall_full_view),
+            num(b.localization_error_rel_median.map(|x| 100.0 * x)).to_string() + " %"
+        );
+    }
+    ExitCode::SUCCESS
+}

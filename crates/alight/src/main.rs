@@ -66,6 +66,18 @@ enum Command {
 
 #[derive(Subcommand)]
 enum EvalCommand {
+    /// The landing-pattern detector and localizer on rendered frames with ground truth.
+    Vision {
+        /// Number of frames.
+        #[arg(long, default_value_t = 1000)]
+        frames: u64,
+        /// Seed of the frame generator.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Print one JSON object instead of a summary.
+        #[arg(long)]
+        json: bool,
+    },
     /// The car estimator variants (lkf, ukf, ukf+curvature, ukf+curvature+snap): estimate and
     /// prediction errors, following the car at 4 m and 8 m.
     Estimation {
@@ -124,6 +136,9 @@ fn main() -> ExitCode {
             print!("{}", Scenario::default_toml());
             ExitCode::SUCCESS
         }
+        Command::Eval {
+            what: EvalCommand::Vision { frames, seed, json },
+        } => eval::vision(frames, seed, json),
         Command::Eval {
             what:
                 EvalCommand::Estimation {

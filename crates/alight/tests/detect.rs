@@ -8,13 +8,27 @@ use std::process::Command;
 
 fn frame(uav_p: Vec3, car_p: Vec3) -> image::GrayImage {
     let camera = FisheyeCamera::default();
-    let mut renderer =
-        Renderer::new(&RenderConfig::default(), &camera, &CameraMount::default(), None, 4).unwrap();
+    let mut renderer = Renderer::new(
+        &RenderConfig::default(),
+        &camera,
+        &CameraMount::default(),
+        None,
+        4,
+    )
+    .unwrap();
     let mut uav = UavState::at_rest(uav_p);
     uav.q_wb = Quat::identity();
-    let car = CarState { p_w: car_p, heading: 0.3, curvature: 0.0, speed: 4.0, accel: 0.0 };
+    let car = CarState {
+        p_w: car_p,
+        heading: 0.3,
+        curvature: 0.0,
+        speed: 4.0,
+        accel: 0.0,
+    };
     let mut buf = vec![0u8; (camera.width() * camera.height()) as usize];
-    renderer.render(Time::from_secs_f64(1.0), &uav, Some(&car), &mut buf).unwrap();
+    renderer
+        .render(Time::from_secs_f64(1.0), &uav, Some(&car), &mut buf)
+        .unwrap();
     image::GrayImage::from_raw(camera.width(), camera.height(), buf).unwrap()
 }
 
@@ -23,9 +37,13 @@ fn detect_processes_every_file_and_reports_bad_ones() {
     let dir = std::env::temp_dir().join(format!("alight-detect-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let with = dir.join("with.png");
-    frame(Vec3::new(0.0, 0.0, 5.5), Vec3::new(0.0, 0.0, 1.5)).save(&with).unwrap();
+    frame(Vec3::new(0.0, 0.0, 5.5), Vec3::new(0.0, 0.0, 1.5))
+        .save(&with)
+        .unwrap();
     let without = dir.join("without.png");
-    frame(Vec3::new(0.0, 0.0, 5.5), Vec3::new(60.0, 0.0, 1.5)).save(&without).unwrap();
+    frame(Vec3::new(0.0, 0.0, 5.5), Vec3::new(60.0, 0.0, 1.5))
+        .save(&without)
+        .unwrap();
     let garbage = dir.join("garbage.png");
     std::fs::write(&garbage, b"not a png at all").unwrap();
     let small = dir.join("small.png");
@@ -45,9 +63,18 @@ fn detect_processes_every_file_and_reports_bad_ones() {
     assert_eq!(lines.len(), 4, "one line per file");
     let d = &lines[0]["detection"];
     assert!(d.is_object(), "pattern found: {}", lines[0]);
-    let (u, v) = (d["centre_px"][0].as_f64().unwrap(), d["centre_px"][1].as_f64().unwrap());
-    assert!((u - 376.0).abs() < 3.0 && (v - 240.0).abs() < 3.0, "centre ({u}, {v})");
-    assert!(lines[1]["error"].as_str().unwrap().contains("cannot read image"));
+    let (u, v) = (
+        d["centre_px"][0].as_f64().unwrap(),
+        d["centre_px"][1].as_f64().unwrap(),
+    );
+    assert!(
+        (u - 376.0).abs() < 3.0 && (v - 240.0).abs() < 3.0,
+        "centre ({u}, {v})"
+    );
+    assert!(lines[1]["error"]
+        .as_str()
+        .unwrap()
+        .contains("cannot read image"));
     assert!(lines[2]["detection"].is_null() && lines[2]["error"].is_null());
     assert!(lines[3]["error"].as_str().unwrap().contains("64×48"));
     assert!(annotate.join("with.annotated.png").exists());

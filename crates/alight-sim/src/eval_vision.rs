@@ -1,0 +1,244 @@
+//! `alight eval vision`: the landing-pattern detector (§4) and localizer on rendered frames with
+//! ground truth.
+//!
+//! Each frame (seeded) draws: the camera's height above the pad in [1, 12] m; the pad anywhere in
+//! the field of view (off-nadir angle up to 70°, any azimuth); roll and pitch up to 30° in total
+//! tilt; one of the five ground kinds; an exposure gain in [0.6, 1.4]; random ground distractors
+//! (white squares, circles, crosses) in a third of the frames; and in 15 % of the frames no car in
+//! view at all. A detection is correct when its centre lies within max(4 px, 0.2 × the ring's
+//! apparent diameter) of the true projection; any other detection is a false positive. Full view:
+//! the whole white square inside the image; partial: part of it.
+
+use crate::render::{GroundKind, RenderConfig, RenderError, Renderer};
+use crate::rng::{stream, Stream};
+use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
+use alight_vision::detector::{localize, Detector, DetectorConfig};
+use alight_vision::{CameraMount, FisheyeCamera};
+use rand::Rng;
+use serde::Serialize;
+use std::time::Instant;
+
+/// The figures of `alight eval vision`. Field names are an interface.
+#[derive(Debug, Clone, Serialize)]
+pub struct VisionReport {
+    /// Frames rendered.
+    pub frames: u64,
+    /// Recall with the whole pattern in view (1.5–10 m above the pad).
+    pub recall_full_view: Option<f64>,
+    /// Recall with the pattern partly in view below 2 m.
+    pub recall_partial_view: Option<f64>,
+    /// Wrong detections per 1000 frames (distractor frames and empty frames included).
+    pub false_positives_per_1000_frames: f64,
+    /// Localization error over range.
+    pub localization_error_rel: Quantiles,
+    /// Recall and error by height band.
+    pub by_height: Vec<HeightBand>,
+    /// Detector time per frame on this machine, ms (wall clock, one thread).
+    pub detect_time_ms: TimeQuantiles,
+    /// Renderer time per frame, ms.
+    pub render_time_ms: TimeQuantiles,
+}
+
+/// Median and 95th percentile.
+#[derive(Debug, Clone, Serialize)]
+pub struct Quantiles {
+    /// Median.
+    pub median: Option<f64>,
+    /// 95th percentile.
+    pub p95: Option<f64>,
+}
+
+/// Median and 99th percentile of times.
+#[derive(Debug, Clone, Serialize)]
+pub struct TimeQuantiles {
+    /// Median, ms.
+    pub median: Option<f64>,
+    /// 99th percentile, ms.
+    pub p99: Option<f64>,
+}
+
+/// One height band.
+#[derive(Debug, Clone, Serialize)]
+pub struct HeightBand {
+    /// Lower edge, m above the pad.
+    pub from_m: f64,
+    /// Upper edge, m.
+    pub to_m: f64,
+    /// Frames with the whole pattern in view.
+    pub full_view_frames: u64,
+    /// Recall on them.
+    pub recall_full_view: Option<f64>,
+    /// Median localization error over range.
+    pub localization_error_rel_median: Option<f64>,
+}
+
+fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let pos = q * (sorted.len() - 1) as f64;
+    let (i, f) = (pos.floor() as usize, pos - pos.floor());
+    Some(sorted[i] + f * (sorted[(i + 1).min(sorted.len() - 1)] - sorted[i]))
+}
+
+fn sorted(mut v: Vec<f64>) -> Vec<f64> {
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+/// Render and detect `frames` frames from `seed`.
+pub fn evaluate_vision(frames: u64, seed: u64) -> Result<VisionReport, RenderError> {
+    let camera = FisheyeCamera::default();
+    let mount = CameraMount::default();
+    let kinds = [
+        GroundKind::Concrete,
+        GroundKind::Asphalt,
+        GroundKind::Sand,
+        GroundKind::Grass,
+        GroundKind::Snow,
+    ];
+    let mut renderers = Vec::new();
+    for (i, kind) in kinds.iter().enumerate() {
+        for with_distractors in [false, true] {
+            let mut cfg = RenderConfig {
+                ground: *kind,
+                ..RenderConfig::default()
+            };
+            if with_distractors {
+                cfg.distractors.random_count = 25;
+                cfg.distractors.random_radius_m = 12.0;
+            }
+            renderers.push(Renderer::new(&cfg, &camera, &mount, None, seed + i as u64)?);
+        }
+    }
+    let mut detector = Detector::new(&DetectorConfig::default(), camera.width(), camera.height())
+        .map_err(|e| RenderError::Config(e.to_string()))?;
+    let mut rng = stream(seed, Stream::Render);
+    let mut image = vec![0u8; (camera.width() * camera.height()) as usize];
+    let bands = [
+        (1.0, 1.5),
+        (1.5, 2.0),
+        (2.0, 4.0),
+        (4.0, 6.0),
+        (6.0, 8.0),
+        (8.0, 10.0),
+        (10.0, 12.0),
+    ];
+    let mut band_hits = vec![(0u64, 0u64, Vec::new()); bands.len()];
+    let (mut full, mut full_hit, mut partial, mut partial_hit, mut false_pos) =
+        (0u64, 0u64, 0u64, 0u64, 0u64);
+    let (mut loc_errors, mut detect_ms, mut render_ms) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..frames {
+        let h: f64 = rng.random_range(1.0..12.0);
+        let off: f64 = rng.random_range(0.0_f64..70.0).to_radians();
+        let az: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+        let tilt: f64 = rng.random_range(0.0_f64..30.0).to_radians();
+        let tilt_az: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+        let empty = rng.random::<f64>() < 0.15;
+        let distract = rng.random::<f64>() < 1.0 / 3.0;
+        let kind = rng.random_range(0..kinds.len());
+        let gain: f64 = rng.random_range(0.6..1.4);
+        let heading: f64 = rng.random_range(-3.1..3.1);
+        let pad_z = 1.5;
+        let uav_p = Vec3::new(0.0, 0.0, pad_z + h);
+        let mut uav = UavState::at_rest(uav_p);
+        uav.q_wb = Quat::from_axis_angle(
+            &nalgebra::Unit::new_normalize(Vec3::new(tilt_az.cos(), tilt_az.sin(), 0.0)),
+            tilt,
+        ) * Quat::from_axis_angle(&Vec3::z_axis(), heading);
+        let ground_dist = if empty { 80.0 } else { h * off.tan() };
+        let car = CarState {
+            p_w: Vec3::new(ground_dist * az.cos(), ground_dist * az.sin(), pad_z),
+            heading: rng.random_range(-3.1..3.1),
+            curvature: 0.0,
+            speed: 0.0,
+            accel: 0.0,
+        };
+        let renderer = &mut renderers[2 * kind + usize::from(distract)];
+        let start = Instant::now();
+        renderer.render(
+            Time::from_secs_f64(k as f64 * 0.1),
+            &uav,
+            Some(&car),
+            &mut image,
+        )?;
+        render_ms.push(start.elapsed().as_secs_f64() * 1e3);
+        if (gain - 1.0).abs() > 1e-9 {
+            for p in image.iter_mut() {
+                *p = (f64::from(*p) * gain).clamp(0.0, 255.0) as u8;
+            }
+        }
+        let truth = renderer.pattern_truth(&uav, &car);
+        let start = Instant::now();
+        let found = detector.detect(&image, Some(h), &camera);
+        detect_ms.push(start.elapsed().as_secs_f64() * 1e3);
+        let in_view = truth.as_ref().map_or(0.0, |t| t.in_view_fraction);
+        let correct = match (&found, &truth) {
+            (Some(d), Some(t)) if in_view > 0.0 => {
+                let e = (d.centre_px[0] - t.centre_px[0]).hypot(d.centre_px[1] - t.centre_px[1]);
+                e <= (0.2 * t.ring_diameter_px).max(4.0)
+            }
+            _ => false,
+        };
+        if found.is_some() && !correct {
+            false_pos += 1;
+        }
+        if in_view >= 1.0 - 1e-9 {
+            let band = bands.iter().position(|(a, b)| h >= *a && h < *b);
+            if (1.5..10.0).contains(&h) {
+                full += 1;
+                full_hit += u64::from(correct);
+            }
+            if let Some(b) = band {
+                band_hits[b].0 += 1;
+                band_hits[b].1 += u64::from(correct);
+            }
+            if let (true, Some(d)) = (correct, &found) {
+                if let Some(l) = localize(d, &camera, &mount, &uav, pad_z) {
+                    let range = (car.p_w - uav_p).norm();
+                    let rel = (l.p_w - car.p_w).xy().norm() / range;
+                    loc_errors.push(rel);
+                    if let Some(b) = band {
+                        band_hits[b].2.push(rel);
+                    }
+                }
+            }
+        } else if in_view > 0.0 && h < 2.0 {
+            partial += 1;
+            partial_hit += u64::from(correct);
+        }
+    }
+    let ratio = |hit: u64, n: u64| (n > 0).then(|| hit as f64 / n as f64);
+    let loc = sorted(loc_errors);
+    let det = sorted(detect_ms);
+    let ren = sorted(render_ms);
+    Ok(VisionReport {
+        frames,
+        recall_full_view: ratio(full_hit, full),
+        recall_partial_view: ratio(partial_hit, partial),
+        false_positives_per_1000_frames: 1000.0 * false_pos as f64 / frames.max(1) as f64,
+        localization_error_rel: Quantiles {
+            median: quantile(&loc, 0.5),
+            p95: quantile(&loc, 0.95),
+        },
+        by_height: bands
+            .iter()
+            .zip(band_hits)
+            .map(|((a, b), (n, hit, errs))| HeightBand {
+                from_m: *a,
+                to_m: *b,
+                full_view_frames: n,
+                recall_full_view: ratio(hit, n),
+                localization_error_rel_median: quantile(&sorted(errs), 0.5),
+            })
+            .collect(),
+        detect_time_ms: TimeQuantiles {
+            median: quantile(&det, 0.5),
+            p99: quantile(&det, 0.99),
+        },
+        render_time_ms: TimeQuantiles {
+            median: quantile(&ren, 0.5),
+            p99: quantile(&ren, 0.99),
+        },
+    })
+}
