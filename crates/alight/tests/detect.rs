@@ -1,6 +1,6 @@
 //! `alight detect` on image files: a rendered frame with the pattern, one without, a garbage file
-#![allow(clippy::unwrap_used)]
 //! and an odd-sized image in one call — the bad files are errors, the others still processed.
+#![allow(clippy::unwrap_used)]
 
 use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
 use alight_sim::render::{RenderConfig, Renderer};
