@@ -23,6 +23,7 @@ pub mod log;
 pub mod mission;
 pub mod oracle;
 pub mod render;
+pub mod rendered_camera;
 pub mod report;
 pub mod rigid_body;
 pub mod rng;

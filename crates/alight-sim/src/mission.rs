@@ -12,6 +12,7 @@ use crate::car::CarTrajectory;
 use crate::contact::{check_contact, rangefinder, Contact};
 use crate::log::{LogRow, TrialLog};
 use crate::oracle::oracle_landing_time;
+use crate::rendered_camera::{CameraSource, RenderedCamera};
 use crate::report::{MissionReport, Outcome};
 use crate::scenario::Scenario;
 use crate::track::{Track, TrackKind};
@@ -22,6 +23,28 @@ use std::collections::BTreeMap;
 
 /// Most detections handed to the autopilot in one control period.
 const DETECTIONS_PER_PERIOD: usize = 8;
+
+/// The source of pad detections.
+enum Camera {
+    StandIn(CameraStandIn),
+    Rendered(Box<RenderedCamera>),
+}
+
+impl Camera {
+    fn poll(&mut self, now: Time) -> Option<PadDetection> {
+        match self {
+            Camera::StandIn(c) => c.poll(now).map(|f| f.detection),
+            Camera::Rendered(c) => c.poll(now),
+        }
+    }
+
+    fn capture_due(&mut self, next: &mut Time, now: Time, uav: &UavState, car: &CarTrajectory) {
+        match self {
+            Camera::StandIn(c) => c.capture_due(next, now, uav, car),
+            Camera::Rendered(c) => c.capture_due(next, now, uav, car),
+        }
+    }
+}
 
 /// How and when the trial ended; touchdown (error, relative speed) when landed.
 #[derive(Debug, Clone, Copy)]
@@ -38,7 +61,7 @@ pub struct MissionTrial {
     scenario: Scenario,
     airframe: Airframe,
     car: CarTrajectory,
-    camera: CameraStandIn,
+    camera: Camera,
     autopilot: Autopilot,
     detections: [PadDetection; DETECTIONS_PER_PERIOD],
     next_frame: Time,
@@ -67,6 +90,7 @@ impl MissionTrial {
             CONTROL_PERIOD,
         );
         let c = &scenario.car;
+        let road_for_render = Some(Track::of_kind(c.track, c.straight_length_m));
         let road = c
             .known_in_advance
             .then(|| Track::of_kind(c.track, c.straight_length_m));
@@ -112,7 +136,20 @@ impl MissionTrial {
             scenario: scenario.clone(),
             airframe,
             car,
-            camera: CameraStandIn::new(&scenario.camera, seed)?,
+            camera: match scenario.vision.source {
+                CameraSource::StandIn => {
+                    Camera::StandIn(CameraStandIn::new(&scenario.camera, seed)?)
+                }
+                CameraSource::Rendered => Camera::Rendered(Box::new(
+                    RenderedCamera::new(
+                        &scenario.vision,
+                        &scenario.camera,
+                        road_for_render.as_ref(),
+                        seed,
+                    )
+                    .map_err(TrialError::Render)?,
+                )),
+            },
             autopilot,
             detections: [empty; DETECTIONS_PER_PERIOD],
             next_frame: Time::ZERO,
@@ -141,9 +178,9 @@ impl MissionTrial {
     /// One control period: sensors → autopilot → 10 physics steps with contact checks.
     pub fn step(&mut self) {
         let mut n = 0;
-        while let Some(frame) = self.camera.poll(self.t) {
+        while let Some(detection) = self.camera.poll(self.t) {
             if n < DETECTIONS_PER_PERIOD {
-                self.detections[n] = frame.detection;
+                self.detections[n] = detection;
                 n += 1;
             }
         }

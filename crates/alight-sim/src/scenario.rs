@@ -6,6 +6,7 @@
 use crate::camera_standin::CameraStandInConfig;
 use crate::car::CarConfig;
 use crate::contact::{ContactConfig, RangefinderConfig};
+use crate::rendered_camera::VisionConfig;
 use crate::vehicle::VehicleConfig;
 use crate::wind::WindConfig;
 use alight_control::attitude::AttitudeGains;
@@ -166,6 +167,8 @@ pub struct Scenario {
     pub camera: CameraStandInConfig,
     /// The car estimator and predictor.
     pub estimator: CarEstimatorConfig,
+    /// The camera in the loop: stand-in or rendered images through the detector.
+    pub vision: VisionConfig,
     /// The landing mission's state machine and strategy.
     pub mission: MissionConfig,
     /// Start and time limit of the mission.
@@ -196,6 +199,7 @@ impl Default for Scenario {
             mpc: MpcConfig::default(),
             camera: CameraStandInConfig::default(),
             estimator: CarEstimatorConfig::default(),
+            vision: VisionConfig::default(),
             mission: MissionConfig::default(),
             arena: ArenaConfig::default(),
             contact: ContactConfig::default(),
@@ -355,6 +359,12 @@ impl Scenario {
         out.extend(self.camera.problems());
         out.extend(self.estimator.problems("estimator"));
         out.extend(self.mission.problems("mission"));
+        if let Err(e) = self.vision.render.validate() {
+            out.push(format!("vision.render: {e}"));
+        }
+        if let Err(e) = self.vision.detector.validate() {
+            out.push(format!("vision.detector: {e}"));
+        }
         out.extend(self.contact.problems());
         if !(self.arena.duration_s > 0.0 && self.arena.duration_s <= 7200.0) {
             out.push(format!(

@@ -36,6 +36,9 @@ pub enum TrialError {
     /// The camera stand-in rejected its configuration.
     #[error(transparent)]
     Camera(#[from] CameraStandInError),
+    /// The renderer rejected its configuration.
+    #[error("vision: {0}")]
+    Render(crate::render::RenderError),
     /// A mission scenario was given to the task trial (run it with `mission::MissionTrial`).
     #[error("scenario task `mission` runs as a mission trial, not a task trial")]
     MissionTask,

@@ -49,6 +49,10 @@ enum Command {
         /// Write the trajectory log (CSV) and plots (PNG, SVG) of a mission into this directory.
         #[arg(long)]
         out: Option<std::path::PathBuf>,
+        /// Where detections come from: `stand-in` (the scenario's default) or `rendered`
+        /// (rendered images through the §4 detector).
+        #[arg(long, value_name = "SOURCE", value_parser = ["stand-in", "rendered"])]
+        camera: Option<String>,
     },
     /// Print the full default configuration (every key with its default) as TOML.
     Config,
@@ -107,19 +111,21 @@ fn main() -> ExitCode {
             seed,
             json,
             out,
-        } => sim(&scenario, seed, json, out.as_deref()),
+            camera,
+        } => sim(&scenario, seed, json, out.as_deref(), camera.as_deref()),
         Command::Campaign(args) => {
             if args.is_merge() {
                 return campaign::run_merge_cli(&args);
             }
             let name = args.scenario.as_deref().unwrap_or("mbzirc2017");
-            let scenario = match Scenario::load(name) {
+            let mut scenario = match Scenario::load(name) {
                 Ok(s) => s,
                 Err(e) => {
                     eprintln!("error: {e}");
                     return ExitCode::from(2);
                 }
             };
+            set_camera(&mut scenario, args.camera.as_deref());
             if scenario.task != alight_sim::Task::Mission {
                 eprintln!(
                     "error: campaigns run mission scenarios; `{}` is a `{:?}` task",
@@ -152,14 +158,31 @@ fn main() -> ExitCode {
     }
 }
 
-fn sim(scenario: &str, seed: u64, json: bool, out: Option<&std::path::Path>) -> ExitCode {
-    let scenario = match Scenario::load(scenario) {
+/// Apply `--camera SOURCE` to a scenario.
+fn set_camera(scenario: &mut Scenario, camera: Option<&str>) {
+    use alight_sim::rendered_camera::CameraSource;
+    match camera {
+        Some("rendered") => scenario.vision.source = CameraSource::Rendered,
+        Some("stand-in") => scenario.vision.source = CameraSource::StandIn,
+        _ => {}
+    }
+}
+
+fn sim(
+    scenario: &str,
+    seed: u64,
+    json: bool,
+    out: Option<&std::path::Path>,
+    camera: Option<&str>,
+) -> ExitCode {
+    let mut scenario = match Scenario::load(scenario) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
+    set_camera(&mut scenario, camera);
     if scenario.task == alight_sim::Task::Mission {
         return mission::sim_mission(&scenario, seed, json, out);
     }

@@ -34,6 +34,10 @@ pub struct CampaignArgs {
     /// Print the summary as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Where detections come from: `stand-in` (the scenario's default) or `rendered` (rendered
+    /// images through the §4 detector; ≈ 30× slower).
+    #[arg(long, value_name = "SOURCE", value_parser = ["stand-in", "rendered"])]
+    pub camera: Option<String>,
     /// Merge result files (union by scenario and seed) and print their summary instead of running.
     #[arg(
         long,
