@@ -26,7 +26,7 @@ const DETECTIONS_PER_PERIOD: usize = 8;
 
 /// The source of pad detections.
 enum Camera {
-    StandIn(CameraStandIn),
+    StandIn(Box<CameraStandIn>),
     Rendered(Box<RenderedCamera>),
 }
 
@@ -138,7 +138,7 @@ impl MissionTrial {
             car,
             camera: match scenario.vision.source {
                 CameraSource::StandIn => {
-                    Camera::StandIn(CameraStandIn::new(&scenario.camera, seed)?)
+                    Camera::StandIn(Box::new(CameraStandIn::new(&scenario.camera, seed)?))
                 }
                 CameraSource::Rendered => Camera::Rendered(Box::new(
                     RenderedCamera::new(

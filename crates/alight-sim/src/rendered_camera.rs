@@ -63,7 +63,7 @@ impl RenderedCamera {
             .intrinsics
             .to_camera()
             .map_err(|e| RenderError::Config(e.to_string()))?;
-        let mount = standin.mount.clone();
+        let mount = standin.mount;
         let renderer = Renderer::new(&vision.render, &camera, &mount, track, seed)?;
         let detector = Detector::new(&vision.detector, camera.width(), camera.height())
             .map_err(|e| RenderError::Config(e.to_string()))?;

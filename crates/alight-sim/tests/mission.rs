@@ -53,3 +53,14 @@ fn an_unreachable_car_times_out() {
     assert_eq!(r.outcome, Outcome::Timeout, "{r:?}");
     assert!(r.landing_time_s.is_none());
 }
+
+#[test]
+fn the_mission_lands_with_the_rendered_camera_in_the_loop() {
+    // Renderer → §4 detector → localizer instead of the stand-in (≈ 30 s of wall time).
+    let mut scenario = Scenario::load("mbzirc2017").unwrap();
+    scenario.vision.source = alight_sim::rendered_camera::CameraSource::Rendered;
+    scenario.arena.duration_s = 60.0;
+    let r = run_mission(&scenario, 2).unwrap();
+    assert_eq!(r.outcome, Outcome::Landed, "{r:?}");
+    assert!(r.touchdown_error_m.unwrap() < 0.3, "{r:?}");
+}
