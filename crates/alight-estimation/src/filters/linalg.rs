@@ -1,6 +1,8 @@
 //! Small matrix helpers shared by the filters.
 
-use nalgebra::SMatrix;
+use nalgebra::{SMatrix, SVector};
+
+use super::FilterError;
 
 /// Replaces `m` by (m + mᵀ)/2, in place. Off-diagonal pairs become bit-identical.
 pub fn symmetrize<const N: usize>(m: &mut SMatrix<f64, N, N>) {
@@ -35,6 +37,16 @@ pub(crate) fn check_finite<const R: usize, const C: usize>(
     } else {
         Err(super::FilterError::NonFinite { what })
     }
+}
+
+/// A state and covariance to (re)start a filter with: both finite, the covariance symmetrised.
+pub(crate) fn checked_state<const N: usize>(
+    x: SVector<f64, N>,
+    p: &SMatrix<f64, N, N>,
+) -> Result<(SVector<f64, N>, SMatrix<f64, N, N>), FilterError> {
+    check_finite(&x, "state")?;
+    check_finite(p, "covariance")?;
+    Ok((x, symmetric_part(p)))
 }
 
 #[cfg(test)]

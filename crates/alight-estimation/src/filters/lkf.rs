@@ -2,7 +2,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::linalg::{check_finite, symmetric_part, symmetrize};
+use super::linalg::{check_finite, checked_state, symmetric_part, symmetrize};
 use super::{FactorStats, FilterError, Innovation, SpdFactor};
 
 /// Linear Kalman filter with N states and M-dimensional measurements.
@@ -51,10 +51,7 @@ impl<const N: usize, const M: usize> Lkf<N, M> {
         x: SVector<f64, N>,
         p: SMatrix<f64, N, N>,
     ) -> Result<(), FilterError> {
-        check_finite(&x, "state")?;
-        check_finite(&p, "covariance")?;
-        self.x = x;
-        self.p = symmetric_part(&p);
+        (self.x, self.p) = checked_state(x, &p)?;
         Ok(())
     }
 

@@ -3,7 +3,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::angle::wrap_angle;
-use super::linalg::{check_finite, symmetric_part, symmetrize};
+use super::linalg::{check_finite, checked_state, symmetric_part, symmetrize};
 use super::{
     FactorPath, FactorStats, FilterError, Innovation, SigmaPoints, SpdFactor, UkfParams, UtWeights,
 };
@@ -262,10 +262,7 @@ impl<const N: usize, const M: usize> Ukf<N, M> {
         x: SVector<f64, N>,
         p: SMatrix<f64, N, N>,
     ) -> Result<(), FilterError> {
-        check_finite(&x, "state")?;
-        check_finite(&p, "covariance")?;
-        self.x = x;
-        self.p = symmetric_part(&p);
+        (self.x, self.p) = checked_state(x, &p)?;
         Ok(())
     }
 

@@ -320,6 +320,13 @@ enum Swatch {
     Cross(RGBColor),
 }
 
+impl Swatch {
+    /// A solid line of `width` px.
+    fn line(colour: RGBColor, width: u32) -> Self {
+        Swatch::Line { colour, width }
+    }
+}
+
 /// Splits off the title and the legend panel: returns (chart area, legend area).
 fn layout<DB: DrawingBackend>(
     root: &Area<DB>,
@@ -469,34 +476,19 @@ fn draw_top_view<DB: DrawingBackend>(
         }
         legend.push((
             "track centre line".to_string(),
-            Swatch::Line {
-                colour: TRACK_COLOUR,
-                width: 9,
-            },
+            Swatch::line(TRACK_COLOUR, 9),
         ));
     }
     chart.draw_series(LineSeries::new(
         car.iter().copied(),
         CAR_COLOUR.stroke_width(2),
     ))?;
-    legend.push((
-        "car (landing pad)".to_string(),
-        Swatch::Line {
-            colour: CAR_COLOUR,
-            width: 2,
-        },
-    ));
+    legend.push(("car (landing pad)".to_string(), Swatch::line(CAR_COLOUR, 2)));
     chart.draw_series(LineSeries::new(
         uav.iter().copied(),
         UAV_COLOUR.stroke_width(2),
     ))?;
-    legend.push((
-        "UAV".to_string(),
-        Swatch::Line {
-            colour: UAV_COLOUR,
-            width: 2,
-        },
-    ));
+    legend.push(("UAV".to_string(), Swatch::line(UAV_COLOUR, 2)));
     if let Some(&start) = car.first() {
         chart.draw_series(std::iter::once(Circle::new(
             start,
@@ -653,24 +645,12 @@ fn draw_height_phase<DB: DrawingBackend>(
     ))?;
 
     let mut legend = vec![
-        (
-            "UAV height".to_string(),
-            Swatch::Line {
-                colour: UAV_COLOUR,
-                width: 3,
-            },
-        ),
+        ("UAV height".to_string(), Swatch::line(UAV_COLOUR, 3)),
         (
             "MPC reference height".to_string(),
             Swatch::Dashed { colour: REF_COLOUR },
         ),
-        (
-            "pad height".to_string(),
-            Swatch::Line {
-                colour: CAR_COLOUR,
-                width: 2,
-            },
-        ),
+        ("pad height".to_string(), Swatch::line(CAR_COLOUR, 2)),
     ];
     legend.extend(phase_legend(d));
     draw_legend(&legend_area, &legend)
@@ -738,10 +718,7 @@ fn draw_tracking_error<DB: DrawingBackend>(
         ))?;
         legend.push((
             "car estimate error".to_string(),
-            Swatch::Line {
-                colour: ESTIMATE_COLOUR,
-                width: 2,
-            },
+            Swatch::line(ESTIMATE_COLOUR, 2),
         ));
     }
     chart.draw_series(LineSeries::new(
@@ -752,10 +729,7 @@ fn draw_tracking_error<DB: DrawingBackend>(
         0,
         (
             "UAV–car horizontal distance".to_string(),
-            Swatch::Line {
-                colour: UAV_COLOUR,
-                width: 3,
-            },
+            Swatch::line(UAV_COLOUR, 3),
         ),
     );
     legend.extend(phase_legend(d));
