@@ -374,13 +374,14 @@ impl Trial {
                 let prediction = self.perception.as_ref().map(|p| p.tracker.prediction());
                 match (&self.car, prediction) {
                     (_, Some(pred)) if self.follow_estimated && !pred.is_empty() => {
-                        for k in 0..HORIZON_LEN {
-                            if let Some(s) = pred.sample(self.t + self.offsets[k]) {
-                                self.setpoint.p_w[k] = Vec3::new(s.p_w.x, s.p_w.y, m.altitude);
-                                self.setpoint.v_w[k] = Vec3::new(s.v_w.x, s.v_w.y, 0.0);
-                                self.setpoint.a_w[k] = Vec3::new(s.a_w.x, s.a_w.y, 0.0);
-                            }
-                        }
+                        // The same set point the Autopilot follows the car with.
+                        alight_mission::approach::follow_setpoint(
+                            self.t,
+                            pred,
+                            m.altitude,
+                            &self.offsets,
+                            &mut self.setpoint,
+                        );
                     }
                     (Some(car), _) if !self.follow_estimated => {
                         let traj = car.trajectory();
