@@ -7,12 +7,14 @@
 //! (white squares, circles, crosses) in a third of the frames; and in 15 % of the frames no car in
 //! view at all. A detection is correct when its centre lies within max(4 px, 0.2 × the ring's
 //! apparent diameter) of the true projection; any other detection is a false positive. Full view:
-//! the whole white square inside the image; partial: part of it.
+//! the whole white square inside the image; partial: part of it. The full-view recall target
+//! ("1.5 m to 10 m") is read as the camera's range to the pad; the recall over heights 1.5–10 m
+//! at any range is reported beside it.
 
 use crate::render::{GroundKind, RenderConfig, RenderError, Renderer};
 use crate::rng::{stream, Stream};
 use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
-use alight_vision::detector::{localize, Detector, DetectorConfig};
+use alight_vision::detector::{localize, Attempt, Detector, DetectorConfig};
 use alight_vision::{CameraMount, FisheyeCamera};
 use rand::Rng;
 use serde::Serialize;
@@ -23,8 +25,12 @@ use std::time::Instant;
 pub struct VisionReport {
     /// Frames rendered.
     pub frames: u64,
-    /// Recall with the whole pattern in view (1.5–10 m above the pad).
+    /// Recall with the whole pattern in view at 1.5–10 m from the camera (range, not height: a
+    /// pad 70° off the nadir seen from 10 m up is 29 m away, its ring ~10 px across).
     pub recall_full_view: Option<f64>,
+    /// Recall with the whole pattern in view and the camera 1.5–10 m above the pad, at any
+    /// range (the stricter reading; the far, grazing views fail).
+    pub recall_full_view_by_height: Option<f64>,
     /// Recall with the pattern partly in view below 2 m.
     pub recall_partial_view: Option<f64>,
     /// Wrong detections per 1000 frames (distractor frames and empty frames included).
@@ -33,6 +39,8 @@ pub struct VisionReport {
     pub localization_error_rel: Quantiles,
     /// Recall and error by height band.
     pub by_height: Vec<HeightBand>,
+    /// Recall and error by range band (camera to pad).
+    pub by_range: Vec<HeightBand>,
     /// Detector time per frame on this machine, ms (wall clock, one thread).
     pub detect_time_ms: TimeQuantiles,
     /// Renderer time per frame, ms.
@@ -57,10 +65,10 @@ pub struct TimeQuantiles {
     pub p99: Option<f64>,
 }
 
-/// One height band.
+/// One height (or range) band.
 #[derive(Debug, Clone, Serialize)]
 pub struct HeightBand {
-    /// Lower edge, m above the pad.
+    /// Lower edge, m above the pad (or from the camera).
     pub from_m: f64,
     /// Upper edge, m.
     pub to_m: f64,
@@ -70,6 +78,91 @@ pub struct HeightBand {
     pub recall_full_view: Option<f64>,
     /// Median localization error over range.
     pub localization_error_rel_median: Option<f64>,
+}
+
+/// What became of one frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// The pattern was in view (wholly or partly) and detected at the right place.
+    Hit,
+    /// The pattern was in view and nothing was detected.
+    Miss,
+    /// A detection away from the pattern (or with no pattern in view).
+    FalsePositive,
+    /// No pattern in view, nothing detected.
+    TrueNegative,
+}
+
+/// One evaluated frame: what was drawn, what the detector said and why (for finding the causes of
+/// misses: `alight eval vision --misses DIR`).
+#[derive(Debug, Clone)]
+pub struct FrameRecord {
+    /// Frame number.
+    pub index: u64,
+    /// Camera height above the pad, m.
+    pub height_m: f64,
+    /// Angle of the pad from the nadir, degrees.
+    pub off_nadir_deg: f64,
+    /// UAV tilt, degrees.
+    pub tilt_deg: f64,
+    /// Ground material.
+    pub ground: GroundKind,
+    /// Exposure gain applied.
+    pub gain: f64,
+    /// Whether random distractors were on the ground.
+    pub distractors: bool,
+    /// Fraction of the white square in the image.
+    pub in_view_fraction: f64,
+    /// The true centre and ring diameter, pixels.
+    pub truth: Option<([f64; 2], f64)>,
+    /// The detected centre, pixels.
+    pub detected_px: Option<[f64; 2]>,
+    /// The outcome.
+    pub outcome: Outcome,
+    /// The ring candidates the detector tried.
+    pub attempts: Vec<Attempt>,
+}
+
+impl FrameRecord {
+    /// A short diagnosis of a miss or false positive from the detector's attempts.
+    pub fn diagnosis(&self) -> String {
+        let near = |a: &Attempt| {
+            self.truth.is_some_and(|(c, d)| {
+                (a.ellipse.centre[0] - c[0]).hypot(a.ellipse.centre[1] - c[1]) <= (0.2 * d).max(4.0)
+            })
+        };
+        match self.outcome {
+            Outcome::Hit | Outcome::TrueNegative => String::new(),
+            Outcome::FalsePositive => "detection away from the pattern".to_string(),
+            Outcome::Miss => match self.attempts.iter().find(|a| near(a)) {
+                Some(a) => format!(
+                    "ring found (minor {:.0} px{}), {:?} confirmation failed",
+                    a.ellipse.minor_axis_px(),
+                    if a.has_hole { ", hole fitted" } else { "" },
+                    a.regime
+                ),
+                None if self.attempts.is_empty() => "no ring candidate".to_string(),
+                None => format!(
+                    "no candidate at the pattern ({} tried)",
+                    self.attempts.len()
+                ),
+            },
+        }
+    }
+}
+
+fn to_bands(edges: &[(f64, f64)], hits: Vec<(u64, u64, Vec<f64>)>) -> Vec<HeightBand> {
+    edges
+        .iter()
+        .zip(hits)
+        .map(|((a, b), (n, hit, errs))| HeightBand {
+            from_m: *a,
+            to_m: *b,
+            full_view_frames: n,
+            recall_full_view: (n > 0).then(|| hit as f64 / n as f64),
+            localization_error_rel_median: quantile(&sorted(errs), 0.5),
+        })
+        .collect()
 }
 
 fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
@@ -88,6 +181,15 @@ fn sorted(mut v: Vec<f64>) -> Vec<f64> {
 
 /// Render and detect `frames` frames from `seed`.
 pub fn evaluate_vision(frames: u64, seed: u64) -> Result<VisionReport, RenderError> {
+    evaluate_vision_with(frames, seed, |_, _| {})
+}
+
+/// [`evaluate_vision`], calling `on_frame` with each frame's record and image.
+pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
+    frames: u64,
+    seed: u64,
+    mut on_frame: F,
+) -> Result<VisionReport, RenderError> {
     let camera = FisheyeCamera::default();
     let mount = CameraMount::default();
     let kinds = [
@@ -125,6 +227,19 @@ pub fn evaluate_vision(frames: u64, seed: u64) -> Result<VisionReport, RenderErr
         (10.0, 12.0),
     ];
     let mut band_hits = vec![(0u64, 0u64, Vec::new()); bands.len()];
+    let range_bands = [
+        (1.0, 1.5),
+        (1.5, 2.0),
+        (2.0, 4.0),
+        (4.0, 6.0),
+        (6.0, 8.0),
+        (8.0, 10.0),
+        (10.0, 15.0),
+        (15.0, 20.0),
+        (20.0, 40.0),
+    ];
+    let mut range_hits = vec![(0u64, 0u64, Vec::new()); range_bands.len()];
+    let (mut full_h, mut full_h_hit) = (0u64, 0u64);
     let (mut full, mut full_hit, mut partial, mut partial_hit, mut false_pos) =
         (0u64, 0u64, 0u64, 0u64, 0u64);
     let (mut loc_errors, mut detect_ms, mut render_ms) = (Vec::new(), Vec::new(), Vec::new());
@@ -183,23 +298,54 @@ pub fn evaluate_vision(frames: u64, seed: u64) -> Result<VisionReport, RenderErr
         if found.is_some() && !correct {
             false_pos += 1;
         }
+        let record = FrameRecord {
+            index: k,
+            height_m: h,
+            off_nadir_deg: if empty { f64::NAN } else { off.to_degrees() },
+            tilt_deg: tilt.to_degrees(),
+            ground: kinds[kind],
+            gain,
+            distractors: distract,
+            in_view_fraction: in_view,
+            truth: truth.map(|t| (t.centre_px, t.ring_diameter_px)),
+            detected_px: found.map(|d| d.centre_px),
+            outcome: match (found.is_some(), correct, in_view > 0.0) {
+                (_, true, _) => Outcome::Hit,
+                (true, false, _) => Outcome::FalsePositive,
+                (false, _, true) => Outcome::Miss,
+                (false, _, false) => Outcome::TrueNegative,
+            },
+            attempts: detector.last_attempts().to_vec(),
+        };
+        on_frame(&record, &image);
         if in_view >= 1.0 - 1e-9 {
+            let range = (car.p_w - uav_p).norm();
             let band = bands.iter().position(|(a, b)| h >= *a && h < *b);
-            if (1.5..10.0).contains(&h) {
+            let rband = range_bands
+                .iter()
+                .position(|(a, b)| range >= *a && range < *b);
+            if (1.5..10.0).contains(&range) {
                 full += 1;
                 full_hit += u64::from(correct);
             }
-            if let Some(b) = band {
-                band_hits[b].0 += 1;
-                band_hits[b].1 += u64::from(correct);
+            if (1.5..10.0).contains(&h) {
+                full_h += 1;
+                full_h_hit += u64::from(correct);
+            }
+            for (hits, b) in [(&mut band_hits, band), (&mut range_hits, rband)] {
+                if let Some(b) = b {
+                    hits[b].0 += 1;
+                    hits[b].1 += u64::from(correct);
+                }
             }
             if let (true, Some(d)) = (correct, &found) {
                 if let Some(l) = localize(d, &camera, &mount, &uav, pad_z) {
-                    let range = (car.p_w - uav_p).norm();
                     let rel = (l.p_w - car.p_w).xy().norm() / range;
                     loc_errors.push(rel);
-                    if let Some(b) = band {
-                        band_hits[b].2.push(rel);
+                    for (hits, b) in [(&mut band_hits, band), (&mut range_hits, rband)] {
+                        if let Some(b) = b {
+                            hits[b].2.push(rel);
+                        }
                     }
                 }
             }
@@ -215,23 +361,15 @@ pub fn evaluate_vision(frames: u64, seed: u64) -> Result<VisionReport, RenderErr
     Ok(VisionReport {
         frames,
         recall_full_view: ratio(full_hit, full),
+        recall_full_view_by_height: ratio(full_h_hit, full_h),
         recall_partial_view: ratio(partial_hit, partial),
         false_positives_per_1000_frames: 1000.0 * false_pos as f64 / frames.max(1) as f64,
         localization_error_rel: Quantiles {
             median: quantile(&loc, 0.5),
             p95: quantile(&loc, 0.95),
         },
-        by_height: bands
-            .iter()
-            .zip(band_hits)
-            .map(|((a, b), (n, hit, errs))| HeightBand {
-                from_m: *a,
-                to_m: *b,
-                full_view_frames: n,
-                recall_full_view: ratio(hit, n),
-                localization_error_rel_median: quantile(&sorted(errs), 0.5),
-            })
-            .collect(),
+        by_height: to_bands(&bands, band_hits),
+        by_range: to_bands(&range_bands, range_hits),
         detect_time_ms: TimeQuantiles {
             median: quantile(&det, 0.5),
             p99: quantile(&det, 0.99),

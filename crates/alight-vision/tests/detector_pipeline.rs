@@ -20,6 +20,8 @@ enum Content {
     SquareOnly,
     RingOnly,
     CrossOnly,
+    /// The full pattern with a shadow bar (the UAV's arm) joining the ring to the border.
+    Shadowed,
 }
 
 /// Shade of a pad-local point (m), or `None` outside the white square.
@@ -34,14 +36,17 @@ fn pattern(x: f64, y: f64, content: Content) -> Option<f64> {
     let ring = (0.4..=0.5).contains(&r);
     let (u, v) = ((x + y) / 2f64.sqrt(), (x - y) / 2f64.sqrt());
     let cross = (v.abs() <= 0.05 && u.abs() <= 0.38) || (u.abs() <= 0.05 && v.abs() <= 0.38);
+    let shadow = y.abs() <= 0.03 && x >= 0.3;
     let dark = match content {
         Content::Full => square_border || ring || cross,
+        Content::Shadowed if shadow && !(square_border || ring || cross) => return Some(70.0),
+        Content::Shadowed => square_border || ring || cross,
         Content::SquareOnly => square_border,
         Content::RingOnly => ring,
         Content::CrossOnly => cross,
     };
     // The "alone" variants draw their element on the ground colour, without the white square.
-    if content != Content::Full && content != Content::SquareOnly && !dark {
+    if matches!(content, Content::RingOnly | Content::CrossOnly) && !dark {
         return None;
     }
     Some(if dark { BLACK } else { WHITE })
@@ -136,7 +141,11 @@ fn run(c: &Case, content: Content, seed: u64) -> (Option<Detection>, Option<[f64
 }
 
 fn expect_detection(c: &Case, regime: Regime) -> Detection {
-    let (d, truth, _) = run(c, Content::Full, 1);
+    expect_detection_of(c, Content::Full, regime)
+}
+
+fn expect_detection_of(c: &Case, content: Content, regime: Regime) -> Detection {
+    let (d, truth, _) = run(c, content, 1);
     let truth = truth.unwrap();
     let d = d.unwrap_or_else(|| panic!("no detection at h = {} ({:?})", c.h, truth));
     let err = (d.centre_px[0] - truth[0]).hypot(d.centre_px[1] - truth[1]);
@@ -213,6 +222,31 @@ fn large_regime_with_the_ring_clipped_by_the_image_border() {
     };
     let d = expect_detection(&c, Regime::Large);
     println!("clipped ring: {d:?}");
+}
+
+#[test]
+fn a_shadow_joining_the_ring_to_the_border_does_not_hide_the_ring() {
+    // The ring's outer contour merges with the border's: found from its inner edge or as an arc.
+    for h in [2.0, 3.0, 5.0] {
+        expect_detection_of(&case(h), Content::Shadowed, Regime::Medium);
+    }
+}
+
+#[test]
+fn far_off_the_axis_and_foreshortened() {
+    // 60° off the nadir: the ring is squeezed to a minor/major ratio near 0.4, and the global
+    // undistorted view would stretch the skeleton several times; the local view keeps it straight.
+    for h in [1.3, 1.6] {
+        let c = Case {
+            pad_xy: [0.0, h * 60f64.to_radians().tan()],
+            ..case(h)
+        };
+        let d = expect_detection(&c, Regime::Medium);
+        assert!(
+            d.ellipse.semi_axes[1] / d.ellipse.semi_axes[0] < 0.5,
+            "{d:?}"
+        );
+    }
 }
 
 #[test]

@@ -27,6 +27,10 @@ pub struct DetectArgs {
     /// Write annotated copies (ring ellipse, centre, regime colour) into this directory.
     #[arg(long)]
     pub annotate: Option<PathBuf>,
+    /// With `--annotate`: also write the adaptive threshold's binary image (`STEM.binary.png`,
+    /// white = dark pixels), for tuning.
+    #[arg(long, requires = "annotate")]
+    pub binary: bool,
 }
 
 #[derive(Serialize)]
@@ -162,6 +166,17 @@ pub fn run(args: &DetectArgs) -> ExitCode {
                     found.as_ref(),
                     &dir.join(format!("{stem}.annotated.png")),
                 )?;
+                if args.binary {
+                    let out = dir.join(format!("{stem}.binary.png"));
+                    GrayImage::from_raw(
+                        gray.width(),
+                        gray.height(),
+                        detector.last_binary().to_vec(),
+                    )
+                    .ok_or_else(|| "binary image size mismatch".to_string())?
+                    .save(&out)
+                    .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+                }
             }
             Ok(found)
         });

@@ -1,9 +1,11 @@
 //! `alight eval …`: component evaluations against ground truth.
 
+use crate::misses::MissWriter;
 use alight_sim::eval_estimation::{
     evaluate_estimation, EstimationReport, VariantReport, HORIZONS_S, VARIANTS,
 };
 use alight_sim::Scenario;
+use std::path::Path;
 use std::process::ExitCode;
 
 /// `alight eval estimation`.
@@ -100,12 +102,34 @@ fn print_tables(report: &EstimationReport) {
 }
 
 /// `alight eval vision`.
-pub fn vision(frames: u64, seed: u64, json: bool) -> ExitCode {
+pub fn vision(frames: u64, seed: u64, json: bool, misses: Option<&Path>) -> ExitCode {
     if frames == 0 {
         eprintln!("error: --frames must be ≥ 1");
         return ExitCode::from(2);
     }
-    let report = match alight_sim::eval_vision::evaluate_vision(frames, seed) {
+    let camera = alight_vision::FisheyeCamera::default();
+    let mut writer = match misses {
+        Some(dir) => match MissWriter::create(dir, camera.width(), camera.height()) {
+            Ok(w) => Some(w),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        },
+        None => None,
+    };
+    let result = alight_sim::eval_vision::evaluate_vision_with(frames, seed, |rec, image| {
+        if let Some(w) = writer.as_mut() {
+            w.frame(rec, image);
+        }
+    });
+    if let (Some(w), Some(dir)) = (writer, misses) {
+        match w.finish() {
+            Ok(n) => eprintln!("{n} missed or wrong frames written to {}", dir.display()),
+            Err(e) => eprintln!("warning: {e} (later misses not written)"),
+        }
+    }
+    let report = match result {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");
@@ -126,8 +150,12 @@ pub fn vision(frames: u64, seed: u64, json: bool) -> ExitCode {
         report.frames
     );
     println!(
-        "  recall, full view (1.5–10 m)     {}",
+        "  recall, full view, range 1.5–10 m   {}",
         pct(report.recall_full_view)
+    );
+    println!(
+        "  recall, full view, height 1.5–10 m  {} (any range)",
+        pct(report.recall_full_view_by_height)
     );
     println!(
         "  recall, partial view (< 2 m)     {}",
@@ -148,16 +176,21 @@ pub fn vision(frames: u64, seed: u64, json: bool) -> ExitCode {
         num(report.detect_time_ms.p99),
         num(report.render_time_ms.median)
     );
-    println!("  by height above the pad:");
-    for b in &report.by_height {
-        println!(
-            "    {:>4.1}–{:<4.1} m  frames {:>5}  recall {:>8}  error/range {}",
-            b.from_m,
-            b.to_m,
-            b.full_view_frames,
-            pct(b.recall_full_view),
-            num(b.localization_error_rel_median.map(|x| 100.0 * x)).to_string() + " %"
-        );
+    for (title, bands) in [
+        ("by height above the pad", &report.by_height),
+        ("by range from the camera", &report.by_range),
+    ] {
+        println!("  {title} (whole pattern in view):");
+        for b in bands {
+            println!(
+                "    {:>4.1}–{:<4.1} m  frames {:>5}  recall {:>8}  error/range {}",
+                b.from_m,
+                b.to_m,
+                b.full_view_frames,
+                pct(b.recall_full_view),
+                num(b.localization_error_rel_median.map(|x| 100.0 * x)).to_string() + " %"
+            );
+        }
     }
     ExitCode::SUCCESS
 }

@@ -12,6 +12,7 @@ mod campaign;
 mod detect;
 mod eval;
 mod json;
+mod misses;
 mod mission;
 mod output;
 
@@ -81,6 +82,9 @@ enum EvalCommand {
         /// Print one JSON object instead of a summary.
         #[arg(long)]
         json: bool,
+        /// Write every missed or wrong frame (PNG) and a `misses.csv` with its diagnosis here.
+        #[arg(long, value_name = "DIR")]
+        misses: Option<std::path::PathBuf>,
     },
     /// The car estimator variants (lkf, ukf, ukf+curvature, ukf+curvature+snap): estimate and
     /// prediction errors, following the car at 4 m and 8 m.
@@ -143,8 +147,14 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::Eval {
-            what: EvalCommand::Vision { frames, seed, json },
-        } => eval::vision(frames, seed, json),
+            what:
+                EvalCommand::Vision {
+                    frames,
+                    seed,
+                    json,
+                    misses,
+                },
+        } => eval::vision(frames, seed, json, misses.as_deref()),
         Command::Eval {
             what:
                 EvalCommand::Estimation {

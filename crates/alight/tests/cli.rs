@@ -109,3 +109,63 @@ fn config_prints_a_loadable_default() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn eval_vision_json_and_misses_directory() {
+    let dir = std::env::temp_dir().join(format!("alight-cli-misses-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = alight(&[
+        "eval",
+        "vision",
+        "--frames",
+        "40",
+        "--seed",
+        "3",
+        "--json",
+        "--misses",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["frames"], 40);
+    for key in [
+        "recall_full_view",
+        "recall_full_view_by_height",
+        "recall_partial_view",
+        "false_positives_per_1000_frames",
+        "localization_error_rel",
+        "by_height",
+        "by_range",
+        "detect_time_ms",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}: {v}");
+    }
+    // One CSV row (and one PNG) per missed or wrong frame.
+    let csv = std::fs::read_to_string(dir.join("misses.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().collect();
+    assert!(rows[0].starts_with("frame,outcome,height_m"), "{}", rows[0]);
+    for row in &rows[1..] {
+        let frame: u64 = row.split(',').next().unwrap().parse().unwrap();
+        assert!(dir.join(format!("frame_{frame:05}.png")).exists(), "{row}");
+        assert!(
+            row.contains("Miss") || row.contains("FalsePositive"),
+            "{row}"
+        );
+    }
+    // A directory that cannot be created is an error before any work.
+    let blocker = dir.join("misses.csv");
+    let out = alight(&[
+        "eval",
+        "vision",
+        "--frames",
+        "1",
+        "--misses",
+        blocker.join("sub").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot create"));
+}

@@ -4,10 +4,9 @@
 //! borders as two pairs of parallel lines (also without a complete ring, Fig. 7b).
 
 use super::ellipse::Ellipse;
-use super::lines::{distort, hough_lines, undistort, Line};
+use super::lines::{hough_lines, Lens, Line, View};
 use super::thinning::guo_hall;
 use super::DetectorConfig;
-use crate::FisheyeCamera;
 use imageproc::contours::{BorderType, Contour};
 
 /// Reusable buffers of the confirmation stages.
@@ -180,7 +179,7 @@ pub(crate) fn confirm_medium(
     w: usize,
     h: usize,
     outer: &Ellipse,
-    camera: &FisheyeCamera,
+    lens: &Lens<'_>,
     cfg: &DetectorConfig,
     s: &mut Scratch,
 ) -> Option<Confirmed> {
@@ -200,11 +199,12 @@ pub(crate) fn confirm_medium(
         }
     }
     guo_hall(&mut s.roi, rw, rh, &mut s.roi2, 64);
+    let view = View::local(lens.camera, outer.centre)?;
     s.points.clear();
     for y in 0..rh {
         for x in 0..rw {
             if s.roi[y * rw + x] != 0 {
-                if let Some(q) = undistort(camera, [(u0 + x) as f64, (v0 + y) as f64]) {
+                if let Some(q) = view.pixel_to_view(lens, (u0 + x) as u32, (v0 + y) as u32) {
                     s.points.push(q);
                 }
             }
@@ -212,21 +212,30 @@ pub(crate) fn confirm_medium(
     }
     let bar_px = 0.76 * outer.minor_axis_px();
     let min_votes = ((cfg.medium_min_line_fraction * bar_px) as usize).max(6);
-    hough_lines(&mut s.points, &mut s.acc, 1.0, min_votes, 2, &mut s.lines);
-    if s.lines.len() < 2 {
-        return None;
-    }
-    let (a, b) = (s.lines[0], s.lines[1]);
-    if a.angle_to(&b) < cfg.min_cross_angle_deg.to_radians() {
-        return None;
-    }
-    let x = distort(camera, a.intersect(&b)?)?;
-    let off = (x[0] - outer.centre[0]).hypot(x[1] - outer.centre[1]);
+    // The paper takes the two longest lines. Shadows of the UAV's arms across the ring add
+    // lines of their own, so the strongest pair among the four strongest lines that crosses at
+    // the ellipse centre at a cross-like angle is taken instead.
+    hough_lines(&mut s.points, &mut s.acc, 1.0, min_votes, 4, &mut s.lines);
     let tol = cfg.centre_tolerance * outer.semi_axes[1];
-    if off > tol {
-        return None;
+    let mut best: Option<(usize, [f64; 2], f64)> = None;
+    for i in 0..s.lines.len() {
+        for j in i + 1..s.lines.len() {
+            let (a, b) = (s.lines[i], s.lines[j]);
+            if a.angle_to(&b) < cfg.min_cross_angle_deg.to_radians() {
+                continue;
+            }
+            let Some(x) = a.intersect(&b).and_then(|q| view.to_image(lens.camera, q)) else {
+                continue;
+            };
+            let off = (x[0] - outer.centre[0]).hypot(x[1] - outer.centre[1]);
+            let votes = a.votes + b.votes;
+            if off <= tol && best.is_none_or(|(v, _, _)| votes > v) {
+                best = Some((votes, x, off));
+            }
+        }
     }
-    let fill = ((a.votes + b.votes) as f64 / (2.0 * bar_px)).min(1.0);
+    let (votes, x, off) = best?;
+    let fill = (votes as f64 / (2.0 * bar_px)).min(1.0);
     Some(Confirmed {
         centre: x,
         confidence: (fill * (1.0 - off / tol.max(1e-9))).clamp(0.05, 1.0),
@@ -296,12 +305,14 @@ fn two_parallel_pairs(lines: &[Line], cfg: &DetectorConfig) -> Option<([f64; 2],
     best
 }
 
-/// Collect undistorted points of outer contours (not on the image border) accepted by `keep`.
+/// Collect the points of outer contours (not on the image border) accepted by `keep`, mapped
+/// into `view`.
 fn collect_outer_points<F: Fn(usize, [f64; 2]) -> bool>(
     contours: &[Contour<i32>],
     w: usize,
     h: usize,
-    camera: &FisheyeCamera,
+    lens: &Lens<'_>,
+    view: &View,
     keep: F,
     out: &mut Vec<[f64; 2]>,
 ) {
@@ -316,7 +327,7 @@ fn collect_outer_points<F: Fn(usize, [f64; 2]) -> bool>(
             }
             let px = [f64::from(p.x), f64::from(p.y)];
             if keep(ci, px) {
-                if let Some(q) = undistort(camera, px) {
+                if let Some(q) = view.pixel_to_view(lens, p.x as u32, p.y as u32) {
                     out.push(q);
                 }
             }
@@ -332,23 +343,25 @@ pub(crate) fn confirm_large(
     w: usize,
     h: usize,
     outer: &Ellipse,
-    camera: &FisheyeCamera,
+    lens: &Lens<'_>,
     cfg: &DetectorConfig,
     s: &mut Scratch,
 ) -> Option<Confirmed> {
     let mask = outer.scaled(cfg.cross_mask_radius);
+    let view = View::local(lens.camera, outer.centre)?;
     collect_outer_points(
         contours,
         w,
         h,
-        camera,
+        lens,
+        &view,
         |_, p| mask.normalized_radius(p) < 1.0,
         &mut s.points,
     );
     let min_votes = ((0.1 * outer.minor_axis_px()) as usize).max(8);
     hough_lines(&mut s.points, &mut s.acc, 1.5, min_votes, 6, &mut s.lines);
     let (x, _sep, _) = two_parallel_pairs(&s.lines, cfg)?;
-    let x = distort(camera, x)?;
+    let x = view.to_image(lens.camera, x)?;
     let off = (x[0] - outer.centre[0]).hypot(x[1] - outer.centre[1]);
     let tol = cfg.centre_tolerance * outer.semi_axes[1];
     (off <= tol).then(|| Confirmed {
@@ -367,17 +380,18 @@ pub(crate) fn find_large_without_ring(
     contours: &[Contour<i32>],
     w: usize,
     h: usize,
-    camera: &FisheyeCamera,
+    lens: &Lens<'_>,
     expected_bar_px: Option<f64>,
     cfg: &DetectorConfig,
     s: &mut Scratch,
 ) -> Option<(Confirmed, f64)> {
     let mut best: Option<(Confirmed, f64)> = None;
+    let view = View::global(lens.camera);
     for (ci, c) in contours.iter().enumerate() {
         if c.border_type != BorderType::Outer || c.points.len() < cfg.ringless_min_points {
             continue;
         }
-        collect_outer_points(contours, w, h, camera, |k, _| k == ci, &mut s.points);
+        collect_outer_points(contours, w, h, lens, &view, |k, _| k == ci, &mut s.points);
         if s.points.len() < cfg.ringless_min_points / 2 {
             continue;
         }
@@ -402,7 +416,7 @@ pub(crate) fn find_large_without_ring(
                 if p.x <= 0 || p.y <= 0 || p.x as usize >= w - 1 || p.y as usize >= h - 1 {
                     continue;
                 }
-                let Some(q) = undistort(camera, [f64::from(p.x), f64::from(p.y)]) else {
+                let Some(q) = view.pixel_to_view(lens, p.x as u32, p.y as u32) else {
                     continue;
                 };
                 let (dx, dy) = (q[0] - x[0], q[1] - x[1]);
@@ -418,7 +432,7 @@ pub(crate) fn find_large_without_ring(
         if arc < cfg.ringless_min_arc_deg {
             continue;
         }
-        let Some(centre) = distort(camera, x) else {
+        let Some(centre) = view.to_image(lens.camera, x) else {
             continue;
         };
         let conf = Confirmed {

@@ -39,6 +39,30 @@ impl Ellipse {
         x.hypot(y)
     }
 
+    /// Distance (pixels) from `p` to the ellipse along the ray from the centre through `p`:
+    /// positive outside, negative inside (close to the geometric distance for the moderate
+    /// eccentricities of a ring seen in the image).
+    pub fn radial_distance(&self, p: [f64; 2]) -> f64 {
+        let r = self.normalized_radius(p);
+        let d = (p[0] - self.centre[0]).hypot(p[1] - self.centre[1]);
+        if r > 1e-12 {
+            d * (1.0 - 1.0 / r)
+        } else {
+            -self.semi_axes[1]
+        }
+    }
+
+    /// Parameter angle (radians, in (−π, π]) of the point `p` seen from the centre, in the
+    /// ellipse's own normalised frame.
+    pub fn parameter_of(&self, p: [f64; 2]) -> f64 {
+        let (s, c) = self.angle.sin_cos();
+        let dx = p[0] - self.centre[0];
+        let dy = p[1] - self.centre[1];
+        let x = (c * dx + s * dy) / self.semi_axes[0];
+        let y = (-s * dx + c * dy) / self.semi_axes[1];
+        y.atan2(x)
+    }
+
     /// The point at parameter `t` (radians) on the ellipse.
     pub fn point_at(&self, t: f64) -> [f64; 2] {
         let (s, c) = self.angle.sin_cos();

@@ -1,8 +1,8 @@
 //! Straight lines in point sets: a small (θ, ρ) Hough transform with total-least-squares
-//! refinement, and the undistortion of pixels to the pinhole image of the same camera (where
-//! lines of the pad plane are straight).
+//! refinement, and virtual pinhole views of the fisheye image ([`View`], where lines of the pad
+//! plane are straight).
 
-use crate::FisheyeCamera;
+use crate::{FisheyeCamera, UndistortionTable};
 use nalgebra::Vector3;
 
 /// A line through `p` with unit direction `d`, and the points that support it.
@@ -188,25 +188,107 @@ fn refine(points: &[[f64; 2]], line: &Line, band: f64) -> Option<Line> {
     })
 }
 
-/// The pinhole image of the same camera: pixel → (cx + fx·x/z, cy + fy·y/z) of its ray; `None`
-/// outside the valid circle or for rays more than ~78° off the axis.
-pub fn undistort(camera: &FisheyeCamera, px: [f64; 2]) -> Option<[f64; 2]> {
-    let r = camera.unproject(px)?;
-    if r.z < 0.2 {
-        return None;
-    }
-    let k = camera.intrinsics();
-    Some([k.cx + k.fx * r.x / r.z, k.cy + k.fy * r.y / r.z])
+/// The camera with the unit ray of every pixel precomputed (§4: the library's undistortion is too
+/// slow for every contour point).
+#[derive(Debug, Clone, Copy)]
+pub struct Lens<'a> {
+    /// The camera model.
+    pub camera: &'a FisheyeCamera,
+    /// Its rays, step 1.
+    pub rays: &'a UndistortionTable,
 }
 
-/// Inverse of [`undistort`].
-pub fn distort(camera: &FisheyeCamera, q: [f64; 2]) -> Option<[f64; 2]> {
-    let k = camera.intrinsics();
-    camera.project(&Vector3::new(
-        (q[0] - k.cx) / k.fx,
-        (q[1] - k.cy) / k.fy,
-        1.0,
-    ))
+/// A virtual pinhole camera at the fisheye's centre: world lines are straight in it.
+///
+/// [`View::global`] looks along the optical axis with the camera's focal lengths (the classic
+/// undistorted image). [`View::local`] looks along the ray of one pixel (a ring candidate's centre)
+/// with the focal length the fisheye has there, so that near that pixel one view pixel is about
+/// one image pixel: far off the axis the global view stretches a one-pixel skeleton line over
+/// many Hough bins (by 1/cos²θ radially), the local view does not.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// Rows: the view's x, y, z axes in the camera frame.
+    rows: [[f64; 3]; 3],
+    focal: [f64; 2],
+    principal: [f64; 2],
+}
+
+/// Rays closer than this to the view's image plane (z) are not mapped (~78° off its axis).
+const MIN_VIEW_Z: f64 = 0.2;
+
+impl View {
+    /// The undistorted image of the camera.
+    pub fn global(camera: &FisheyeCamera) -> Self {
+        let k = camera.intrinsics();
+        View {
+            rows: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            focal: [k.fx, k.fy],
+            principal: [k.cx, k.cy],
+        }
+    }
+
+    /// A view along the ray of `centre_px`, origin at that pixel, with the local focal length
+    /// (the geometric mean of the fisheye's radial and tangential scales there).
+    pub fn local(camera: &FisheyeCamera, centre_px: [f64; 2]) -> Option<Self> {
+        let z = camera.unproject(centre_px)?.into_inner();
+        // x: the camera's x axis made perpendicular to z (its y axis if z is almost along x).
+        let seed = if z.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
+        let x = (seed - z * seed.dot(&z)).normalize();
+        let y = z.cross(&x);
+        let eps = 1e-3;
+        let c = camera.project(&z)?;
+        let px = camera.project(&(z + x * eps))?;
+        let py = camera.project(&(z + y * eps))?;
+        let sx = (px[0] - c[0]).hypot(px[1] - c[1]) / eps;
+        let sy = (py[0] - c[0]).hypot(py[1] - c[1]) / eps;
+        let f = (sx * sy).sqrt();
+        f.is_finite().then_some(View {
+            rows: [[x.x, x.y, x.z], [y.x, y.y, y.z], [z.x, z.y, z.z]],
+            focal: [f, f],
+            principal: [0.0, 0.0],
+        })
+    }
+
+    /// Image pixel → view coordinates; `None` outside the valid circle or too far off the view's
+    /// axis.
+    pub fn to_view(&self, camera: &FisheyeCamera, px: [f64; 2]) -> Option<[f64; 2]> {
+        self.ray_to_view(&camera.unproject(px)?.into_inner())
+    }
+
+    /// Integer pixel (x, y) → view coordinates through the lens's ray table (no unprojection).
+    pub fn pixel_to_view(&self, lens: &Lens<'_>, x: u32, y: u32) -> Option<[f64; 2]> {
+        self.ray_to_view(&lens.rays.ray_at(x, y)?.into_inner())
+    }
+
+    /// Camera-frame unit ray → view coordinates.
+    fn ray_to_view(&self, r: &Vector3<f64>) -> Option<[f64; 2]> {
+        let dot = |row: &[f64; 3]| row[0] * r.x + row[1] * r.y + row[2] * r.z;
+        let (x, y, z) = (dot(&self.rows[0]), dot(&self.rows[1]), dot(&self.rows[2]));
+        if z < MIN_VIEW_Z {
+            return None;
+        }
+        Some([
+            self.principal[0] + self.focal[0] * x / z,
+            self.principal[1] + self.focal[1] * y / z,
+        ])
+    }
+
+    /// View coordinates → image pixel (inverse of [`Self::to_view`]).
+    pub fn to_image(&self, camera: &FisheyeCamera, q: [f64; 2]) -> Option<[f64; 2]> {
+        let x = (q[0] - self.principal[0]) / self.focal[0];
+        let y = (q[1] - self.principal[1]) / self.focal[1];
+        let [rx, ry, rz] = self.rows;
+        let d = Vector3::new(
+            rx[0] * x + ry[0] * y + rz[0],
+            rx[1] * x + ry[1] * y + rz[1],
+            rx[2] * x + ry[2] * y + rz[2],
+        );
+        camera.project(&d)
+    }
 }
 
 #[cfg(test)]
@@ -235,12 +317,61 @@ mod tests {
     }
 
     #[test]
-    fn undistort_round_trip() {
+    fn views_round_trip() {
         let cam = FisheyeCamera::mbzirc();
-        for px in [[376.0, 240.0], [200.0, 100.0], [550.0, 400.0]] {
-            let q = undistort(&cam, px).unwrap();
-            let b = distort(&cam, q).unwrap();
-            assert!((b[0] - px[0]).abs() < 1e-6 && (b[1] - px[1]).abs() < 1e-6);
+        for px in [
+            [376.0, 240.0],
+            [200.0, 100.0],
+            [550.0, 400.0],
+            [700.0, 60.0],
+        ] {
+            for view in [
+                View::global(&cam),
+                View::local(&cam, [650.0, 90.0]).unwrap(),
+            ] {
+                let Some(q) = view.to_view(&cam, px) else {
+                    continue;
+                };
+                let b = view.to_image(&cam, q).unwrap();
+                assert!((b[0] - px[0]).abs() < 1e-6 && (b[1] - px[1]).abs() < 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn local_view_keeps_the_pixel_scale_and_straight_lines() {
+        let cam = FisheyeCamera::mbzirc();
+        // Far off the axis: the global view stretches, the local one stays near 1 px per px.
+        let c = [620.0, 140.0];
+        let local = View::local(&cam, c).unwrap();
+        assert!(local
+            .to_view(&cam, c)
+            .unwrap()
+            .iter()
+            .all(|v| v.abs() < 1e-6));
+        let step = |v: &View| {
+            let (a, b) = (
+                v.to_view(&cam, c).unwrap(),
+                v.to_view(&cam, [c[0] + 1.0, c[1]]).unwrap(),
+            );
+            (a[0] - b[0]).hypot(a[1] - b[1])
+        };
+        let (g, l) = (step(&View::global(&cam)), step(&local));
+        assert!((0.7..1.4).contains(&l), "local scale {l}");
+        assert!(g > 1.5 * l, "global {g} local {l}");
+        // Points of a straight world line (a ray fan in one plane) are collinear in the view.
+        let (p0, d) = (Vector3::new(1.2, -0.8, 1.0), Vector3::new(0.3, 1.0, 0.1));
+        let pts: Vec<[f64; 2]> = (0..5)
+            .filter_map(|k| cam.project(&(p0 + d * (0.1 * k as f64))))
+            .filter_map(|px| local.to_view(&cam, px))
+            .collect();
+        assert_eq!(pts.len(), 5);
+        let (a, b) = (pts[0], pts[4]);
+        let n = [b[1] - a[1], a[0] - b[0]];
+        let len = n[0].hypot(n[1]);
+        for p in &pts {
+            let dist = ((p[0] - a[0]) * n[0] + (p[1] - a[1]) * n[1]).abs() / len;
+            assert!(dist < 1e-6, "{dist}");
         }
     }
 }

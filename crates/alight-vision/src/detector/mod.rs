@@ -14,6 +14,7 @@
 //! The frame buffers (integral image, binary image, scratch) are owned by [`Detector`] and reused;
 //! the contour stage (`imageproc::contours::find_contours`) allocates its own vectors per frame.
 
+mod candidates;
 mod cross;
 mod ellipse;
 mod lines;
@@ -22,15 +23,17 @@ mod thinning;
 mod threshold;
 
 pub use ellipse::{fit_ellipse, Ellipse, EllipseFit};
-pub use lines::{hough_lines, Line};
+pub use lines::{hough_lines, Line, View};
 pub use localizer::{localize, localize_with, pad_detection, Localization, LocalizerConfig};
 pub use thinning::guo_hall;
 pub use threshold::{adaptive_threshold, box_size_px, integral_image};
 
-use crate::FisheyeCamera;
+use crate::{FisheyeCamera, UndistortionTable};
+use candidates::{Candidate, CandidateScratch, Verifier};
 use cross::{Confirmed, Scratch};
 use image::GrayImage;
-use imageproc::contours::{find_contours, BorderType, Contour};
+use imageproc::contours::{find_contours, Contour};
+use lines::Lens;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -86,8 +89,21 @@ pub struct DetectorConfig {
     pub max_fit_rms_px: f64,
     /// Relative part of the residual bound.
     pub max_fit_rms_rel: f64,
-    /// Ring candidates tried per frame (largest first).
+    /// Ring candidates tried per frame (highest contrast first).
     pub max_candidates: usize,
+    /// Verification: smallest (min(inside, outside) − ring band) / max(inside, outside) of a ring
+    /// candidate's median grey levels.
+    pub min_ring_contrast: f64,
+    /// Verification: smallest min(inside, outside) − ring band, grey levels.
+    pub min_ring_contrast_dn: f64,
+    /// Arc search: contours with fewer points are not searched.
+    pub arc_min_points: usize,
+    /// Arc search: contours searched per frame at most (longest first).
+    pub max_arc_contours: usize,
+    /// Arc search: a point is an inlier within this distance of the ellipse, px.
+    pub arc_inlier_px: f64,
+    /// Arc search: the inliers must cover this much of the ellipse, degrees.
+    pub arc_min_coverage_deg: f64,
     /// Minor axis (full length, px) below which the small regime is used (§4: 30).
     pub small_max_minor_px: f64,
     /// Minor axis (full length, px) above which the large regime is used (§4: 150).
@@ -128,10 +144,16 @@ impl Default for DetectorConfig {
             threshold_offset: 12,
             min_contour_points: 16,
             min_semi_minor_px: 4.0,
-            min_axis_ratio: 0.35,
+            min_axis_ratio: 0.25,
             max_fit_rms_px: 0.8,
             max_fit_rms_rel: 0.03,
             max_candidates: 8,
+            min_ring_contrast: 0.2,
+            min_ring_contrast_dn: 10.0,
+            arc_min_points: 40,
+            max_arc_contours: 16,
+            arc_inlier_px: 1.2,
+            arc_min_coverage_deg: 200.0,
             small_max_minor_px: 30.0,
             large_min_minor_px: 150.0,
             small_mask_radius: 0.8,
@@ -140,7 +162,7 @@ impl Default for DetectorConfig {
             cross_mask_radius: 0.78,
             medium_min_line_fraction: 0.4,
             min_cross_angle_deg: 30.0,
-            centre_tolerance: 0.2,
+            centre_tolerance: 0.35,
             parallel_tolerance_deg: 6.0,
             large_min_length_to_width: 2.5,
             large_max_width_ratio: 1.6,
@@ -170,6 +192,12 @@ impl DetectorConfig {
             if !(v.is_finite() && v > 0.0) {
                 return bad(k, "must be finite and > 0");
             }
+        }
+        if 2.0 * g.ring_width_m >= g.ring_outer_diameter_m {
+            return bad(
+                "pattern.ring_width_m",
+                "must be less than half of pattern.ring_outer_diameter_m",
+            );
         }
         if self.min_box_px < 3 || self.min_box_px > self.max_box_px || self.max_box_px > 255 {
             return bad("min_box_px", "need 3 <= min_box_px <= max_box_px <= 255");
@@ -250,10 +278,17 @@ pub struct Detection {
     pub confidence: f64,
 }
 
-#[derive(Debug, Clone, Copy)]
-struct Candidate {
-    outer: Ellipse,
-    inner: Option<Ellipse>,
+/// One ring candidate the last frame tried, for diagnosing misses ([`Detector::last_attempts`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Attempt {
+    /// The candidate's outer ellipse.
+    pub ellipse: Ellipse,
+    /// Whether a concentric hole (the ring's inside) was fitted.
+    pub has_hole: bool,
+    /// The regime its minor axis selected.
+    pub regime: Regime,
+    /// Whether the regime's cross confirmation accepted it.
+    pub confirmed: bool,
 }
 
 /// The detector: owns every per-frame buffer (built once by [`Detector::new`]).
@@ -265,7 +300,11 @@ pub struct Detector {
     integral: Vec<u32>,
     binary: GrayImage,
     scratch: Scratch,
+    candidate_scratch: CandidateScratch,
     candidates: Vec<Candidate>,
+    attempts: Vec<Attempt>,
+    /// The unit ray of every pixel of the camera last used.
+    rays: Option<(FisheyeCamera, UndistortionTable)>,
     last_box_px: usize,
 }
 
@@ -284,7 +323,10 @@ impl Detector {
             integral: vec![0; (w + 1) * (h + 1)],
             binary: GrayImage::new(width, height),
             scratch: Scratch::default(),
+            candidate_scratch: CandidateScratch::default(),
             candidates: Vec::with_capacity(64),
+            attempts: Vec::with_capacity(cfg.max_candidates),
+            rays: None,
             last_box_px: cfg.default_box_px,
         })
     }
@@ -297,6 +339,11 @@ impl Detector {
     /// Threshold box used for the last frame, px.
     pub fn last_box_px(&self) -> usize {
         self.last_box_px
+    }
+
+    /// The ring candidates the last frame tried, in order, with their outcome.
+    pub fn last_attempts(&self) -> &[Attempt] {
+        &self.attempts
     }
 
     /// The binary image of the last frame (255 = dark), row-major.
@@ -365,9 +412,41 @@ impl Detector {
             &mut self.binary,
         );
         let contours: Vec<Contour<i32>> = find_contours(&self.binary);
-        self.collect_candidates(&contours);
-        let bin = self.binary.as_raw();
+        if self.rays.as_ref().is_none_or(|(c, _)| c != camera) {
+            // Built on the first frame of a camera (and again only if the camera changes).
+            let table = UndistortionTable::new(camera, 1).map_err(|e| DetectorError::Config {
+                key: "camera".to_string(),
+                reason: e.to_string(),
+            })?;
+            self.rays = Some((*camera, table));
+        }
+        let Some((_, rays)) = self.rays.as_ref() else {
+            return Ok(None);
+        };
+        let lens = Lens { camera, rays };
         let cfg = &self.cfg;
+        let expected_ring_px =
+            height.and_then(|z| expected_span_px(camera, z, cfg.pattern.ring_outer_diameter_m));
+        let g = &cfg.pattern;
+        let verifier = Verifier {
+            gray: image,
+            width: w,
+            height: h,
+            inner_ratio: (g.ring_outer_diameter_m - 2.0 * g.ring_width_m) / g.ring_outer_diameter_m,
+            outside_radius: 0.5 * (1.0 + g.square_side_m / g.ring_outer_diameter_m),
+            min_contrast: cfg.min_ring_contrast,
+            min_contrast_dn: cfg.min_ring_contrast_dn,
+        };
+        candidates::collect(
+            &contours,
+            &verifier,
+            cfg,
+            expected_ring_px,
+            &mut self.candidate_scratch,
+            &mut self.candidates,
+        );
+        let bin = self.binary.as_raw();
+        self.attempts.clear();
         for cand in self.candidates.iter().take(cfg.max_candidates) {
             let minor = cand.outer.minor_axis_px();
             let (regime, confirmed): (Regime, Option<Confirmed>) = if minor < cfg.small_max_minor_px
@@ -376,7 +455,7 @@ impl Detector {
                 (Regime::Small, c)
             } else if minor <= cfg.large_min_minor_px {
                 let c =
-                    cross::confirm_medium(bin, w, h, &cand.outer, camera, cfg, &mut self.scratch);
+                    cross::confirm_medium(bin, w, h, &cand.outer, &lens, cfg, &mut self.scratch);
                 (Regime::Medium, c)
             } else {
                 let c = cross::confirm_large(
@@ -384,12 +463,18 @@ impl Detector {
                     w,
                     h,
                     &cand.outer,
-                    camera,
+                    &lens,
                     cfg,
                     &mut self.scratch,
                 );
                 (Regime::Large, c)
             };
+            self.attempts.push(Attempt {
+                ellipse: cand.outer,
+                has_hole: cand.inner.is_some(),
+                regime,
+                confirmed: confirmed.is_some(),
+            });
             if let Some(c) = confirmed {
                 let centre = match (regime, cand.inner) {
                     (Regime::Small, Some(inner)) => [
@@ -407,8 +492,6 @@ impl Detector {
             }
         }
         // Ring clipped or not fitted (Fig. 7b): only where the large regime is plausible.
-        let expected_ring_px =
-            height.and_then(|z| expected_span_px(camera, z, cfg.pattern.ring_outer_diameter_m));
         let plausible = expected_ring_px.is_none_or(|d| d > 0.8 * cfg.large_min_minor_px);
         if plausible {
             let expected_bar = height.and_then(|z| {
@@ -419,7 +502,7 @@ impl Detector {
                 &contours,
                 w,
                 h,
-                camera,
+                &lens,
                 expected_bar,
                 cfg,
                 &mut self.scratch,
@@ -438,54 +521,6 @@ impl Detector {
             }
         }
         Ok(None)
-    }
-
-    /// Ellipse fits of outer contours that may be the ring, largest first.
-    fn collect_candidates(&mut self, contours: &[Contour<i32>]) {
-        let cfg = self.cfg;
-        let (w, h) = (self.width as f64, self.height as f64);
-        self.candidates.clear();
-        let fit = |c: &Contour<i32>| -> Option<Ellipse> {
-            if c.points.len() < cfg.min_contour_points {
-                return None;
-            }
-            let f = fit_ellipse(c.points.iter().map(|p| [f64::from(p.x), f64::from(p.y)]))?;
-            let e = f.ellipse;
-            let [a, b] = e.semi_axes;
-            let ok = b >= cfg.min_semi_minor_px
-                && a <= w.max(h)
-                && b / a >= cfg.min_axis_ratio
-                && f.rms_px <= cfg.max_fit_rms_px + cfg.max_fit_rms_rel * b;
-            ok.then_some(e)
-        };
-        for (i, c) in contours.iter().enumerate() {
-            if c.border_type != BorderType::Outer {
-                continue;
-            }
-            let Some(outer) = fit(c) else { continue };
-            // The ring's hole: a child hole contour concentric with it.
-            let mut inner: Option<Ellipse> = None;
-            for hc in contours.iter() {
-                if hc.parent != Some(i) || hc.border_type != BorderType::Hole {
-                    continue;
-                }
-                if let Some(e) = fit(hc) {
-                    let d = (e.centre[0] - outer.centre[0]).hypot(e.centre[1] - outer.centre[1]);
-                    let r = e.semi_axes[0] / outer.semi_axes[0];
-                    if d < 0.15 * outer.semi_axes[1] + 1.0 && (0.6..=0.97).contains(&r) {
-                        inner = Some(e);
-                    }
-                }
-            }
-            self.candidates.push(Candidate { outer, inner });
-        }
-        self.candidates.sort_by(|a, b| {
-            // Candidates with a fitted hole first, then by size.
-            b.inner
-                .is_some()
-                .cmp(&a.inner.is_some())
-                .then(b.outer.semi_axes[0].total_cmp(&a.outer.semi_axes[0]))
-        });
     }
 }
 

@@ -1,0 +1,396 @@
+//! Ring candidates (§4: "detecting the outer circle and then the inner cross"), found three ways
+//! and verified on the grey image.
+//!
+//! 1. Whole outer contours fitted by an ellipse: the ring alone, the common case.
+//! 2. Whole hole contours: the ring's inner edge, when its outside has merged with something
+//!    dark (the UAV's shadow, the square's border); scaled out to the outer edge by the ring's
+//!    geometry.
+//! 3. Arcs: a contour that is no ellipse as a whole (the ring's edge joined to a shadow, the
+//!    border or the cross) may still hold a long elliptical run. Seed windows of consecutive
+//!    points are fitted; the fit with the most inliers over the whole contour is refined on its
+//!    inliers and kept if they cover enough of the ellipse. Whether the arc is the ring's outer
+//!    or inner edge is left to the verification.
+//!
+//! Verification: along the ellipse, the median grey level of the ring's band must be darker than
+//! the median inside the ring and the median outside it (the white square) by a margin. This
+//! rejects the dark halos that the adaptive threshold draws around bright blobs (white
+//! distractors on dark ground), which otherwise crowd out the ring. Candidates are ranked by that
+//! contrast.
+
+use super::ellipse::{fit_ellipse, Ellipse};
+use super::DetectorConfig;
+use imageproc::contours::{BorderType, Contour};
+
+/// Angles sampled around a candidate by the verification.
+const SAMPLES: usize = 32;
+/// Bins of ellipse parameter angle for an arc's coverage.
+const COVERAGE_BINS: usize = 36;
+/// Seed windows tried per contour at most.
+const MAX_SEEDS: usize = 16;
+
+/// A ring candidate: the outer edge's ellipse, the inner edge's if fitted, and the verification's
+/// contrast in (0, 1].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Candidate {
+    pub outer: Ellipse,
+    pub inner: Option<Ellipse>,
+    pub contrast: f64,
+}
+
+/// Reusable buffers of the candidate search.
+#[derive(Debug, Default)]
+pub(crate) struct CandidateScratch {
+    points: Vec<[f64; 2]>,
+    order: Vec<(usize, usize)>,
+}
+
+/// The grey image and the pattern's proportions the verification needs.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Verifier<'a> {
+    pub gray: &'a [u8],
+    pub width: usize,
+    pub height: usize,
+    /// Inner over outer radius of the ring.
+    pub inner_ratio: f64,
+    /// Normalised radius sampled outside the ring (middle of the white gap to the square's edge).
+    pub outside_radius: f64,
+    pub min_contrast: f64,
+    pub min_contrast_dn: f64,
+}
+
+impl Verifier<'_> {
+    /// Bilinear grey level at `p`, `None` outside the image.
+    fn sample(&self, p: [f64; 2]) -> Option<f64> {
+        let (x, y) = (p[0], p[1]);
+        if !(x >= 0.0 && y >= 0.0) {
+            return None;
+        }
+        let (x0, y0) = (x as usize, y as usize);
+        if x0 + 1 >= self.width || y0 + 1 >= self.height {
+            return None;
+        }
+        let (fx, fy) = (x - x0 as f64, y - y0 as f64);
+        let i = y0 * self.width + x0;
+        let g = |k: usize| f64::from(self.gray[k]);
+        let top = g(i) + fx * (g(i + 1) - g(i));
+        let bottom = g(i + self.width) + fx * (g(i + self.width + 1) - g(i + self.width));
+        Some(top + fy * (bottom - top))
+    }
+
+    /// Contrast of `outer` as the ring's outer edge: (min(inside, outside) − band) / max(inside,
+    /// outside) from medians over the angles whose samples are all in the image; `None` when it
+    /// fails the margins or too few angles are in view.
+    pub fn contrast(&self, outer: &Ellipse) -> Option<f64> {
+        let k = self.inner_ratio;
+        let band_r = [k + 0.25 * (1.0 - k), 0.5 * (1.0 + k), k + 0.75 * (1.0 - k)];
+        let inside_r = 0.75 * k;
+        let (mut band, mut inside, mut outside) = ([0.0; SAMPLES], [0.0; SAMPLES], [0.0; SAMPLES]);
+        let mut n = 0usize;
+        let (s, c) = outer.angle.sin_cos();
+        let [a, b] = outer.semi_axes;
+        let at = |t: f64, r: f64| {
+            let (x, y) = (a * r * t.cos(), b * r * t.sin());
+            [
+                outer.centre[0] + c * x - s * y,
+                outer.centre[1] + s * x + c * y,
+            ]
+        };
+        for j in 0..SAMPLES {
+            let t = std::f64::consts::TAU * (j as f64 + 0.5) / SAMPLES as f64;
+            let (Some(b0), Some(b1), Some(b2), Some(i), Some(o)) = (
+                self.sample(at(t, band_r[0])),
+                self.sample(at(t, band_r[1])),
+                self.sample(at(t, band_r[2])),
+                self.sample(at(t, inside_r)),
+                self.sample(at(t, self.outside_radius)),
+            ) else {
+                continue;
+            };
+            band[n] = b0.min(b1).min(b2);
+            inside[n] = i;
+            outside[n] = o;
+            n += 1;
+        }
+        if n < SAMPLES / 4 {
+            return None;
+        }
+        let (ring, inside, outside) = (
+            median(&mut band[..n]),
+            median(&mut inside[..n]),
+            median(&mut outside[..n]),
+        );
+        let white = inside.min(outside);
+        let margin = white - ring;
+        let contrast = margin / inside.max(outside).max(1.0);
+        (margin >= self.min_contrast_dn && contrast >= self.min_contrast).then_some(contrast)
+    }
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_unstable_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Whether two ellipses describe the same ring.
+fn same_ring(a: &Ellipse, b: &Ellipse) -> bool {
+    let d = (a.centre[0] - b.centre[0]).hypot(a.centre[1] - b.centre[1]);
+    let r = a.semi_axes[0] / b.semi_axes[0];
+    d < 0.3 * a.semi_axes[1].min(b.semi_axes[1]) + 1.0 && (0.8..=1.25).contains(&r)
+}
+
+/// An ellipse fit that passes the size, axis-ratio and residual tests.
+fn acceptable(cfg: &DetectorConfig, e: &Ellipse, rms_px: f64, w: usize, h: usize) -> bool {
+    let [a, b] = e.semi_axes;
+    b >= cfg.min_semi_minor_px
+        && a <= w.max(h) as f64
+        && b / a >= cfg.min_axis_ratio
+        && rms_px <= cfg.max_fit_rms_px + cfg.max_fit_rms_rel * b
+}
+
+fn whole_fit(cfg: &DetectorConfig, c: &Contour<i32>, w: usize, h: usize) -> Option<Ellipse> {
+    if c.points.len() < cfg.min_contour_points {
+        return None;
+    }
+    let f = fit_ellipse(c.points.iter().map(|p| [f64::from(p.x), f64::from(p.y)]))?;
+    acceptable(cfg, &f.ellipse, f.rms_px, w, h).then_some(f.ellipse)
+}
+
+/// Candidates of one frame, best first, into `out`. `expected_ring_px` (the ring's diameter at
+/// the image centre from the height, if known) bounds which contours are searched for arcs.
+pub(crate) fn collect(
+    contours: &[Contour<i32>],
+    verifier: &Verifier<'_>,
+    cfg: &DetectorConfig,
+    expected_ring_px: Option<f64>,
+    s: &mut CandidateScratch,
+    out: &mut Vec<Candidate>,
+) {
+    let (w, h) = (verifier.width, verifier.height);
+    out.clear();
+    let push = |out: &mut Vec<Candidate>, outer: Ellipse, inner: Option<Ellipse>| {
+        if out.iter().any(|c| same_ring(&c.outer, &outer)) {
+            return;
+        }
+        if let Some(contrast) = verifier.contrast(&outer) {
+            out.push(Candidate {
+                outer,
+                inner,
+                contrast,
+            });
+        }
+    };
+    s.order.clear();
+    for (i, c) in contours.iter().enumerate() {
+        let Some(e) = whole_fit(cfg, c, w, h) else {
+            if c.points.len() >= cfg.arc_min_points {
+                s.order.push((c.points.len(), i));
+            }
+            continue;
+        };
+        if c.border_type == BorderType::Outer {
+            // The ring's hole: a child hole contour concentric with it (children follow their
+            // parent in the tracing order).
+            let inner = contours[i + 1..]
+                .iter()
+                .filter(|hc| hc.parent == Some(i) && hc.border_type == BorderType::Hole)
+                .filter_map(|hc| whole_fit(cfg, hc, w, h))
+                .find(|e2| {
+                    let d = (e2.centre[0] - e.centre[0]).hypot(e2.centre[1] - e.centre[1]);
+                    let r = e2.semi_axes[0] / e.semi_axes[0];
+                    d < 0.15 * e.semi_axes[1] + 1.0 && (0.6..=0.97).contains(&r)
+                });
+            push(out, e, inner);
+        } else {
+            push(out, e.scaled(1.0 / verifier.inner_ratio), Some(e));
+        }
+    }
+    // Arcs, longest contours first, bounded in number and (with a height) in size.
+    s.order.sort_unstable_by(|a, b| b.cmp(a));
+    let mut tried = 0usize;
+    for k in 0..s.order.len() {
+        if tried >= cfg.max_arc_contours {
+            break;
+        }
+        let c = &contours[s.order[k].1];
+        if let Some(d) = expected_ring_px {
+            // A ring's edge with whatever joined it: not much longer than a few circumferences.
+            if c.points.len() as f64 > 4.0 * std::f64::consts::PI * d {
+                continue;
+            }
+        }
+        tried += 1;
+        let Some(e) = arc_fit(c, cfg, w, h, &mut s.points) else {
+            continue;
+        };
+        push(out, e, None);
+        push(out, e.scaled(1.0 / verifier.inner_ratio), Some(e));
+    }
+    out.sort_by(|a, b| b.contrast.total_cmp(&a.contrast));
+}
+
+/// The ellipse of the longest elliptical run of `c`'s points, if it covers at least
+/// `arc_min_coverage_deg` of the ellipse.
+fn arc_fit(
+    c: &Contour<i32>,
+    cfg: &DetectorConfig,
+    w: usize,
+    h: usize,
+    pts: &mut Vec<[f64; 2]>,
+) -> Option<Ellipse> {
+    let n = c.points.len();
+    let at = |i: usize| {
+        let p = c.points[i % n];
+        [f64::from(p.x), f64::from(p.y)]
+    };
+    let tol = cfg.arc_inlier_px;
+    let count = |e: &Ellipse| {
+        (0..n)
+            .filter(|&i| e.radial_distance(at(i)).abs() <= tol)
+            .count()
+    };
+    let mut best: Option<(usize, Ellipse)> = None;
+    // Seeds of a quarter and an eighth of the contour: direct fits of short quantised arcs are
+    // biased toward small eccentric ellipses, long seeds may straddle a junction.
+    for div in [4, 8] {
+        let m = (n / div).clamp(12, 160).min(n);
+        let step = (m / 2).max(n / MAX_SEEDS).max(1);
+        for start in (0..n).step_by(step) {
+            let Some(f) = fit_ellipse((start..start + m).map(at)) else {
+                continue;
+            };
+            // Seeds are only loosely constrained (the refined fit must pass the tests).
+            let [a, b] = f.ellipse.semi_axes;
+            if !(f.rms_px <= 1.0 && b >= cfg.min_semi_minor_px && a <= 2.0 * w.max(h) as f64) {
+                continue;
+            }
+            let k = count(&f.ellipse);
+            if best.is_none_or(|(bk, _)| k > bk) {
+                best = Some((k, f.ellipse));
+            }
+        }
+    }
+    let (_, mut e) = best?;
+    let mut rms = f64::INFINITY;
+    for _ in 0..3 {
+        pts.clear();
+        pts.extend(
+            (0..n)
+                .map(at)
+                .filter(|&p| e.radial_distance(p).abs() <= tol),
+        );
+        let f = fit_ellipse(pts.iter().copied())?;
+        e = f.ellipse;
+        rms = f.rms_px;
+    }
+    if !acceptable(cfg, &e, rms, w, h) {
+        return None;
+    }
+    let mut bins = [0u8; COVERAGE_BINS];
+    for i in 0..n {
+        let p = at(i);
+        if e.radial_distance(p).abs() <= tol {
+            let t = e.parameter_of(p) + std::f64::consts::PI;
+            let b = ((t / std::f64::consts::TAU * COVERAGE_BINS as f64) as usize)
+                .min(COVERAGE_BINS - 1);
+            bins[b] = bins[b].saturating_add(1);
+        }
+    }
+    let covered = bins.iter().filter(|&&b| b >= 2).count() as f64;
+    (covered * 360.0 / COVERAGE_BINS as f64 >= cfg.arc_min_coverage_deg).then_some(e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const W: usize = 200;
+    const H: usize = 200;
+
+    /// An image of `shade(r)` by the distance r (px) from (100, 100).
+    fn radial(shade: impl Fn(f64) -> u8) -> Vec<u8> {
+        (0..W * H)
+            .map(|i| shade(((i % W) as f64 - 100.0).hypot((i / W) as f64 - 100.0)))
+            .collect()
+    }
+
+    fn verifier(gray: &[u8]) -> Verifier<'_> {
+        Verifier {
+            gray,
+            width: W,
+            height: H,
+            inner_ratio: 0.8,
+            outside_radius: 1.25,
+            min_contrast: 0.2,
+            min_contrast_dn: 10.0,
+        }
+    }
+
+    const RING: Ellipse = Ellipse {
+        centre: [100.0, 100.0],
+        semi_axes: [40.0, 40.0],
+        angle: 0.0,
+    };
+
+    #[test]
+    fn a_black_ring_on_white_passes() {
+        let img = radial(|r| if (32.0..=40.0).contains(&r) { 20 } else { 220 });
+        let c = verifier(&img).contrast(&RING).unwrap();
+        assert!(c > 0.8, "{c}");
+        // The same ring taken for its inner edge (scaled out) fails.
+        assert!(verifier(&img).contrast(&RING.scaled(1.25)).is_none());
+    }
+
+    #[test]
+    fn the_dark_halo_around_a_bright_disc_fails() {
+        // A white disc of radius 32 px on dark ground: the adaptive threshold marks a dark halo
+        // around it, which fits an ellipse; on the grey image the "band" is no darker than outside.
+        let img = radial(|r| if r <= 32.0 { 230 } else { 60 });
+        assert!(verifier(&img).contrast(&RING).is_none());
+        // Nor is a uniform image a ring.
+        assert!(verifier(&[128u8; W * H]).contrast(&RING).is_none());
+    }
+
+    #[test]
+    fn mostly_out_of_the_image_is_rejected() {
+        let img = radial(|r| if (32.0..=40.0).contains(&r) { 20 } else { 220 });
+        let off = Ellipse {
+            centre: [-35.0, 100.0],
+            ..RING
+        };
+        assert!(verifier(&img).contrast(&off).is_none());
+    }
+
+    #[test]
+    fn arc_fit_finds_the_circle_in_a_contour_joined_to_a_bar() {
+        use imageproc::point::Point;
+        // 270° of a circle of radius 40 px, then a straight bar out and back (a shadow joined to
+        // the ring): no ellipse as a whole, one as an arc.
+        let mut points = Vec::new();
+        for k in 0..=250 {
+            let t = (45.0 + 270.0 * k as f64 / 250.0).to_radians();
+            points.push(Point::new(
+                (100.0 + 40.0 * t.cos()).round() as i32,
+                (100.0 + 40.0 * t.sin()).round() as i32,
+            ));
+        }
+        for k in 0..60 {
+            points.push(Point::new(128 + k, 72 - k / 3));
+        }
+        for k in (0..60).rev() {
+            points.push(Point::new(128 + k, 75 - k / 3));
+        }
+        let contour = Contour {
+            points,
+            border_type: BorderType::Outer,
+            parent: None,
+        };
+        let cfg = DetectorConfig::default();
+        assert!(whole_fit(&cfg, &contour, W, H).is_none());
+        let e = arc_fit(&contour, &cfg, W, H, &mut Vec::new()).unwrap();
+        assert!(
+            (e.centre[0] - 100.0).abs() < 1.0 && (e.centre[1] - 100.0).abs() < 1.0,
+            "{e:?}"
+        );
+        assert!((e.semi_axes[0] - 40.0).abs() < 1.0 && (e.semi_axes[1] - 40.0).abs() < 1.0);
+    }
+}
