@@ -381,7 +381,7 @@ fn serde_json_like(_: &str) -> MpcConfig {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, rng_algorithm: proptest::test_runner::RngAlgorithm::ChaCha, rng_seed: proptest::test_runner::RngSeed::Fixed(0x7ac_0001), ..ProptestConfig::default() })]
 
     /// Exact mode: every predicted state of x_1..x_40 respects the bounds, from random states
     /// within the bounds toward random far setpoints.
