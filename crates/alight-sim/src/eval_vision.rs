@@ -41,6 +41,9 @@ pub struct VisionReport {
     pub by_height: Vec<HeightBand>,
     /// Recall and error by range band (camera to pad).
     pub by_range: Vec<HeightBand>,
+    /// Error of the detected centre in pixels (correct detections, whole pattern in view): what the
+    /// camera stand-in's pixel noise models.
+    pub centre_error_px: CentreError,
     /// Detector time per frame on this machine, ms (wall clock, one thread).
     pub detect_time_ms: TimeQuantiles,
     /// Renderer time per frame, ms.
@@ -54,6 +57,37 @@ pub struct Quantiles {
     pub median: Option<f64>,
     /// 95th percentile.
     pub p95: Option<f64>,
+}
+
+/// The detected centre's pixel error, and its RMS by the ring's apparent diameter.
+#[derive(Debug, Clone, Serialize)]
+pub struct CentreError {
+    /// Median, px.
+    pub median: Option<f64>,
+    /// 95th percentile, px.
+    pub p95: Option<f64>,
+    /// RMS per axis (the σ of an isotropic Gaussian of the same spread) by ring-diameter band.
+    pub by_ring_diameter: Vec<DiameterBand>,
+    /// Least-squares line through the bands' per-axis RMS: σ = `fit_std_px` + `fit_per_diameter`
+    /// · D (the stand-in's `pixel_noise_std_px`, `pixel_noise_per_diameter`).
+    pub fit_std_px: Option<f64>,
+    /// Slope of that line.
+    pub fit_per_diameter: Option<f64>,
+}
+
+/// One ring-diameter band of [`CentreError`].
+#[derive(Debug, Clone, Serialize)]
+pub struct DiameterBand {
+    /// Lower edge, px.
+    pub from_px: f64,
+    /// Upper edge, px.
+    pub to_px: f64,
+    /// Detections in the band.
+    pub detections: u64,
+    /// Mean ring diameter in the band, px.
+    pub mean_diameter_px: Option<f64>,
+    /// Per-axis RMS of the centre error, px.
+    pub rms_per_axis_px: Option<f64>,
 }
 
 /// Median and 99th percentile of times.
@@ -151,6 +185,52 @@ impl FrameRecord {
     }
 }
 
+fn centre_error(errors: &[(f64, f64)]) -> CentreError {
+    let all = sorted(errors.iter().map(|e| e.1).collect());
+    let edges = [(0.0, 30.0), (30.0, 60.0), (60.0, 100.0), (100.0, 150.0), (150.0, 1e9)];
+    let by_ring_diameter: Vec<DiameterBand> = edges
+        .iter()
+        .map(|&(a, b)| {
+            let inb: Vec<&(f64, f64)> = errors.iter().filter(|e| e.0 >= a && e.0 < b).collect();
+            let n = inb.len();
+            let mean = |f: &dyn Fn(&(f64, f64)) -> f64| {
+                (n > 0).then(|| inb.iter().map(|e| f(e)).sum::<f64>() / n as f64)
+            };
+            DiameterBand {
+                from_px: a,
+                to_px: b,
+                detections: n as u64,
+                mean_diameter_px: mean(&|e| e.0),
+                // |e|² = σx² + σy² for an isotropic Gaussian: per axis, divide by 2.
+                rms_per_axis_px: mean(&|e| e.1 * e.1 / 2.0).map(f64::sqrt),
+            }
+        })
+        .collect();
+    // Weighted least squares of σ = a + b·D over the bands with enough detections.
+    let pts: Vec<(f64, f64, f64)> = by_ring_diameter
+        .iter()
+        .filter(|b| b.detections >= 5)
+        .filter_map(|b| Some((b.mean_diameter_px?, b.rms_per_axis_px?, b.detections as f64)))
+        .collect();
+    let (sw, sx, sy, sxx, sxy) = pts.iter().fold((0.0, 0.0, 0.0, 0.0, 0.0), |acc, &(x, y, w)| {
+        (acc.0 + w, acc.1 + w * x, acc.2 + w * y, acc.3 + w * x * x, acc.4 + w * x * y)
+    });
+    let det = sw * sxx - sx * sx;
+    let (fit_std_px, fit_per_diameter) = if pts.len() >= 2 && det.abs() > 1e-9 {
+        let b = (sw * sxy - sx * sy) / det;
+        (Some((sy - b * sx) / sw), Some(b))
+    } else {
+        (None, None)
+    };
+    CentreError {
+        median: quantile(&all, 0.5),
+        p95: quantile(&all, 0.95),
+        by_ring_diameter,
+        fit_std_px,
+        fit_per_diameter,
+    }
+}
+
 fn to_bands(edges: &[(f64, f64)], hits: Vec<(u64, u64, Vec<f64>)>) -> Vec<HeightBand> {
     edges
         .iter()
@@ -243,6 +323,8 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
     let (mut full, mut full_hit, mut partial, mut partial_hit, mut false_pos) =
         (0u64, 0u64, 0u64, 0u64, 0u64);
     let (mut loc_errors, mut detect_ms, mut render_ms) = (Vec::new(), Vec::new(), Vec::new());
+    // (ring diameter, centre error) of correct full-view detections.
+    let mut centre_errors: Vec<(f64, f64)> = Vec::new();
     for k in 0..frames {
         let h: f64 = rng.random_range(1.0..12.0);
         let off: f64 = rng.random_range(0.0_f64..70.0).to_radians();
@@ -338,6 +420,10 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
                     hits[b].1 += u64::from(correct);
                 }
             }
+            if let (true, Some(d), Some(t)) = (correct, &found, &truth) {
+                let e = (d.centre_px[0] - t.centre_px[0]).hypot(d.centre_px[1] - t.centre_px[1]);
+                centre_errors.push((t.ring_diameter_px, e));
+            }
             if let (true, Some(d)) = (correct, &found) {
                 if let Some(l) = localize(d, &camera, &mount, &uav, pad_z) {
                     let rel = (l.p_w - car.p_w).xy().norm() / range;
@@ -358,8 +444,10 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
     let loc = sorted(loc_errors);
     let det = sorted(detect_ms);
     let ren = sorted(render_ms);
+    let centre_error_px = centre_error(&centre_errors);
     Ok(VisionReport {
         frames,
+        centre_error_px,
         recall_full_view: ratio(full_hit, full),
         recall_full_view_by_height: ratio(full_h_hit, full_h),
         recall_partial_view: ratio(partial_hit, partial),

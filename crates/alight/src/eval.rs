@@ -176,6 +176,23 @@ pub fn vision(frames: u64, seed: u64, json: bool, misses: Option<&Path>) -> Exit
         num(report.detect_time_ms.p99),
         num(report.render_time_ms.median)
     );
+    let c = &report.centre_error_px;
+    println!(
+        "  centre error                     median {} px, p95 {} px; per-axis σ ≈ {} + {} · D",
+        num(c.median),
+        num(c.p95),
+        num(c.fit_std_px),
+        num(c.fit_per_diameter)
+    );
+    for b in &c.by_ring_diameter {
+        println!(
+            "    ring {:>4.0}–{:<5} px  detections {:>5}  per-axis RMS {} px",
+            b.from_px,
+            if b.to_px > 1e8 { "…".to_string() } else { format!("{:.0}", b.to_px) },
+            b.detections,
+            num(b.rms_per_axis_px)
+        );
+    }
     for (title, bands) in [
         ("by height above the pad", &report.by_height),
         ("by range from the camera", &report.by_range),
