@@ -43,7 +43,9 @@ fn roi_of(e: &Ellipse, pad: f64, w: usize, h: usize) -> Option<[usize; 4]> {
 
 /// Small regime: 3 × 3 closing of the binary image in the ring's box, then the background
 /// components inside the ring (normalised radius < `small_mask_radius`): exactly four large ones
-/// of similar area.
+/// of similar area. A strongly foreshortened ring (minor axis under
+/// `small_no_closing_below_px`) leaves quadrants only a pixel or two wide, which the closing
+/// fills: there the test is repeated without it.
 pub(crate) fn confirm_small(
     bin: &[u8],
     w: usize,
@@ -51,6 +53,23 @@ pub(crate) fn confirm_small(
     outer: &Ellipse,
     cfg: &DetectorConfig,
     s: &mut Scratch,
+) -> Option<Confirmed> {
+    four_areas(bin, w, h, outer, cfg, s, true).or_else(|| {
+        (outer.minor_axis_px() < cfg.small_no_closing_below_px)
+            .then(|| four_areas(bin, w, h, outer, cfg, s, false))
+            .flatten()
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn four_areas(
+    bin: &[u8],
+    w: usize,
+    h: usize,
+    outer: &Ellipse,
+    cfg: &DetectorConfig,
+    s: &mut Scratch,
+    close: bool,
 ) -> Option<Confirmed> {
     let [u0, v0, u1, v1] = roi_of(outer, 2.0, w, h)?;
     let (rw, rh) = (u1 - u0, v1 - v0);
@@ -66,8 +85,10 @@ pub(crate) fn confirm_small(
     }
     // Closing = dilation then erosion, 3 × 3 square (outside the ROI counts as background for
     // the dilation and as foreground for the erosion).
-    morph(&s.roi, &mut s.roi2, rw, rh, true);
-    morph(&s.roi2, &mut s.roi, rw, rh, false);
+    if close {
+        morph(&s.roi, &mut s.roi2, rw, rh, true);
+        morph(&s.roi2, &mut s.roi, rw, rh, false);
+    }
     // Label background inside the mask: 0 = bg in mask, 1 = fg or outside, 2 = visited.
     for y in 0..rh {
         for x in 0..rw {

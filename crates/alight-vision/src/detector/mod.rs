@@ -110,6 +110,8 @@ pub struct DetectorConfig {
     pub large_min_minor_px: f64,
     /// Small regime: background inside this normalised ring radius is searched for the 4 areas.
     pub small_mask_radius: f64,
+    /// Small regime: below this minor axis (px) the four areas are also sought without the closing.
+    pub small_no_closing_below_px: f64,
     /// Small regime: smallest area counted, px.
     pub small_min_area_px: usize,
     /// Small regime: largest ratio of the biggest to the smallest of the four areas.
@@ -157,6 +159,7 @@ impl Default for DetectorConfig {
             small_max_minor_px: 30.0,
             large_min_minor_px: 150.0,
             small_mask_radius: 0.8,
+            small_no_closing_below_px: 14.0,
             small_min_area_px: 3,
             small_max_area_ratio: 2.5,
             cross_mask_radius: 0.78,
