@@ -187,7 +187,13 @@ impl FrameRecord {
 
 fn centre_error(errors: &[(f64, f64)]) -> CentreError {
     let all = sorted(errors.iter().map(|e| e.1).collect());
-    let edges = [(0.0, 30.0), (30.0, 60.0), (60.0, 100.0), (100.0, 150.0), (150.0, 1e9)];
+    let edges = [
+        (0.0, 30.0),
+        (30.0, 60.0),
+        (60.0, 100.0),
+        (100.0, 150.0),
+        (150.0, 1e9),
+    ];
     let by_ring_diameter: Vec<DiameterBand> = edges
         .iter()
         .map(|&(a, b)| {
@@ -212,9 +218,17 @@ fn centre_error(errors: &[(f64, f64)]) -> CentreError {
         .filter(|b| b.detections >= 5)
         .filter_map(|b| Some((b.mean_diameter_px?, b.rms_per_axis_px?, b.detections as f64)))
         .collect();
-    let (sw, sx, sy, sxx, sxy) = pts.iter().fold((0.0, 0.0, 0.0, 0.0, 0.0), |acc, &(x, y, w)| {
-        (acc.0 + w, acc.1 + w * x, acc.2 + w * y, acc.3 + w * x * x, acc.4 + w * x * y)
-    });
+    let (sw, sx, sy, sxx, sxy) = pts
+        .iter()
+        .fold((0.0, 0.0, 0.0, 0.0, 0.0), |acc, &(x, y, w)| {
+            (
+                acc.0 + w,
+                acc.1 + w * x,
+                acc.2 + w * y,
+                acc.3 + w * x * x,
+                acc.4 + w * x * y,
+            )
+        });
     let det = sw * sxx - sx * sx;
     let (fit_std_px, fit_per_diameter) = if pts.len() >= 2 && det.abs() > 1e-9 {
         let b = (sw * sxy - sx * sy) / det;

@@ -188,7 +188,11 @@ pub fn vision(frames: u64, seed: u64, json: bool, misses: Option<&Path>) -> Exit
         println!(
             "    ring {:>4.0}–{:<5} px  detections {:>5}  per-axis RMS {} px",
             b.from_px,
-            if b.to_px > 1e8 { "…".to_string() } else { format!("{:.0}", b.to_px) },
+            if b.to_px > 1e8 {
+                "…".to_string()
+            } else {
+                format!("{:.0}", b.to_px)
+            },
             b.detections,
             num(b.rms_per_axis_px)
         );

@@ -17,9 +17,10 @@
 //! distractors on dark ground), which otherwise crowd out the ring. Candidates are ranked by that
 //! contrast.
 
+use super::contours::{Contour, Contours};
 use super::ellipse::{fit_ellipse, Ellipse};
 use super::DetectorConfig;
-use imageproc::contours::{BorderType, Contour};
+use imageproc::contours::BorderType;
 
 /// Angles sampled around a candidate by the verification.
 const SAMPLES: usize = 32;
@@ -88,8 +89,8 @@ impl Verifier<'_> {
         let mut n = 0usize;
         let (s, c) = outer.angle.sin_cos();
         let [a, b] = outer.semi_axes;
-        let at = |t: f64, r: f64| {
-            let (x, y) = (a * r * t.cos(), b * r * t.sin());
+        let at = |(ct, st): (f64, f64), r: f64| {
+            let (x, y) = (a * r * ct, b * r * st);
             [
                 outer.centre[0] + c * x - s * y,
                 outer.centre[1] + s * x + c * y,
@@ -97,6 +98,7 @@ impl Verifier<'_> {
         };
         for j in 0..SAMPLES {
             let t = std::f64::consts::TAU * (j as f64 + 0.5) / SAMPLES as f64;
+            let t = (t.cos(), t.sin());
             let (Some(b0), Some(b1), Some(b2), Some(i), Some(o)) = (
                 self.sample(at(t, band_r[0])),
                 self.sample(at(t, band_r[1])),
@@ -147,7 +149,7 @@ fn acceptable(cfg: &DetectorConfig, e: &Ellipse, rms_px: f64, w: usize, h: usize
         && rms_px <= cfg.max_fit_rms_px + cfg.max_fit_rms_rel * b
 }
 
-fn whole_fit(cfg: &DetectorConfig, c: &Contour<i32>, w: usize, h: usize) -> Option<Ellipse> {
+fn whole_fit(cfg: &DetectorConfig, c: Contour<'_>, w: usize, h: usize) -> Option<Ellipse> {
     if c.points.len() < cfg.min_contour_points {
         return None;
     }
@@ -158,7 +160,7 @@ fn whole_fit(cfg: &DetectorConfig, c: &Contour<i32>, w: usize, h: usize) -> Opti
 /// Candidates of one frame, best first, into `out`. `expected_ring_px` (the ring's diameter at
 /// the image centre from the height, if known) bounds which contours are searched for arcs.
 pub(crate) fn collect(
-    contours: &[Contour<i32>],
+    contours: &Contours,
     verifier: &Verifier<'_>,
     cfg: &DetectorConfig,
     expected_ring_px: Option<f64>,
@@ -190,8 +192,8 @@ pub(crate) fn collect(
         if c.border_type == BorderType::Outer {
             // The ring's hole: a child hole contour concentric with it (children follow their
             // parent in the tracing order).
-            let inner = contours[i + 1..]
-                .iter()
+            let inner = (i + 1..contours.len())
+                .map(|k| contours.get(k))
                 .filter(|hc| hc.parent == Some(i) && hc.border_type == BorderType::Hole)
                 .filter_map(|hc| whole_fit(cfg, hc, w, h))
                 .find(|e2| {
@@ -211,7 +213,7 @@ pub(crate) fn collect(
         if tried >= cfg.max_arc_contours {
             break;
         }
-        let c = &contours[s.order[k].1];
+        let c = contours.get(s.order[k].1);
         if let Some(d) = expected_ring_px {
             // A ring's edge with whatever joined it: not much longer than a few circumferences.
             if c.points.len() as f64 > 4.0 * std::f64::consts::PI * d {
@@ -231,7 +233,7 @@ pub(crate) fn collect(
 /// The ellipse of the longest elliptical run of `c`'s points, if it covers at least
 /// `arc_min_coverage_deg` of the ellipse.
 fn arc_fit(
-    c: &Contour<i32>,
+    c: Contour<'_>,
     cfg: &DetectorConfig,
     w: usize,
     h: usize,
@@ -244,8 +246,10 @@ fn arc_fit(
     };
     let tol = cfg.arc_inlier_px;
     let count = |e: &Ellipse| {
-        (0..n)
-            .filter(|&i| e.radial_distance(at(i)).abs() <= tol)
+        let nz = e.normaliser();
+        c.points
+            .iter()
+            .filter(|p| nz.radial_distance([f64::from(p.x), f64::from(p.y)]).abs() <= tol)
             .count()
     };
     let mut best: Option<(usize, Ellipse)> = None;
@@ -272,11 +276,12 @@ fn arc_fit(
     let (_, mut e) = best?;
     let mut rms = f64::INFINITY;
     for _ in 0..3 {
+        let nz = e.normaliser();
         pts.clear();
         pts.extend(
             (0..n)
                 .map(at)
-                .filter(|&p| e.radial_distance(p).abs() <= tol),
+                .filter(|&p| nz.radial_distance(p).abs() <= tol),
         );
         let f = fit_ellipse(pts.iter().copied())?;
         e = f.ellipse;
@@ -286,9 +291,10 @@ fn arc_fit(
         return None;
     }
     let mut bins = [0u8; COVERAGE_BINS];
+    let nz = e.normaliser();
     for i in 0..n {
         let p = at(i);
-        if e.radial_distance(p).abs() <= tol {
+        if nz.radial_distance(p).abs() <= tol {
             let t = e.parameter_of(p) + std::f64::consts::PI;
             let b = ((t / std::f64::consts::TAU * COVERAGE_BINS as f64) as usize)
                 .min(COVERAGE_BINS - 1);
@@ -380,13 +386,13 @@ mod tests {
             points.push(Point::new(128 + k, 75 - k / 3));
         }
         let contour = Contour {
-            points,
+            points: &points,
             border_type: BorderType::Outer,
             parent: None,
         };
         let cfg = DetectorConfig::default();
-        assert!(whole_fit(&cfg, &contour, W, H).is_none());
-        let e = arc_fit(&contour, &cfg, W, H, &mut Vec::new()).unwrap();
+        assert!(whole_fit(&cfg, contour, W, H).is_none());
+        let e = arc_fit(contour, &cfg, W, H, &mut Vec::new()).unwrap();
         assert!(
             (e.centre[0] - 100.0).abs() < 1.0 && (e.centre[1] - 100.0).abs() < 1.0,
             "{e:?}"

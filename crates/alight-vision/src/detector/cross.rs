@@ -3,11 +3,12 @@
 //! skeleton, the two longest lines cross near the ellipse centre; large (> 150 px): the cross's
 //! borders as two pairs of parallel lines (also without a complete ring, Fig. 7b).
 
+use super::contours::Contours;
 use super::ellipse::Ellipse;
 use super::lines::{hough_lines, Lens, Line, View};
 use super::thinning::guo_hall;
 use super::DetectorConfig;
-use imageproc::contours::{BorderType, Contour};
+use imageproc::contours::BorderType;
 
 /// Reusable buffers of the confirmation stages.
 #[derive(Debug, Default)]
@@ -90,11 +91,12 @@ fn four_areas(
         morph(&s.roi2, &mut s.roi, rw, rh, false);
     }
     // Label background inside the mask: 0 = bg in mask, 1 = fg or outside, 2 = visited.
+    let norm = outer.normaliser();
     for y in 0..rh {
         for x in 0..rw {
             let p = [(u0 + x) as f64, (v0 + y) as f64];
             let i = y * rw + x;
-            s.roi[i] = if s.roi[i] == 0 && outer.normalized_radius(p) < cfg.small_mask_radius {
+            s.roi[i] = if s.roi[i] == 0 && norm.normalized_radius(p) < cfg.small_mask_radius {
                 0
             } else {
                 1
@@ -205,6 +207,7 @@ pub(crate) fn confirm_medium(
     s: &mut Scratch,
 ) -> Option<Confirmed> {
     let mask = outer.scaled(cfg.cross_mask_radius);
+    let norm = mask.normaliser();
     let [u0, v0, u1, v1] = roi_of(&mask, 1.0, w, h)?;
     let (rw, rh) = (u1 - u0, v1 - v0);
     let n = rw * rh;
@@ -216,7 +219,7 @@ pub(crate) fn confirm_medium(
         for x in 0..rw {
             let p = [(u0 + x) as f64, (v0 + y) as f64];
             s.roi[y * rw + x] =
-                u8::from(bin[(v0 + y) * w + u0 + x] != 0 && mask.normalized_radius(p) < 1.0);
+                u8::from(bin[(v0 + y) * w + u0 + x] != 0 && norm.normalized_radius(p) < 1.0);
         }
     }
     guo_hall(&mut s.roi, rw, rh, &mut s.roi2, 64);
@@ -329,7 +332,7 @@ fn two_parallel_pairs(lines: &[Line], cfg: &DetectorConfig) -> Option<([f64; 2],
 /// Collect the points of outer contours (not on the image border) accepted by `keep`, mapped
 /// into `view`.
 fn collect_outer_points<F: Fn(usize, [f64; 2]) -> bool>(
-    contours: &[Contour<i32>],
+    contours: &Contours,
     w: usize,
     h: usize,
     lens: &Lens<'_>,
@@ -342,7 +345,7 @@ fn collect_outer_points<F: Fn(usize, [f64; 2]) -> bool>(
         if c.border_type != BorderType::Outer {
             continue;
         }
-        for p in &c.points {
+        for p in c.points {
             if p.x <= 0 || p.y <= 0 || p.x as usize >= w - 1 || p.y as usize >= h - 1 {
                 continue;
             }
@@ -360,7 +363,7 @@ fn collect_outer_points<F: Fn(usize, [f64; 2]) -> bool>(
 /// `cross_mask_radius`) as two pairs of parallel lines crossing near the ellipse centre.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn confirm_large(
-    contours: &[Contour<i32>],
+    contours: &Contours,
     w: usize,
     h: usize,
     outer: &Ellipse,
@@ -369,6 +372,7 @@ pub(crate) fn confirm_large(
     s: &mut Scratch,
 ) -> Option<Confirmed> {
     let mask = outer.scaled(cfg.cross_mask_radius);
+    let norm = mask.normaliser();
     let view = View::local(lens.camera, outer.centre)?;
     collect_outer_points(
         contours,
@@ -376,7 +380,7 @@ pub(crate) fn confirm_large(
         h,
         lens,
         &view,
-        |_, p| mask.normalized_radius(p) < 1.0,
+        |_, p| norm.normalized_radius(p) < 1.0,
         &mut s.points,
     );
     let min_votes = ((0.1 * outer.minor_axis_px()) as usize).max(8);
@@ -398,7 +402,7 @@ pub(crate) fn confirm_large(
 /// `ringless_min_arc_deg` of arc. Returns (centre px, bar width in undistorted px, confidence).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn find_large_without_ring(
-    contours: &[Contour<i32>],
+    contours: &Contours,
     w: usize,
     h: usize,
     lens: &Lens<'_>,

@@ -31,25 +31,27 @@ impl Ellipse {
 
     /// Normalised radius of `p`: 1 on the ellipse, < 1 inside.
     pub fn normalized_radius(&self, p: [f64; 2]) -> f64 {
+        self.normaliser().normalized_radius(p)
+    }
+
+    /// The ellipse's frame precomputed, for many points.
+    pub fn normaliser(&self) -> Normaliser {
         let (s, c) = self.angle.sin_cos();
-        let dx = p[0] - self.centre[0];
-        let dy = p[1] - self.centre[1];
-        let x = (c * dx + s * dy) / self.semi_axes[0];
-        let y = (-s * dx + c * dy) / self.semi_axes[1];
-        x.hypot(y)
+        Normaliser {
+            centre: self.centre,
+            cos: c,
+            sin: s,
+            inv_a: 1.0 / self.semi_axes[0],
+            inv_b: 1.0 / self.semi_axes[1],
+            minor: self.semi_axes[1],
+        }
     }
 
     /// Distance (pixels) from `p` to the ellipse along the ray from the centre through `p`:
     /// positive outside, negative inside (close to the geometric distance for the moderate
     /// eccentricities of a ring seen in the image).
     pub fn radial_distance(&self, p: [f64; 2]) -> f64 {
-        let r = self.normalized_radius(p);
-        let d = (p[0] - self.centre[0]).hypot(p[1] - self.centre[1]);
-        if r > 1e-12 {
-            d * (1.0 - 1.0 / r)
-        } else {
-            -self.semi_axes[1]
-        }
+        self.normaliser().radial_distance(p)
     }
 
     /// Parameter angle (radians, in (−π, π]) of the point `p` seen from the centre, in the
@@ -93,6 +95,46 @@ impl Ellipse {
             self.centre[0] + hu,
             self.centre[1] + hv,
         ]
+    }
+}
+
+/// An ellipse's frame (centre, rotation, inverse semi-axes) for evaluating many points without
+/// trigonometry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Normaliser {
+    centre: [f64; 2],
+    cos: f64,
+    sin: f64,
+    inv_a: f64,
+    inv_b: f64,
+    minor: f64,
+}
+
+impl Normaliser {
+    /// Squared normalised radius and squared distance from the centre of `p`.
+    #[inline]
+    fn squares(&self, p: [f64; 2]) -> (f64, f64) {
+        let (dx, dy) = (p[0] - self.centre[0], p[1] - self.centre[1]);
+        let x = (self.cos * dx + self.sin * dy) * self.inv_a;
+        let y = (-self.sin * dx + self.cos * dy) * self.inv_b;
+        (x * x + y * y, dx * dx + dy * dy)
+    }
+
+    /// [`Ellipse::normalized_radius`].
+    #[inline]
+    pub fn normalized_radius(&self, p: [f64; 2]) -> f64 {
+        self.squares(p).0.sqrt()
+    }
+
+    /// [`Ellipse::radial_distance`].
+    #[inline]
+    pub fn radial_distance(&self, p: [f64; 2]) -> f64 {
+        let (r2, d2) = self.squares(p);
+        if r2 > 1e-24 {
+            d2.sqrt() * (1.0 - 1.0 / r2.sqrt())
+        } else {
+            -self.minor
+        }
     }
 }
 

@@ -5,16 +5,17 @@
 //! pixels, the ring's ellipse, the regime that confirmed it, a confidence) or `None`.
 //!
 //! Pipeline: adaptive threshold (box 2·(w/12)+1 clamped to [5, 21] px, w = expected width of the
-//! white square from the height, through an integral image) → contours (Suzuki–Abe, `imageproc`)
+//! white square from the height, through an integral image) → contours (Suzuki–Abe, [`Contours`])
 //! → ellipse fits of outer contours (direct least squares), rejected by size, axis ratio and
 //! residual → the ring → cross confirmation by the ring's minor axis: < 30 px closing + four areas
 //! ([`Regime::Small`]), 30–150 px Guo–Hall skeleton lines ([`Regime::Medium`]), > 150 px two
 //! pairs of parallel borders ([`Regime::Large`], also with the ring clipped by the image border).
 //!
-//! The frame buffers (integral image, binary image, scratch) are owned by [`Detector`] and reused;
-//! the contour stage (`imageproc::contours::find_contours`) allocates its own vectors per frame.
+//! The frame buffers (integral image, binary image, contours, scratch) are owned by [`Detector`]
+//! and reused: after the first frames have grown them, a frame allocates nothing.
 
 mod candidates;
+mod contours;
 mod cross;
 mod ellipse;
 mod lines;
@@ -22,7 +23,8 @@ mod localizer;
 mod thinning;
 mod threshold;
 
-pub use ellipse::{fit_ellipse, Ellipse, EllipseFit};
+pub use contours::{Contour, Contours};
+pub use ellipse::{fit_ellipse, Ellipse, EllipseFit, Normaliser};
 pub use lines::{hough_lines, Line, View};
 pub use localizer::{localize, localize_with, pad_detection, Localization, LocalizerConfig};
 pub use thinning::guo_hall;
@@ -32,7 +34,6 @@ use crate::{FisheyeCamera, UndistortionTable};
 use candidates::{Candidate, CandidateScratch, Verifier};
 use cross::{Confirmed, Scratch};
 use image::GrayImage;
-use imageproc::contours::{find_contours, Contour};
 use lines::Lens;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -305,6 +306,7 @@ pub struct Detector {
     scratch: Scratch,
     candidate_scratch: CandidateScratch,
     candidates: Vec<Candidate>,
+    contours: Contours,
     attempts: Vec<Attempt>,
     /// The unit ray of every pixel of the camera last used.
     rays: Option<(FisheyeCamera, UndistortionTable)>,
@@ -329,6 +331,7 @@ impl Detector {
             candidate_scratch: CandidateScratch::default(),
             candidates: Vec::with_capacity(64),
             attempts: Vec::with_capacity(cfg.max_candidates),
+            contours: Contours::default(),
             rays: None,
             last_box_px: cfg.default_box_px,
         })
@@ -414,7 +417,8 @@ impl Detector {
             self.cfg.threshold_offset,
             &mut self.binary,
         );
-        let contours: Vec<Contour<i32>> = find_contours(&self.binary);
+        self.contours.trace(self.binary.as_raw(), w, h);
+        let contours = &self.contours;
         if self.rays.as_ref().is_none_or(|(c, _)| c != camera) {
             // Built on the first frame of a camera (and again only if the camera changes).
             let table = UndistortionTable::new(camera, 1).map_err(|e| DetectorError::Config {
@@ -441,7 +445,7 @@ impl Detector {
             min_contrast_dn: cfg.min_ring_contrast_dn,
         };
         candidates::collect(
-            &contours,
+            contours,
             &verifier,
             cfg,
             expected_ring_px,
@@ -462,7 +466,7 @@ impl Detector {
                 (Regime::Medium, c)
             } else {
                 let c = cross::confirm_large(
-                    &contours,
+                    contours,
                     w,
                     h,
                     &cand.outer,
@@ -502,7 +506,7 @@ impl Detector {
                 Some(k.fx * cfg.pattern.bar_width_m / z).filter(|v| v.is_finite())
             });
             if let Some((c, sep)) = cross::find_large_without_ring(
-                &contours,
+                contours,
                 w,
                 h,
                 &lens,
