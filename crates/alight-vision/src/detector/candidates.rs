@@ -215,8 +215,17 @@ pub(crate) fn collect(
         }
         let c = contours.get(s.order[k].1);
         if let Some(d) = expected_ring_px {
-            // A ring's edge with whatever joined it: not much longer than a few circumferences.
+            // A ring's edge with whatever joined it: not much longer than a few circumferences,
+            // and not much smaller than the ring seen far off the axis (a quarter of its size at
+            // the image centre).
             if c.points.len() as f64 > 4.0 * std::f64::consts::PI * d {
+                continue;
+            }
+            let (mut x0, mut y0, mut x1, mut y1) = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
+            for p in c.points {
+                (x0, y0, x1, y1) = (x0.min(p.x), y0.min(p.y), x1.max(p.x), y1.max(p.y));
+            }
+            if f64::from((x1 - x0).max(y1 - y0)) < 0.25 * d {
                 continue;
             }
         }

@@ -97,8 +97,20 @@ impl Contours {
             // LNBD: the last border met on this row; 1 is the frame (a hole border, no parent).
             let mut lnbd: i32 = 1;
             let row = y * stride;
-            for x in 1..=w {
+            let src = &image[(y - 1) * w..y * w];
+            let mut x = 1;
+            while x <= w {
+                // Background runs are skipped 8 pixels at a time on the source image (a
+                // background pixel is never relabelled, and only foreground pixels move LNBD).
+                if x + 8 <= w + 1 {
+                    let chunk = &src[x - 1..x + 7];
+                    if chunk.iter().all(|&v| v == 0) {
+                        x += 8;
+                        continue;
+                    }
+                }
                 let at = row + x;
+                x += 1;
                 let f = self.labels[at];
                 if f == 0 {
                     continue;
