@@ -309,6 +309,9 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
     }
     let mut detector = Detector::new(&DetectorConfig::default(), camera.width(), camera.height())
         .map_err(|e| RenderError::Config(e.to_string()))?;
+    detector
+        .prepare(&camera)
+        .map_err(|e| RenderError::Config(e.to_string()))?;
     let mut rng = stream(seed, Stream::Render);
     let mut image = vec![0u8; (camera.width() * camera.height()) as usize];
     let bands = [

@@ -65,7 +65,10 @@ impl RenderedCamera {
             .map_err(|e| RenderError::Config(e.to_string()))?;
         let mount = standin.mount;
         let renderer = Renderer::new(&vision.render, &camera, &mount, track, seed)?;
-        let detector = Detector::new(&vision.detector, camera.width(), camera.height())
+        let mut detector = Detector::new(&vision.detector, camera.width(), camera.height())
+            .map_err(|e| RenderError::Config(e.to_string()))?;
+        detector
+            .prepare(&camera)
             .map_err(|e| RenderError::Config(e.to_string()))?;
         let image = vec![0; (camera.width() * camera.height()) as usize];
         Ok(RenderedCamera {

@@ -337,6 +337,19 @@ impl Detector {
         })
     }
 
+    /// Precompute the per-pixel rays of `camera` (done by the first frame otherwise, and again
+    /// only when the camera changes): call at start-up to keep the first frame as fast as the rest.
+    pub fn prepare(&mut self, camera: &FisheyeCamera) -> Result<(), DetectorError> {
+        if self.rays.as_ref().is_none_or(|(c, _)| c != camera) {
+            let table = UndistortionTable::new(camera, 1).map_err(|e| DetectorError::Config {
+                key: "camera".to_string(),
+                reason: e.to_string(),
+            })?;
+            self.rays = Some((*camera, table));
+        }
+        Ok(())
+    }
+
     /// The configuration.
     pub fn config(&self) -> &DetectorConfig {
         &self.cfg
@@ -417,16 +430,9 @@ impl Detector {
             self.cfg.threshold_offset,
             &mut self.binary,
         );
+        self.prepare(camera)?;
         self.contours.trace(self.binary.as_raw(), w, h);
         let contours = &self.contours;
-        if self.rays.as_ref().is_none_or(|(c, _)| c != camera) {
-            // Built on the first frame of a camera (and again only if the camera changes).
-            let table = UndistortionTable::new(camera, 1).map_err(|e| DetectorError::Config {
-                key: "camera".to_string(),
-                reason: e.to_string(),
-            })?;
-            self.rays = Some((*camera, table));
-        }
         let Some((_, rays)) = self.rays.as_ref() else {
             return Ok(None);
         };
