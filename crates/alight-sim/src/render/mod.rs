@@ -54,7 +54,7 @@ use alight_msgs::road::Track;
 use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
 use alight_vision::{CameraMount, FisheyeCamera};
 use distractor::Distractors;
-use noise::{mix64, GaussTable};
+use noise::{mix64, pixel_hash, GaussTable};
 use pattern::{coverage, sdf_box, PatternDims};
 use road::RoadField;
 use texture::GroundTexture;
@@ -365,8 +365,8 @@ pub struct Renderer {
     /// Per pixel: the camera-frame unit ray and the pixel's angular size (rad); size 0 marks a
     /// pixel outside the valid image circle.
     rays: Vec<[f32; 4]>,
-    /// 1 / (1 − cos θ_max), for the vignetting.
-    vignette_scale: f32,
+    /// Per pixel: the vignetting factor (0 outside the valid image circle).
+    vignette: Vec<f32>,
     scene: Scene,
     gauss: GaussTable,
     /// Noise σ by 8-bit level.
@@ -434,6 +434,18 @@ impl Renderer {
         }
         let cos_max = camera.max_theta().cos() as f32;
         let vignette_scale = 1.0 / (1.0 - cos_max).max(1e-3);
+        let vig = config.exposure.vignetting as f32;
+        let vignette = rays
+            .iter()
+            .map(|ray| {
+                let x = (1.0 - ray[2]) * vignette_scale;
+                if ray[3] > 0.0 {
+                    1.0 - vig * x * x
+                } else {
+                    0.0
+                }
+            })
+            .collect();
 
         let mut rng = stream(seed, Stream::Render);
         let ground = GroundTexture::new(config.ground, config.ground_texture_scale, &mut rng);
@@ -478,7 +490,7 @@ impl Renderer {
             width,
             height,
             rays,
-            vignette_scale,
+            vignette,
             scene,
             gauss,
             sigma,
@@ -624,16 +636,12 @@ impl Renderer {
             &self.radiance
         };
         let key = mix64(self.seed ^ mix64(t.as_nanos() as u64 ^ 0x5851_f42d_4c95_7f2d));
-        let vs = self.vignette_scale;
-        let vig = self.config.exposure.vignetting as f32;
-        for (idx, ((o, &rad), ray)) in out.iter_mut().zip(src).zip(&self.rays).enumerate() {
-            let x = (1.0 - ray[2]) * vs;
-            let g = if ray[3] > 0.0 { 1.0 - vig * x * x } else { 0.0 };
+        for (idx, ((o, &rad), &g)) in out.iter_mut().zip(src).zip(&self.vignette).enumerate() {
             let value = rad * g * gain;
-            let level = value.clamp(0.0, 255.0) as usize;
-            let h = mix64(key ^ (idx as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
-            let noisy = value + self.sigma[level] * self.gauss.get(h);
-            *o = (noisy + 0.5).clamp(0.0, 255.0) as u8;
+            // `as u8` saturates: the level is in 0..=255, so the σ lookup needs no bounds check.
+            let level = value as u8;
+            let noisy = value + self.sigma[level as usize] * self.gauss.get(pixel_hash(key, idx));
+            *o = (noisy + 0.5) as u8;
         }
         Ok(())
     }

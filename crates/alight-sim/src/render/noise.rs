@@ -5,8 +5,10 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
+/// log₂ of the number of entries of the Gaussian table.
+const GAUSS_TABLE_BITS: u32 = 12;
 /// Number of entries of the Gaussian table (a power of two).
-pub const GAUSS_TABLE_LEN: usize = 1 << 12;
+pub const GAUSS_TABLE_LEN: usize = 1 << GAUSS_TABLE_BITS;
 
 /// A strong 64-bit mixer (the finaliser of SplitMix64).
 #[inline]
@@ -16,25 +18,36 @@ pub fn mix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// The per-pixel hash of the sensor noise: one multiply–xorshift round over a Weyl sequence
+/// (`key ^ idx · φ`). `key` is already a strong hash of (seed, frame time), so one round is enough
+/// to decorrelate neighbouring pixels and frames (lag-1, lag-row and frame-to-frame correlations
+/// of the resulting Gaussian field are at the 1/√N level); it costs a third of a [`mix64`].
+#[inline]
+pub fn pixel_hash(key: u64, idx: usize) -> u64 {
+    let x = key ^ (idx as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    (x ^ (x >> 32)).wrapping_mul(0xbf58_476d_1ce4_e5b9)
+}
+
 /// Standard-normal samples for the sensor noise.
 #[derive(Debug, Clone)]
 pub struct GaussTable {
-    values: Vec<f32>,
+    values: Box<[f32; GAUSS_TABLE_LEN]>,
 }
 
 impl GaussTable {
     /// [`GAUSS_TABLE_LEN`] samples of N(0, 1) from `rng`.
     pub fn new(rng: &mut ChaCha8Rng) -> Self {
-        let values = (0..GAUSS_TABLE_LEN)
-            .map(|_| rng.sample::<f64, _>(StandardNormal) as f32)
-            .collect();
+        let mut values = Box::new([0.0f32; GAUSS_TABLE_LEN]);
+        for v in values.iter_mut() {
+            *v = rng.sample::<f64, _>(StandardNormal) as f32;
+        }
         GaussTable { values }
     }
 
-    /// The sample selected by the low bits of `h`.
+    /// The sample selected by the high bits of `h` (those a multiplicative hash mixes best).
     #[inline]
     pub fn get(&self, h: u64) -> f32 {
-        self.values[(h as usize) & (GAUSS_TABLE_LEN - 1)]
+        self.values[(h >> (64 - GAUSS_TABLE_BITS)) as usize & (GAUSS_TABLE_LEN - 1)]
     }
 }
 

@@ -67,11 +67,35 @@ fn recipe(kind: GroundKind) -> Recipe {
     }
 }
 
+/// Number of mip levels of a tile: `TILE >> l` texels a side for l in 0..LEVELS.
+const LEVELS: usize = TILE.trailing_zeros() as usize + 1;
+
+/// Offset of each level's first quad in [`GroundTexture::quads`].
+const OFFSETS: [usize; LEVELS] = {
+    let mut o = [0usize; LEVELS];
+    let mut l = 1;
+    while l < LEVELS {
+        let n = TILE >> (l - 1);
+        o[l] = o[l - 1] + n * n;
+        l += 1;
+    }
+    o
+};
+
+/// Total number of quads over all levels.
+const QUADS: usize = OFFSETS[LEVELS - 1] + 1;
+
+/// Adding this to a float in [−2²², 2²²) rounds it to an integer held in the low mantissa bits
+/// (offset by 2²², a multiple of every level's side): a branch- and conversion-free floor.
+const ROUND_MAGIC: f32 = 12_582_912.0;
+
 /// A ground material ready for lookups.
 #[derive(Debug, Clone)]
 pub struct GroundTexture {
-    /// Mip levels, finest first; level l has `TILE >> l` texels a side.
-    levels: Vec<Vec<f32>>,
+    /// Mip levels, finest first (level l has `TILE >> l` texels a side, starting at
+    /// `OFFSETS[l]`), stored as bilinear quads: the entry of texel (i, j) holds texels (i, j),
+    /// (i + 1, j), (i, j + 1), (i + 1, j + 1), wrapped, so a lookup is one 16-byte read.
+    quads: Vec<[f32; 4]>,
     /// Reciprocal texel size of level 0, 1/m.
     inv_texel: f32,
     /// Mean reflectance of the tile.
@@ -125,8 +149,25 @@ impl GroundTexture {
             n = m;
         }
         let mean = levels[levels.len() - 1][0];
+        let mut quads = Vec::with_capacity(QUADS);
+        for level in &levels {
+            let n = (level.len() as f64).sqrt() as usize;
+            for j in 0..n {
+                let j1 = (j + 1) % n;
+                for i in 0..n {
+                    let i1 = (i + 1) % n;
+                    quads.push([
+                        level[j * n + i],
+                        level[j * n + i1],
+                        level[j1 * n + i],
+                        level[j1 * n + i1],
+                    ]);
+                }
+            }
+        }
+        debug_assert_eq!(quads.len(), QUADS);
         GroundTexture {
-            levels,
+            quads,
             inv_texel: 1.0 / (r.texel_m * scale as f32),
             base: mean,
             coarse: r.coarse,
@@ -138,30 +179,29 @@ impl GroundTexture {
         self.base
     }
 
-    /// Bilinear lookup in tile coordinates (texels of level 0) with footprint `fp` texels.
-    #[inline]
+    /// Bilinear lookup in tile coordinates (texels of level 0) with footprint `fp` texels, at
+    /// the level ⌊log₂ fp⌋ (clamped). Exact for |coordinates| < 2²² texels of the level; beyond,
+    /// the result is still a finite texel blend.
+    #[inline(always)]
     fn lookup(&self, tu: f32, tv: f32, fp: f32) -> f32 {
-        // Level: ⌊log₂ fp⌋ from the float's exponent, clamped.
-        let e = ((fp.max(1.0).to_bits() >> 23) as i32 - 127).clamp(0, self.levels.len() as i32 - 1);
-        let level = &self.levels[e as usize];
-        let n = TILE >> e;
-        let s = 1.0 / (1u32 << e) as f32;
-        let (u, v) = (tu * s - 0.5, tv * s - 0.5);
-        // Branch-free floor (f32::floor is a libm call without SSE4.1).
-        let floor = |x: f32| {
-            let i = x as i64;
-            i - (x < i as f32) as i64
-        };
-        let (fu, fv) = (floor(u), floor(v));
-        let (au, av) = (u - fu as f32, v - fv as f32);
-        let mask = n - 1;
-        let i0 = (fu as usize) & mask;
-        let j0 = (fv as usize) & mask;
-        let i1 = (i0 + 1) & mask;
-        let j1 = (j0 + 1) & mask;
-        let (r0, r1) = (j0 * n, j1 * n);
-        let top = level[r0 + i0] + au * (level[r0 + i1] - level[r0 + i0]);
-        let bottom = level[r1 + i0] + au * (level[r1 + i1] - level[r1 + i0]);
+        // Level from the float's exponent; `max` also maps NaN to level 0.
+        let e = ((fp.max(1.0).to_bits() >> 23) - 127).min(LEVELS as u32 - 1);
+        // 2^−e, built from its exponent bits.
+        let s = f32::from_bits((127 - e) << 23);
+        let mask = (TILE >> e) - 1;
+        // Texel centres at integers: x = t · s − ½; the quad's corner is ⌊x⌋ and the weight
+        // x − ⌊x⌋. ROUND_MAGIC rounds (x − ½) to the nearest integer, which is ⌊x⌋ (at exact
+        // ties it may be ⌊x⌋ − 1 with weight 1: the same bilinear value).
+        let (mu, mv) = (tu * s + (ROUND_MAGIC - 1.0), tv * s + (ROUND_MAGIC - 1.0));
+        let (au, av) = (
+            tu * s - 0.5 - (mu - ROUND_MAGIC),
+            tv * s - 0.5 - (mv - ROUND_MAGIC),
+        );
+        let i0 = mu.to_bits() as usize & mask;
+        let j0 = mv.to_bits() as usize & mask;
+        let q = self.quads[OFFSETS[e as usize] + (j0 << (TILE.trailing_zeros() - e)) + i0];
+        let top = q[0] + au * (q[1] - q[0]);
+        let bottom = q[2] + au * (q[3] - q[2]);
         top + av * (bottom - top)
     }
 
