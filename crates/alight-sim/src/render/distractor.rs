@@ -2,6 +2,7 @@
 //! whose bounding circle overlaps its cell.
 
 use super::config::{DistractorConfig, DistractorKind, PatternConfig};
+use super::occupancy::Occupancy;
 use super::pattern::{coverage, sdf_box, sdf_ring, PatternDims};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -71,6 +72,8 @@ pub struct Distractors {
     /// CSR: bin b holds `list[starts[b]..starts[b + 1]]`.
     starts: Vec<u32>,
     list: Vec<u32>,
+    /// The non-empty bins.
+    occupancy: Occupancy,
 }
 
 impl Distractors {
@@ -131,15 +134,7 @@ impl Distractors {
 
     fn bin(shapes: Vec<Shape>) -> Self {
         if shapes.is_empty() {
-            return Distractors {
-                shapes,
-                x0: 0.0,
-                y0: 0.0,
-                nx: 0,
-                ny: 0,
-                starts: vec![0],
-                list: Vec::new(),
-            };
+            return Self::finish(shapes, 0.0, 0.0, 0, 0, vec![0], Vec::new());
         }
         let (mut x0, mut y0, mut x1, mut y1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
         for s in &shapes {
@@ -155,15 +150,8 @@ impl Distractors {
             // Too spread out for the grid: one bin per shape would be wasteful; keep them all
             // in a single bin covering everything (slow but correct).
             let list = (0..shapes.len() as u32).collect::<Vec<_>>();
-            return Distractors {
-                x0,
-                y0,
-                nx: 1,
-                ny: 1,
-                starts: vec![0, list.len() as u32],
-                list,
-                shapes,
-            };
+            let starts = vec![0, list.len() as u32];
+            return Self::finish(shapes, x0, y0, 1, 1, starts, list);
         }
         let range = |s: &Shape| {
             let r = s.radius();
@@ -198,6 +186,23 @@ impl Distractors {
                 }
             }
         }
+        Self::finish(shapes, x0, y0, nx, ny, starts, list)
+    }
+
+    /// The binned set, with the occupancy of its bins.
+    fn finish(
+        shapes: Vec<Shape>,
+        x0: f32,
+        y0: f32,
+        nx: usize,
+        ny: usize,
+        starts: Vec<u32>,
+        list: Vec<u32>,
+    ) -> Self {
+        let occupancy = Occupancy::new(x0, y0, CELL, nx, ny, |i, j| {
+            let b = j * nx + i;
+            starts[b + 1] > starts[b]
+        });
         Distractors {
             shapes,
             x0,
@@ -206,7 +211,14 @@ impl Distractors {
             ny,
             starts,
             list,
+            occupancy,
         }
+    }
+
+    /// The bins that hold distractors: [`Distractors::shade`] returns the ground unchanged
+    /// outside them.
+    pub fn occupancy(&self) -> &Occupancy {
+        &self.occupancy
     }
 
     #[cfg(test)]

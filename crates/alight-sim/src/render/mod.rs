@@ -35,11 +35,19 @@
 
 mod config;
 mod distractor;
+mod frame;
 mod noise;
+mod occupancy;
 mod pattern;
+mod rays;
 mod road;
+mod scene;
+mod shadow;
 mod texture;
+mod tiles;
 
+#[cfg(test)]
+mod alloc_tests;
 #[cfg(test)]
 mod tests;
 
@@ -54,21 +62,14 @@ use alight_msgs::road::Track;
 use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
 use alight_vision::{CameraMount, FisheyeCamera};
 use distractor::Distractors;
+use frame::Frame;
 use noise::{mix64, pixel_hash, GaussTable};
-use pattern::{coverage, sdf_box, PatternDims};
+use pattern::PatternDims;
+use rays::Rays;
 use road::RoadField;
+use scene::{Scene, ID_GROUND, ID_OUTSIDE};
 use texture::GroundTexture;
-
-/// Angular diameter of the sun, rad (penumbra width per metre of shadow distance).
-const SUN_ANGLE_RAD: f32 = 0.0093;
-
-/// Pixel classes, for finding silhouette edges.
-const ID_OUTSIDE: u8 = 0;
-const ID_SKY: u8 = 1;
-const ID_GROUND: u8 = 2;
-const ID_ROOF: u8 = 3;
-/// Sides: 4 + face index (back, front, right, left, bottom).
-const ID_SIDE: u8 = 4;
+use tiles::{TileWork, Tiles};
 
 /// Why a renderer could not be built or a frame not rendered.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -106,253 +107,6 @@ pub struct PatternTruth {
     pub in_view_fraction: f64,
 }
 
-/// The UAV's shadow on one plane for one frame.
-#[derive(Debug, Clone, Copy)]
-struct ShadowDisc {
-    cx: f32,
-    cy: f32,
-    /// Penumbra width, m.
-    penumbra: f32,
-    /// (cos, sin) of the three arm bars.
-    arms: [(f32, f32); 3],
-    body_r: f32,
-    arm_half_len: f32,
-    arm_half_w: f32,
-    /// Squared radius beyond which nothing is shadowed.
-    reach2: f32,
-}
-
-impl ShadowDisc {
-    /// Fraction of the sun hidden at (x, y) for a footprint `w`.
-    #[inline]
-    fn occlusion(&self, x: f32, y: f32, w: f32) -> f32 {
-        let (dx, dy) = (x - self.cx, y - self.cy);
-        let r2 = dx * dx + dy * dy;
-        if r2 > self.reach2 {
-            return 0.0;
-        }
-        let mut sdf = r2.sqrt() - self.body_r;
-        for &(c, s) in &self.arms {
-            let (a, b) = (dx * c + dy * s, -dx * s + dy * c);
-            sdf = sdf.min(sdf_box(a, b, self.arm_half_len, self.arm_half_w));
-        }
-        coverage(sdf, w.max(self.penumbra))
-    }
-}
-
-/// The car's shadow on the ground: a convex polygon as half-planes (nx, ny, c), n · p − c ≤ 0
-/// inside.
-#[derive(Debug, Clone, Copy)]
-struct ShadowHull {
-    edges: [(f32, f32, f32); 8],
-    n: usize,
-    cx: f32,
-    cy: f32,
-    reach2: f32,
-    penumbra: f32,
-}
-
-impl ShadowHull {
-    #[inline]
-    fn occlusion(&self, x: f32, y: f32, w: f32) -> f32 {
-        let (dx, dy) = (x - self.cx, y - self.cy);
-        if dx * dx + dy * dy > self.reach2 {
-            return 0.0;
-        }
-        let mut sdf = f32::NEG_INFINITY;
-        for &(nx, ny, c) in &self.edges[..self.n] {
-            sdf = sdf.max(nx * x + ny * y - c);
-        }
-        coverage(sdf, w.max(self.penumbra))
-    }
-}
-
-/// The car for one frame.
-#[derive(Debug, Clone, Copy)]
-struct CarFrame {
-    cos: f32,
-    sin: f32,
-    hl: f32,
-    hw: f32,
-    top: f32,
-    /// The camera origin in the car's frame (u forward, v left, z up; origin on the ground under
-    /// the pad centre).
-    lo: [f32; 3],
-    /// The box's centre relative to the camera, and squared radius of its bounding sphere.
-    sc: [f32; 3],
-    sc2: f32,
-    sr2: f32,
-    /// The UAV's shadow on the roof plane.
-    roof_shadow: Option<ShadowDisc>,
-}
-
-/// Everything that changes per (sub-)frame.
-#[derive(Debug, Clone, Copy)]
-struct Frame {
-    o: [f32; 3],
-    /// Rows of R_wc.
-    r: [[f32; 3]; 3],
-    sun: [f32; 3],
-    /// Cosine of the sun's glare radius in the sky.
-    sun_glare_cos: f32,
-    /// direct · max(0, sun_z).
-    direct_z: f32,
-    car: Option<CarFrame>,
-    ground_shadow: Option<ShadowDisc>,
-    car_shadow: Option<ShadowHull>,
-}
-
-/// The static part of the scene.
-#[derive(Debug, Clone)]
-struct Scene {
-    ground: GroundTexture,
-    road: Option<RoadField>,
-    road_style: RoadStyle,
-    road_half_width: f32,
-    road_half_line: f32,
-    line_albedo: f32,
-    band_albedo: f32,
-    distractors: Distractors,
-    pattern: PatternDims,
-    roof_albedo: f32,
-    side_albedo: f32,
-    ambient: f32,
-    direct: f32,
-    sky: f32,
-    haze_m: f32,
-}
-
-impl Scene {
-    /// Radiance along the world direction `d` from the camera at `f.o`; `alpha` is the pixel's
-    /// angular size (rad). Returns (radiance, pixel class).
-    #[inline]
-    fn trace(&self, f: &Frame, d: [f32; 3], alpha: f32) -> (f32, u8) {
-        if let Some(car) = &f.car {
-            if let Some(hit) = self.trace_car(f, car, d, alpha) {
-                return hit;
-            }
-        }
-        let o = f.o;
-        if d[2] < -1e-6 && o[2] > 0.0 {
-            let t = -o[2] / d[2];
-            let (x, y) = (o[0] + t * d[0], o[1] + t * d[1]);
-            let w = t * alpha * (0.5 - 0.5 / d[2]);
-            let mut a = self.ground.albedo(x, y, w);
-            if let Some(road) = &self.road {
-                if let Some(dist) = road.distance(x, y) {
-                    a = self.paint_road(a, dist, w);
-                }
-            }
-            a = self.distractors.shade(x, y, w, a);
-            let mut shade = 0.0;
-            if let Some(s) = &f.ground_shadow {
-                shade = s.occlusion(x, y, w);
-            }
-            if let Some(s) = &f.car_shadow {
-                shade = (shade + s.occlusion(x, y, w)).min(1.0);
-            }
-            let mut rad = a * (self.ambient + f.direct_z * (1.0 - shade));
-            if self.haze_m > 0.0 {
-                let h = t / (t + self.haze_m);
-                rad += (0.9 * self.sky - rad) * h;
-            }
-            return (rad, ID_GROUND);
-        }
-        let glare = d[0] * f.sun[0] + d[1] * f.sun[1] + d[2] * f.sun[2];
-        let rad = if glare > f.sun_glare_cos {
-            4.0 * self.sky
-        } else {
-            self.sky * (0.8 + 0.2 * d[2].max(0.0))
-        };
-        (rad, ID_SKY)
-    }
-
-    #[inline]
-    fn paint_road(&self, a: f32, dist: f32, w: f32) -> f32 {
-        let mut a = a;
-        if matches!(self.road_style, RoadStyle::Band | RoadStyle::BandAndLines) {
-            let edge = self.road_half_width + self.road_half_line;
-            let c = coverage(dist - edge, w);
-            let band = self.band_albedo * (a / self.ground.base().max(1e-3)).min(1.5);
-            a += (band - a) * c;
-        }
-        if matches!(
-            self.road_style,
-            RoadStyle::EdgeLines | RoadStyle::BandAndLines
-        ) {
-            let c = coverage((dist - self.road_half_width).abs() - self.road_half_line, w);
-            a += (self.line_albedo - a) * c;
-        }
-        a
-    }
-
-    /// The ray against the car's box: `None` if it misses.
-    #[inline]
-    fn trace_car(&self, f: &Frame, car: &CarFrame, d: [f32; 3], alpha: f32) -> Option<(f32, u8)> {
-        let tc = d[0] * car.sc[0] + d[1] * car.sc[1] + d[2] * car.sc[2];
-        if car.sc2 - tc * tc > car.sr2 || (tc < 0.0 && car.sc2 > car.sr2) {
-            return None;
-        }
-        let dl = [
-            d[0] * car.cos + d[1] * car.sin,
-            -d[0] * car.sin + d[1] * car.cos,
-            d[2],
-        ];
-        let lo = [-car.hl, -car.hw, 0.0];
-        let hi = [car.hl, car.hw, car.top];
-        let (mut tn, mut tf, mut face) = (f32::NEG_INFINITY, f32::INFINITY, 0usize);
-        for k in 0..3 {
-            if dl[k].abs() < 1e-12 {
-                if car.lo[k] < lo[k] || car.lo[k] > hi[k] {
-                    return None;
-                }
-                continue;
-            }
-            let inv = 1.0 / dl[k];
-            let (t1, t2) = ((lo[k] - car.lo[k]) * inv, (hi[k] - car.lo[k]) * inv);
-            let (tmin, tmax, fk) = if t1 < t2 {
-                (t1, t2, 2 * k)
-            } else {
-                (t2, t1, 2 * k + 1)
-            };
-            if tmin > tn {
-                tn = tmin;
-                face = fk;
-            }
-            tf = tf.min(tmax);
-        }
-        if !(tn <= tf && tf > 0.0) {
-            return None;
-        }
-        if tn <= 0.0 {
-            // The camera is inside the box.
-            return Some((self.side_albedo * self.ambient, ID_SIDE));
-        }
-        if face == 5 {
-            let (u, v) = (car.lo[0] + tn * dl[0], car.lo[1] + tn * dl[1]);
-            let w = tn * alpha * (0.5 + 0.5 / d[2].abs().max(1e-3));
-            let a = self.pattern.albedo(u, v, w, self.roof_albedo);
-            let shade = match &car.roof_shadow {
-                Some(s) => s.occlusion(f.o[0] + tn * d[0], f.o[1] + tn * d[1], w),
-                None => 0.0,
-            };
-            return Some((a * (self.ambient + f.direct_z * (1.0 - shade)), ID_ROOF));
-        }
-        // Side faces: 0 back (−u), 1 front (+u), 2 right (−v), 3 left (+v), 4 bottom.
-        let (nu, nv, nz) = match face {
-            0 => (-1.0, 0.0, 0.0),
-            1 => (1.0, 0.0, 0.0),
-            2 => (0.0, -1.0, 0.0),
-            3 => (0.0, 1.0, 0.0),
-            _ => (0.0, 0.0, -1.0),
-        };
-        let n = [nu * car.cos - nv * car.sin, nu * car.sin + nv * car.cos, nz];
-        let lambert = (n[0] * f.sun[0] + n[1] * f.sun[1] + n[2] * f.sun[2]).max(0.0);
-        let rad = self.side_albedo * (self.ambient + self.direct * lambert);
-        Some((rad, ID_SIDE + face as u8))
-    }
-}
-
 /// The renderer: the precomputed rays, the scene, and the frame buffers.
 #[derive(Debug, Clone)]
 pub struct Renderer {
@@ -362,11 +116,13 @@ pub struct Renderer {
     seed: u64,
     width: usize,
     height: usize,
-    /// Per pixel: the camera-frame unit ray and the pixel's angular size (rad); size 0 marks a
-    /// pixel outside the valid image circle.
-    rays: Vec<[f32; 4]>,
-    /// Per pixel: the vignetting factor (0 outside the valid image circle).
-    vignette: Vec<f32>,
+    /// Per pixel: the camera-frame ray, angular size and vignetting.
+    rays: Rays,
+    /// The tiles and their ray cones, for culling.
+    tiles: Tiles,
+    /// Whether tiles are culled (always, except in the tests that check culling changes
+    /// nothing).
+    culling: bool,
     scene: Scene,
     gauss: GaussTable,
     /// Noise σ by 8-bit level.
@@ -397,55 +153,8 @@ impl Renderer {
         if width < 2 || height < 2 {
             return Err(RenderError::ImageSize(camera.width(), camera.height()));
         }
-        let mut rays: Vec<[f32; 4]> = Vec::with_capacity(width * height);
-        for j in 0..height {
-            for i in 0..width {
-                let r = camera.unproject([i as f64, j as f64]);
-                rays.push(match r {
-                    Some(r) => [r.x as f32, r.y as f32, r.z as f32, 0.0],
-                    None => [0.0, 0.0, 1.0, 0.0],
-                });
-            }
-        }
-        // Angular size: the mean chord to the neighbours (the other side at the edges).
-        let valid = |i: usize, j: usize| camera.unproject([i as f64, j as f64]).is_some();
-        let mut alphas = vec![0.0f32; width * height];
-        for j in 0..height {
-            for i in 0..width {
-                if !valid(i, j) {
-                    continue;
-                }
-                let idx = j * width + i;
-                let chord = |a: usize, b: usize| {
-                    let (p, q) = (rays[a], rays[b]);
-                    ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
-                };
-                let ui = if i + 1 < width { idx + 1 } else { idx - 1 };
-                let vi = if j + 1 < height {
-                    idx + width
-                } else {
-                    idx - width
-                };
-                alphas[idx] = (0.5 * (chord(idx, ui) + chord(idx, vi))).max(1e-6);
-            }
-        }
-        for (r, a) in rays.iter_mut().zip(&alphas) {
-            r[3] = *a;
-        }
-        let cos_max = camera.max_theta().cos() as f32;
-        let vignette_scale = 1.0 / (1.0 - cos_max).max(1e-3);
-        let vig = config.exposure.vignetting as f32;
-        let vignette = rays
-            .iter()
-            .map(|ray| {
-                let x = (1.0 - ray[2]) * vignette_scale;
-                if ray[3] > 0.0 {
-                    1.0 - vig * x * x
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        let rays = Rays::new(camera, config.exposure.vignetting as f32);
+        let tiles = Tiles::new(&rays, width, height);
 
         let mut rng = stream(seed, Stream::Render);
         let ground = GroundTexture::new(config.ground, config.ground_texture_scale, &mut rng);
@@ -490,7 +199,8 @@ impl Renderer {
             width,
             height,
             rays,
-            vignette,
+            tiles,
+            culling: true,
             scene,
             gauss,
             sigma,
@@ -611,7 +321,7 @@ impl Renderer {
                 heading: c.heading + c.speed * c.curvature * tau,
                 ..*c
             });
-            let frame = self.frame(&uav_k, car_k.as_ref(), &sun);
+            let frame = Frame::new(&self.config, &self.mount, &uav_k, car_k.as_ref(), &sun);
             self.trace_all(&frame);
             if self.config.edge_supersampling {
                 self.supersample_edges(&frame);
@@ -636,7 +346,7 @@ impl Renderer {
             &self.radiance
         };
         let key = mix64(self.seed ^ mix64(t.as_nanos() as u64 ^ 0x5851_f42d_4c95_7f2d));
-        for (idx, ((o, &rad), &g)) in out.iter_mut().zip(src).zip(&self.vignette).enumerate() {
+        for (idx, ((o, &rad), &g)) in out.iter_mut().zip(src).zip(&self.rays.vignette).enumerate() {
             let value = rad * g * gain;
             // `as u8` saturates: the level is in 0..=255, so the σ lookup needs no bounds check.
             let level = value as u8;
@@ -646,184 +356,60 @@ impl Renderer {
         Ok(())
     }
 
-    /// The per-frame geometry for the UAV and car poses.
-    fn frame(&self, uav: &UavState, car: Option<&CarState>, sun: &Vec3) -> Frame {
-        let f32v = |v: &Vec3| [v.x as f32, v.y as f32, v.z as f32];
-        let o_w = uav.p_w + uav.q_wb * self.mount.offset_b;
-        let r_wc = uav.q_wb.to_rotation_matrix().into_inner() * CameraMount::r_bc();
-        let mut r = [[0.0f32; 3]; 3];
-        for (a, row) in r.iter_mut().enumerate() {
-            for (b, v) in row.iter_mut().enumerate() {
-                *v = r_wc[(a, b)] as f32;
-            }
-        }
-        let l = &self.config.lighting;
-        let sun_z = sun.z.max(0.0);
-        let direct_z = (l.direct * sun_z) as f32;
-        let lit = sun.z > 0.02;
-        let heading = uav.heading();
-        let sc = &self.config.uav_shadow;
-        let disc = |height: f64| -> Option<ShadowDisc> {
-            if !(lit && sc.enabled && height > 0.0) {
-                return None;
-            }
-            let c = uav.p_w - sun * (height / sun.z);
-            let arms = [30.0f64, 90.0, 150.0].map(|deg| {
-                let a = heading + deg.to_radians();
-                (a.cos() as f32, a.sin() as f32)
-            });
-            let penumbra = SUN_ANGLE_RAD * (height / sun.z) as f32;
-            let reach = sc.arm_length_m.max(sc.body_radius_m) as f32 + 2.0 * penumbra + 0.5;
-            Some(ShadowDisc {
-                cx: c.x as f32,
-                cy: c.y as f32,
-                penumbra,
-                arms,
-                body_r: sc.body_radius_m as f32,
-                arm_half_len: sc.arm_length_m as f32,
-                arm_half_w: 0.5 * sc.arm_width_m as f32,
-                reach2: reach * reach,
-            })
-        };
-        let car_frame = car.map(|c| {
-            let (s, co) = c.heading.sin_cos();
-            let top = c.p_w.z.max(0.05);
-            let rel = o_w - Vec3::new(c.p_w.x, c.p_w.y, 0.0);
-            let (hl, hw) = (
-                0.5 * self.config.car.length_m,
-                0.5 * self.config.car.width_m,
-            );
-            let centre = Vec3::new(c.p_w.x, c.p_w.y, 0.5 * top) - o_w;
-            let sr2 = hl * hl + hw * hw + 0.25 * top * top;
-            CarFrame {
-                cos: co as f32,
-                sin: s as f32,
-                hl: hl as f32,
-                hw: hw as f32,
-                top: top as f32,
-                lo: [
-                    (rel.x * co + rel.y * s) as f32,
-                    (-rel.x * s + rel.y * co) as f32,
-                    rel.z as f32,
-                ],
-                sc: f32v(&centre),
-                sc2: centre.norm_squared() as f32,
-                sr2: (sr2 * 1.0001 + 1e-4) as f32,
-                roof_shadow: disc(uav.p_w.z - top),
-            }
-        });
-        let car_shadow = match car {
-            Some(c) if lit && self.config.car_shadow => Some(self.car_shadow(c, sun)),
-            _ => None,
-        };
-        Frame {
-            o: f32v(&o_w),
-            r,
-            sun: f32v(sun),
-            sun_glare_cos: 0.9990,
-            direct_z,
-            car: car_frame,
-            ground_shadow: disc(uav.p_w.z),
-            car_shadow,
-        }
-    }
-
-    /// The car's shadow on the ground: the convex hull of its footprint and its roof corners
-    /// cast along the sun (sun.z > 0).
-    fn car_shadow(&self, c: &CarState, sun: &Vec3) -> ShadowHull {
-        let (s, co) = c.heading.sin_cos();
-        let top = c.p_w.z.max(0.05);
-        let (hl, hw) = (
-            0.5 * self.config.car.length_m,
-            0.5 * self.config.car.width_m,
-        );
-        let shift = (-sun.x * top / sun.z, -sun.y * top / sun.z);
-        let mut pts = [(0.0f64, 0.0f64); 8];
-        for (k, (du, dv)) in [(hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw)]
-            .iter()
-            .enumerate()
-        {
-            let x = c.p_w.x + du * co - dv * s;
-            let y = c.p_w.y + du * s + dv * co;
-            pts[k] = (x, y);
-            pts[k + 4] = (x + shift.0, y + shift.1);
-        }
-        // Monotone chain, counter-clockwise.
-        pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-        let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
-            (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
-        };
-        let mut hull = [(0.0f64, 0.0f64); 17];
-        let mut k = 0usize;
-        for &p in pts.iter() {
-            while k >= 2 && cross(hull[k - 2], hull[k - 1], p) <= 1e-12 {
-                k -= 1;
-            }
-            hull[k] = p;
-            k += 1;
-        }
-        let lower = k + 1;
-        for &p in pts.iter().rev().skip(1) {
-            while k >= lower && cross(hull[k - 2], hull[k - 1], p) <= 1e-12 {
-                k -= 1;
-            }
-            hull[k] = p;
-            k += 1;
-        }
-        let m = (k - 1).min(8);
-        let mut edges = [(0.0f32, 0.0f32, f32::NEG_INFINITY); 8];
-        let (mut cx, mut cy) = (0.0, 0.0);
-        for i in 0..m {
-            let (a, b) = (hull[i], hull[(i + 1) % m]);
-            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-            let len = dx.hypot(dy).max(1e-9);
-            let (nx, ny) = (dy / len, -dx / len);
-            edges[i] = (nx as f32, ny as f32, (nx * a.0 + ny * a.1) as f32);
-            cx += a.0 / m as f64;
-            cy += a.1 / m as f64;
-        }
-        let reach = hull[..m]
-            .iter()
-            .map(|p| (p.0 - cx).hypot(p.1 - cy))
-            .fold(0.0, f64::max)
-            + 1.0;
-        ShadowHull {
-            edges,
-            n: m,
-            cx: cx as f32,
-            cy: cy as f32,
-            reach2: (reach * reach) as f32,
-            penumbra: SUN_ANGLE_RAD * (top / sun.z) as f32,
-        }
-    }
-
-    /// One sample per pixel centre.
+    /// One sample per pixel centre, tile by tile: a tile that sees only the ground skips the car
+    /// and sky tests and the parts of the ground shading that cannot reach it.
     fn trace_all(&mut self, f: &Frame) {
-        let r = f.r;
-        for ((ray, rad), id) in self
-            .rays
-            .iter()
-            .zip(self.radiance.iter_mut())
-            .zip(self.ids.iter_mut())
-        {
-            if ray[3] <= 0.0 {
-                *rad = 0.0;
-                *id = ID_OUTSIDE;
-                continue;
+        let (scene, rays, w) = (&self.scene, &self.rays, self.width);
+        for tile in &self.tiles.tiles {
+            let work = if self.culling {
+                tile.work(f, scene)
+            } else {
+                TileWork::Full
+            };
+            for j in tile.y0..tile.y1 {
+                let row = j * w + tile.x0..j * w + tile.x1;
+                let rad = &mut self.radiance[row.clone()];
+                let ids = &mut self.ids[row.clone()];
+                let (x, y, z, alpha) = (
+                    &rays.x[row.clone()],
+                    &rays.y[row.clone()],
+                    &rays.z[row.clone()],
+                    &rays.alpha[row],
+                );
+                match work {
+                    TileWork::Outside => {
+                        rad.fill(0.0);
+                        ids.fill(ID_OUTSIDE);
+                    }
+                    TileWork::Ground(parts) => {
+                        for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate() {
+                            if !tile.all_valid && alpha[k] <= 0.0 {
+                                (*r, *id) = (0.0, ID_OUTSIDE);
+                                continue;
+                            }
+                            let d = f.rotate([x[k], y[k], z[k]]);
+                            *r = scene.ground(f, d, alpha[k], parts);
+                            *id = ID_GROUND;
+                        }
+                    }
+                    TileWork::Full => {
+                        for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate() {
+                            if alpha[k] <= 0.0 {
+                                (*r, *id) = (0.0, ID_OUTSIDE);
+                                continue;
+                            }
+                            let d = f.rotate([x[k], y[k], z[k]]);
+                            (*r, *id) = scene.trace(f, d, alpha[k]);
+                        }
+                    }
+                }
             }
-            let d = [
-                r[0][0] * ray[0] + r[0][1] * ray[1] + r[0][2] * ray[2],
-                r[1][0] * ray[0] + r[1][1] * ray[1] + r[1][2] * ray[2],
-                r[2][0] * ray[0] + r[2][1] * ray[1] + r[2][2] * ray[2],
-            ];
-            (*rad, *id) = self.scene.trace(f, d, ray[3]);
         }
     }
 
     /// Re-render with 2 × 2 samples the pixels whose class differs from a 4-neighbour's.
     fn supersample_edges(&mut self, f: &Frame) {
         let (w, h) = (self.width, self.height);
-        let r = f.r;
         for j in 1..h - 1 {
             for i in 1..w - 1 {
                 let idx = j * w + i;
@@ -838,16 +424,17 @@ impl Renderer {
                 if !(differs(idx - 1) || differs(idx + 1) || differs(idx - w) || differs(idx + w)) {
                     continue;
                 }
+                let rays = &self.rays;
                 let (l, rr, u, dn) = (
-                    self.rays[idx - 1],
-                    self.rays[idx + 1],
-                    self.rays[idx - w],
-                    self.rays[idx + w],
+                    rays.get(idx - 1),
+                    rays.get(idx + 1),
+                    rays.get(idx - w),
+                    rays.get(idx + w),
                 );
                 if l[3] <= 0.0 || rr[3] <= 0.0 || u[3] <= 0.0 || dn[3] <= 0.0 {
                     continue;
                 }
-                let c = self.rays[idx];
+                let c = rays.get(idx);
                 let mut sum = 0.0;
                 for (su, sv) in [
                     (-0.25f32, -0.25f32),
@@ -859,12 +446,7 @@ impl Renderer {
                     for k in 0..3 {
                         p[k] = c[k] + 0.5 * su * (rr[k] - l[k]) + 0.5 * sv * (dn[k] - u[k]);
                     }
-                    let d = [
-                        r[0][0] * p[0] + r[0][1] * p[1] + r[0][2] * p[2],
-                        r[1][0] * p[0] + r[1][1] * p[1] + r[1][2] * p[2],
-                        r[2][0] * p[0] + r[2][1] * p[1] + r[2][2] * p[2],
-                    ];
-                    sum += self.scene.trace(f, d, 0.5 * c[3]).0;
+                    sum += self.scene.trace(f, f.rotate(p), 0.5 * c[3]).0;
                 }
                 self.radiance[idx] = 0.25 * sum;
             }

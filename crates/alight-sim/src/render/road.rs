@@ -3,6 +3,7 @@
 //! of `Track::point`; a pixel reads it with one bilinear lookup instead of projecting onto the
 //! track. Distances beyond the stamped radius read as "far".
 
+use super::occupancy::Occupancy;
 use alight_msgs::road::Track;
 
 /// Grid spacing, m. The distance field is almost linear across a line, so bilinear
@@ -29,6 +30,8 @@ pub struct RoadField {
     index: Vec<u32>,
     /// BN × BN distances in millimetres per block.
     data: Vec<u16>,
+    /// The non-empty blocks.
+    occupancy: Occupancy,
 }
 
 impl RoadField {
@@ -111,6 +114,14 @@ impl RoadField {
                 }
             })
             .collect();
+        let occupancy = Occupancy::new(
+            x0 as f32,
+            y0 as f32,
+            H * B as f32,
+            blocks_x,
+            blocks_y,
+            |i, j| index[j * blocks_x + i] != u32::MAX,
+        );
         Some(RoadField {
             x0: x0 as f32,
             y0: y0 as f32,
@@ -118,7 +129,13 @@ impl RoadField {
             blocks_y,
             index,
             data,
+            occupancy,
         })
+    }
+
+    /// The blocks that hold distances: [`RoadField::distance`] is `None` outside them.
+    pub fn occupancy(&self) -> &Occupancy {
+        &self.occupancy
     }
 
     /// Distance from the centre line at (x, y), m; `None` when farther than the stamped radius.

@@ -397,3 +397,61 @@ fn every_ground_kind_renders() {
         save(&format!("ground_{ground:?}"), &r, &img);
     }
 }
+
+#[test]
+fn tile_culling_changes_no_pixel() {
+    let track = Track::mbzirc2017();
+    let config = RenderConfig {
+        distractors: DistractorConfig {
+            random_count: 200,
+            random_radius_m: 25.0,
+            items: vec![Distractor {
+                kind: DistractorKind::Pattern,
+                x_m: 3.0,
+                y_m: -2.0,
+                size_m: 1.2,
+                ..Distractor::default()
+            }],
+            ..DistractorConfig::default()
+        },
+        ..RenderConfig::default()
+    };
+    let p = track.point(8.0);
+    let mut checked = 0;
+    for (k, sun_deg) in [60.0, 15.0, 85.0].iter().enumerate() {
+        let mut config = config.clone();
+        config.lighting.sun_elevation_deg = *sun_deg;
+        let mut culled = Renderer::new(
+            &config,
+            &FisheyeCamera::default(),
+            &CameraMount::default(),
+            Some(&track),
+            11 + k as u64,
+        )
+        .expect("valid");
+        let mut full = culled.clone();
+        full.culling = false;
+        for n in 0..8 {
+            let a = (n + 4 * k) as f64;
+            let car = CarState {
+                p_w: Vec3::new(p.x + 0.3 * a, p.y - 0.2 * a, 1.5),
+                heading: p.heading + 0.1 * a,
+                ..car_at(0.0, 0.0, 0.0)
+            };
+            let uav = UavState {
+                q_wb: Quat::from_euler_angles(0.15 * (a - 5.0), 0.1 * (3.0 - a), 0.7 * a),
+                ..UavState::at_rest(Vec3::new(
+                    p.x + 0.5 * a - 3.0,
+                    p.y + 0.4 * a - 2.0,
+                    [1.6, 2.5, 4.0, 8.0, 12.0, 30.0][n % 6],
+                ))
+            };
+            let t = Time::from_millis(10 * n as i64);
+            let a = image(&mut culled, t, &uav, Some(&car));
+            let b = image(&mut full, t, &uav, Some(&car));
+            assert!(a == b, "pose {n}, sun {sun_deg}°");
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 24);
+}

@@ -1,0 +1,87 @@
+//! Every pixel's camera-frame ray, computed once at construction: the unit direction of the pixel
+//! centre ([`FisheyeCamera::unproject`]), its angular size, and its vignetting factor, stored as
+//! separate arrays (structure of arrays) so the per-frame loops read them sequentially.
+
+use alight_vision::FisheyeCamera;
+
+/// The rays of a `width` × `height` image, row-major.
+#[derive(Debug, Clone)]
+pub struct Rays {
+    /// Unit direction, camera frame.
+    pub x: Vec<f32>,
+    pub y: Vec<f32>,
+    pub z: Vec<f32>,
+    /// Angular size (rad): the mean chord to the right and lower neighbours; 0 marks a pixel
+    /// outside the valid image circle.
+    pub alpha: Vec<f32>,
+    /// Vignetting factor (0 outside the valid image circle).
+    pub vignette: Vec<f32>,
+}
+
+impl Rays {
+    /// The rays of `camera`, with vignetting `vignetting` (the brightness falls by this fraction
+    /// at the edge of the image circle, as the square of (1 − cos θ)).
+    pub fn new(camera: &FisheyeCamera, vignetting: f32) -> Self {
+        let (width, height) = (camera.width() as usize, camera.height() as usize);
+        let mut dirs: Vec<[f32; 3]> = Vec::with_capacity(width * height);
+        let mut valid = Vec::with_capacity(width * height);
+        for j in 0..height {
+            for i in 0..width {
+                let r = camera.unproject([i as f64, j as f64]);
+                valid.push(r.is_some());
+                dirs.push(match r {
+                    Some(r) => [r.x as f32, r.y as f32, r.z as f32],
+                    None => [0.0, 0.0, 1.0],
+                });
+            }
+        }
+        // Angular size: the mean chord to the neighbours (the other side at the edges).
+        let mut alpha = vec![0.0f32; width * height];
+        for j in 0..height {
+            for i in 0..width {
+                let idx = j * width + i;
+                if !valid[idx] {
+                    continue;
+                }
+                let chord = |a: usize, b: usize| {
+                    let (p, q) = (dirs[a], dirs[b]);
+                    ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+                };
+                let ui = if i + 1 < width { idx + 1 } else { idx - 1 };
+                let vi = if j + 1 < height {
+                    idx + width
+                } else {
+                    idx - width
+                };
+                alpha[idx] = (0.5 * (chord(idx, ui) + chord(idx, vi))).max(1e-6);
+            }
+        }
+        let cos_max = camera.max_theta().cos() as f32;
+        let scale = 1.0 / (1.0 - cos_max).max(1e-3);
+        let vignette = dirs
+            .iter()
+            .zip(&alpha)
+            .map(|(d, &a)| {
+                let x = (1.0 - d[2]) * scale;
+                if a > 0.0 {
+                    1.0 - vignetting * x * x
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        Rays {
+            x: dirs.iter().map(|d| d[0]).collect(),
+            y: dirs.iter().map(|d| d[1]).collect(),
+            z: dirs.iter().map(|d| d[2]).collect(),
+            alpha,
+            vignette,
+        }
+    }
+
+    /// Direction and angular size of pixel `idx`.
+    #[inline]
+    pub fn get(&self, idx: usize) -> [f32; 4] {
+        [self.x[idx], self.y[idx], self.z[idx], self.alpha[idx]]
+    }
+}

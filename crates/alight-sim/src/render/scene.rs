@@ -1,0 +1,216 @@
+//! The static scene and the radiance along one ray: the car's box (slab test after a
+//! bounding-sphere rejection), the ground plane (texture, road, distractors, shadows, haze) and
+//! the sky (with the sun's glare).
+
+use super::config::RoadStyle;
+use super::distractor::Distractors;
+use super::frame::{CarFrame, Frame};
+use super::pattern::{coverage, PatternDims};
+use super::road::RoadField;
+use super::texture::GroundTexture;
+
+/// Pixel classes, for finding silhouette edges.
+pub const ID_OUTSIDE: u8 = 0;
+/// The sky.
+pub const ID_SKY: u8 = 1;
+/// The ground plane.
+pub const ID_GROUND: u8 = 2;
+/// The car's roof.
+pub const ID_ROOF: u8 = 3;
+/// Sides: 4 + face index (back, front, right, left, bottom).
+pub const ID_SIDE: u8 = 4;
+
+/// Which parts of the ground shading a group of pixels may need: a part left out is known (from
+/// a conservative bound on the pixels' ground footprint) to change none of them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GroundParts {
+    /// The road's distance field.
+    pub road: bool,
+    /// The distractors' bins.
+    pub distractors: bool,
+    /// The UAV's shadow.
+    pub uav_shadow: bool,
+    /// The car's shadow.
+    pub car_shadow: bool,
+}
+
+impl GroundParts {
+    /// Everything (no bound known).
+    pub const ALL: GroundParts = GroundParts {
+        road: true,
+        distractors: true,
+        uav_shadow: true,
+        car_shadow: true,
+    };
+}
+
+/// The static part of the scene.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub ground: GroundTexture,
+    pub road: Option<RoadField>,
+    pub road_style: RoadStyle,
+    pub road_half_width: f32,
+    pub road_half_line: f32,
+    pub line_albedo: f32,
+    pub band_albedo: f32,
+    pub distractors: Distractors,
+    pub pattern: PatternDims,
+    pub roof_albedo: f32,
+    pub side_albedo: f32,
+    pub ambient: f32,
+    pub direct: f32,
+    pub sky: f32,
+    pub haze_m: f32,
+}
+
+impl Scene {
+    /// Radiance along the world direction `d` from the camera at `f.o`; `alpha` is the pixel's
+    /// angular size (rad). Returns (radiance, pixel class).
+    #[inline(always)]
+    pub fn trace(&self, f: &Frame, d: [f32; 3], alpha: f32) -> (f32, u8) {
+        if let Some(car) = &f.car {
+            if let Some(hit) = self.trace_car(f, car, d, alpha) {
+                return hit;
+            }
+        }
+        if d[2] < -1e-6 && f.o[2] > 0.0 {
+            return (self.ground(f, d, alpha, GroundParts::ALL), ID_GROUND);
+        }
+        (self.sky(f, d), ID_SKY)
+    }
+
+    /// Radiance of the ground along `d` (which must point down from a camera above the ground:
+    /// d.z < 0 < o.z), shading only the `parts` given.
+    #[inline(always)]
+    pub fn ground(&self, f: &Frame, d: [f32; 3], alpha: f32, parts: GroundParts) -> f32 {
+        let o = f.o;
+        let t = -o[2] / d[2];
+        let (x, y) = (o[0] + t * d[0], o[1] + t * d[1]);
+        let w = t * alpha * (0.5 - 0.5 / d[2]);
+        let mut a = self.ground.albedo(x, y, w);
+        if parts.road {
+            if let Some(road) = &self.road {
+                if let Some(dist) = road.distance(x, y) {
+                    a = self.paint_road(a, dist, w);
+                }
+            }
+        }
+        if parts.distractors {
+            a = self.distractors.shade(x, y, w, a);
+        }
+        let mut shade = 0.0;
+        if parts.uav_shadow {
+            if let Some(s) = &f.ground_shadow {
+                shade = s.occlusion(x, y, w);
+            }
+        }
+        if parts.car_shadow {
+            if let Some(s) = &f.car_shadow {
+                shade = (shade + s.occlusion(x, y, w)).min(1.0);
+            }
+        }
+        let mut rad = a * (self.ambient + f.direct_z * (1.0 - shade));
+        if self.haze_m > 0.0 {
+            let h = t / (t + self.haze_m);
+            rad += (0.9 * self.sky - rad) * h;
+        }
+        rad
+    }
+
+    /// Radiance of the sky along `d`.
+    #[inline]
+    fn sky(&self, f: &Frame, d: [f32; 3]) -> f32 {
+        let glare = d[0] * f.sun[0] + d[1] * f.sun[1] + d[2] * f.sun[2];
+        if glare > f.sun_glare_cos {
+            4.0 * self.sky
+        } else {
+            self.sky * (0.8 + 0.2 * d[2].max(0.0))
+        }
+    }
+
+    #[inline]
+    fn paint_road(&self, a: f32, dist: f32, w: f32) -> f32 {
+        let mut a = a;
+        if matches!(self.road_style, RoadStyle::Band | RoadStyle::BandAndLines) {
+            let edge = self.road_half_width + self.road_half_line;
+            let c = coverage(dist - edge, w);
+            let band = self.band_albedo * (a / self.ground.base().max(1e-3)).min(1.5);
+            a += (band - a) * c;
+        }
+        if matches!(
+            self.road_style,
+            RoadStyle::EdgeLines | RoadStyle::BandAndLines
+        ) {
+            let c = coverage((dist - self.road_half_width).abs() - self.road_half_line, w);
+            a += (self.line_albedo - a) * c;
+        }
+        a
+    }
+
+    /// The ray against the car's box: `None` if it misses.
+    #[inline]
+    fn trace_car(&self, f: &Frame, car: &CarFrame, d: [f32; 3], alpha: f32) -> Option<(f32, u8)> {
+        let tc = d[0] * car.sc[0] + d[1] * car.sc[1] + d[2] * car.sc[2];
+        if car.sc2 - tc * tc > car.sr2 || (tc < 0.0 && car.sc2 > car.sr2) {
+            return None;
+        }
+        let dl = [
+            d[0] * car.cos + d[1] * car.sin,
+            -d[0] * car.sin + d[1] * car.cos,
+            d[2],
+        ];
+        let lo = [-car.hl, -car.hw, 0.0];
+        let hi = [car.hl, car.hw, car.top];
+        let (mut tn, mut tf, mut face) = (f32::NEG_INFINITY, f32::INFINITY, 0usize);
+        for k in 0..3 {
+            if dl[k].abs() < 1e-12 {
+                if car.lo[k] < lo[k] || car.lo[k] > hi[k] {
+                    return None;
+                }
+                continue;
+            }
+            let inv = 1.0 / dl[k];
+            let (t1, t2) = ((lo[k] - car.lo[k]) * inv, (hi[k] - car.lo[k]) * inv);
+            let (tmin, tmax, fk) = if t1 < t2 {
+                (t1, t2, 2 * k)
+            } else {
+                (t2, t1, 2 * k + 1)
+            };
+            if tmin > tn {
+                tn = tmin;
+                face = fk;
+            }
+            tf = tf.min(tmax);
+        }
+        if !(tn <= tf && tf > 0.0) {
+            return None;
+        }
+        if tn <= 0.0 {
+            // The camera is inside the box.
+            return Some((self.side_albedo * self.ambient, ID_SIDE));
+        }
+        if face == 5 {
+            let (u, v) = (car.lo[0] + tn * dl[0], car.lo[1] + tn * dl[1]);
+            let w = tn * alpha * (0.5 + 0.5 / d[2].abs().max(1e-3));
+            let a = self.pattern.albedo(u, v, w, self.roof_albedo);
+            let shade = match &car.roof_shadow {
+                Some(s) => s.occlusion(f.o[0] + tn * d[0], f.o[1] + tn * d[1], w),
+                None => 0.0,
+            };
+            return Some((a * (self.ambient + f.direct_z * (1.0 - shade)), ID_ROOF));
+        }
+        // Side faces: 0 back (−u), 1 front (+u), 2 right (−v), 3 left (+v), 4 bottom.
+        let (nu, nv, nz) = match face {
+            0 => (-1.0, 0.0, 0.0),
+            1 => (1.0, 0.0, 0.0),
+            2 => (0.0, -1.0, 0.0),
+            3 => (0.0, 1.0, 0.0),
+            _ => (0.0, 0.0, -1.0),
+        };
+        let n = [nu * car.cos - nv * car.sin, nu * car.sin + nv * car.cos, nz];
+        let lambert = (n[0] * f.sun[0] + n[1] * f.sun[1] + n[2] * f.sun[2]).max(0.0);
+        let rad = self.side_albedo * (self.ambient + self.direct * lambert);
+        Some((rad, ID_SIDE + face as u8))
+    }
+}

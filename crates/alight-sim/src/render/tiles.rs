@@ -1,0 +1,170 @@
+//! Conservative per-tile culling. The image is cut into [`TILE`] × [`TILE`] pixel tiles; each
+//! tile's rays lie in a cone (its centre direction and half-angle, computed once at
+//! construction). Per frame, that cone tells what the tile can possibly see: whether any ray can
+//! hit the car's bounding sphere or miss the ground, and, when all of them hit the ground, a disc
+//! that contains their ground points, which is tested against the road's blocks, the distractors'
+//! bins and the shadows' reach. A tile that can only see the ground runs the ground shading
+//! without the parts that cannot touch it; the result is the same as the full per-pixel trace.
+
+use super::frame::Frame;
+use super::rays::Rays;
+use super::scene::{GroundParts, Scene};
+
+/// Tile side, pixels.
+pub const TILE: usize = 16;
+
+/// Extra half-angle (rad) added to each cone against rounding in the per-pixel tests.
+const ANGLE_MARGIN: f32 = 1e-3;
+
+/// One tile: its pixels and the cone of their rays (camera frame).
+#[derive(Debug, Clone, Copy)]
+pub struct Tile {
+    /// Pixel columns [x0, x1) and rows [y0, y1).
+    pub x0: usize,
+    pub x1: usize,
+    pub y0: usize,
+    pub y1: usize,
+    /// Whether every pixel is inside the valid image circle.
+    pub all_valid: bool,
+    /// Whether any pixel is.
+    any_valid: bool,
+    /// The cone of the valid pixels' rays, when narrower than 45°.
+    cone: Option<Cone>,
+}
+
+/// A cone of directions.
+#[derive(Debug, Clone, Copy)]
+struct Cone {
+    /// Unit centre direction.
+    c: [f32; 3],
+    /// cos and sin of the half-angle.
+    cos_t: f32,
+    sin_t: f32,
+}
+
+/// What a tile needs this frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TileWork {
+    /// Every pixel is outside the image circle.
+    Outside,
+    /// Every ray hits the ground (not the car): only these parts of the ground shading.
+    Ground(GroundParts),
+    /// Anything: the full per-pixel trace.
+    Full,
+}
+
+/// The image's tiles.
+#[derive(Debug, Clone)]
+pub struct Tiles {
+    /// Row-major.
+    pub tiles: Vec<Tile>,
+}
+
+impl Tiles {
+    /// The tiles of a `width` × `height` image with rays `rays`.
+    pub fn new(rays: &Rays, width: usize, height: usize) -> Self {
+        let mut tiles = Vec::new();
+        for y0 in (0..height).step_by(TILE) {
+            for x0 in (0..width).step_by(TILE) {
+                let (x1, y1) = ((x0 + TILE).min(width), (y0 + TILE).min(height));
+                let pixels = || (y0..y1).flat_map(move |j| (x0..x1).map(move |i| j * width + i));
+                let mut sum = [0.0f64; 3];
+                let (mut any, mut all) = (false, true);
+                for idx in pixels() {
+                    if rays.alpha[idx] > 0.0 {
+                        any = true;
+                        sum[0] += rays.x[idx] as f64;
+                        sum[1] += rays.y[idx] as f64;
+                        sum[2] += rays.z[idx] as f64;
+                    } else {
+                        all = false;
+                    }
+                }
+                let norm = (sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]).sqrt();
+                let mut cone = None;
+                if any && norm > 1e-9 {
+                    let c = sum.map(|v| v / norm);
+                    let mut cos_min = 1.0f64;
+                    for idx in pixels().filter(|&idx| rays.alpha[idx] > 0.0) {
+                        let d = [rays.x[idx], rays.y[idx], rays.z[idx]].map(f64::from);
+                        let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                        cos_min = cos_min.min((c[0] * d[0] + c[1] * d[1] + c[2] * d[2]) / n);
+                    }
+                    let theta = cos_min.clamp(-1.0, 1.0).acos() + ANGLE_MARGIN as f64;
+                    // A wide cone (≥ 45°) is not worth bounding.
+                    if theta < std::f64::consts::FRAC_PI_4 {
+                        cone = Some(Cone {
+                            c: c.map(|v| v as f32),
+                            cos_t: theta.cos() as f32,
+                            sin_t: theta.sin() as f32,
+                        });
+                    }
+                }
+                tiles.push(Tile {
+                    x0,
+                    x1,
+                    y0,
+                    y1,
+                    all_valid: all,
+                    any_valid: any,
+                    cone,
+                });
+            }
+        }
+        Tiles { tiles }
+    }
+}
+
+impl Tile {
+    /// What the tile needs in frame `f` of `scene`.
+    #[inline]
+    pub fn work(&self, f: &Frame, scene: &Scene) -> TileWork {
+        if !self.any_valid {
+            return TileWork::Outside;
+        }
+        let Some(cone) = &self.cone else {
+            return TileWork::Full;
+        };
+        if f.o[2] <= 0.0 {
+            return TileWork::Full;
+        }
+        let (cos_t, sin_t) = (cone.cos_t, cone.sin_t);
+        let c = f.rotate(cone.c);
+        if let Some(car) = &f.car {
+            // The rays within θ of c miss the sphere seen under the half-angle β from the camera
+            // if the angle between c and its centre exceeds θ + β (< 180° here).
+            if car.sc2 <= car.sr2 {
+                return TileWork::Full;
+            }
+            let sin_b = (car.sr2 / car.sc2).sqrt();
+            let cos_b = (1.0 - sin_b * sin_b).max(0.0).sqrt();
+            let cos_tb = cos_t * cos_b - sin_t * sin_b;
+            let dist = car.sc2.sqrt();
+            let dot = c[0] * car.sc[0] + c[1] * car.sc[1] + c[2] * car.sc[2];
+            if dot >= dist * (cos_tb - 1e-4) {
+                return TileWork::Full;
+            }
+        }
+        // The highest ray: sin(elevation of c + θ).
+        let max_dz = c[2] * cos_t + (1.0 - c[2] * c[2]).max(0.0).sqrt() * sin_t;
+        if max_dz >= -1e-5 {
+            return TileWork::Full;
+        }
+        // Ground points: within o_z sin θ / (cos γ_c · cos γ_max) of the centre ray's (law of
+        // sines in the triangle camera, centre point, other point; γ the nadir angles).
+        let oz = f.o[2];
+        let tc = oz / -c[2];
+        let (px, py) = (f.o[0] + tc * c[0], f.o[1] + tc * c[1]);
+        let r = oz * sin_t / (-c[2] * -max_dz) * 1.001 + 1e-3;
+        let (xmin, xmax, ymin, ymax) = (px - r, px + r, py - r, py + r);
+        TileWork::Ground(GroundParts {
+            road: scene
+                .road
+                .as_ref()
+                .is_some_and(|road| road.occupancy().any_in(xmin, xmax, ymin, ymax)),
+            distractors: scene.distractors.occupancy().any_in(xmin, xmax, ymin, ymax),
+            uav_shadow: f.ground_shadow.is_some_and(|s| s.reaches(px, py, r)),
+            car_shadow: f.car_shadow.is_some_and(|s| s.reaches(px, py, r)),
+        })
+    }
+}
