@@ -68,7 +68,7 @@ use pattern::PatternDims;
 use rays::Rays;
 use road::RoadField;
 use scene::{Scene, ID_GROUND, ID_OUTSIDE};
-use texture::GroundTexture;
+use texture::{GroundTexture, BATCH};
 use tiles::{TileWork, Tiles};
 
 /// Why a renderer could not be built or a frame not rendered.
@@ -381,9 +381,17 @@ impl Renderer {
                         rad.fill(0.0);
                         ids.fill(ID_OUTSIDE);
                     }
+                    TileWork::Ground(parts) if tile.all_valid => {
+                        for (c, r) in rad.chunks_mut(BATCH).enumerate() {
+                            let span = c * BATCH..c * BATCH + r.len();
+                            let rays = [x, y, z, alpha].map(|a| &a[span.clone()]);
+                            scene.ground_batch(f, parts, rays, r);
+                        }
+                        ids.fill(ID_GROUND);
+                    }
                     TileWork::Ground(parts) => {
                         for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate() {
-                            if !tile.all_valid && alpha[k] <= 0.0 {
+                            if alpha[k] <= 0.0 {
                                 (*r, *id) = (0.0, ID_OUTSIDE);
                                 continue;
                             }

@@ -7,7 +7,7 @@ use super::distractor::Distractors;
 use super::frame::{CarFrame, Frame};
 use super::pattern::{coverage, PatternDims};
 use super::road::RoadField;
-use super::texture::GroundTexture;
+use super::texture::{GroundTexture, BATCH};
 
 /// Pixel classes, for finding silhouette edges.
 pub const ID_OUTSIDE: u8 = 0;
@@ -110,12 +110,75 @@ impl Scene {
                 shade = (shade + s.occlusion(x, y, w)).min(1.0);
             }
         }
+        self.light(f, a, shade, t)
+    }
+
+    /// Radiance of a ground point of reflectance `a`, shadowed by `shade`, at distance `t`
+    /// along the ray (the haze).
+    #[inline(always)]
+    fn light(&self, f: &Frame, a: f32, shade: f32, t: f32) -> f32 {
         let mut rad = a * (self.ambient + f.direct_z * (1.0 - shade));
         if self.haze_m > 0.0 {
             let h = t / (t + self.haze_m);
             rad += (0.9 * self.sky - rad) * h;
         }
         rad
+    }
+
+    /// [`Scene::ground`] for up to [`BATCH`] rays at once (`out.len()` of them), given by their
+    /// camera-frame directions `x`, `y`, `z` and angular sizes `alpha`, all of which must point
+    /// down from a camera above the ground. The same values, computed in passes that vectorise
+    /// (ray–plane intersections, texture positions, lighting) with the parts that need lookups
+    /// per point (road, distractors, shadows) run only when `parts` asks for them.
+    #[inline]
+    pub fn ground_batch(&self, f: &Frame, parts: GroundParts, rays: [&[f32]; 4], out: &mut [f32]) {
+        let n = out.len().min(BATCH);
+        let out = &mut out[..n];
+        let [rx, ry, rz, alpha] = rays.map(|r| &r[..n]);
+        let o = f.o;
+        let (mut t, mut x, mut y, mut w) =
+            ([0.0f32; BATCH], [0.0; BATCH], [0.0; BATCH], [0.0; BATCH]);
+        for k in 0..n {
+            let d = f.rotate([rx[k], ry[k], rz[k]]);
+            t[k] = -o[2] / d[2];
+            x[k] = o[0] + t[k] * d[0];
+            y[k] = o[1] + t[k] * d[1];
+            w[k] = t[k] * alpha[k] * (0.5 - 0.5 / d[2]);
+        }
+        let mut a = [0.0f32; BATCH];
+        self.ground.albedo_batch(&x, &y, &w, &mut a[..n]);
+        if parts.road {
+            if let Some(road) = &self.road {
+                for k in 0..n {
+                    if let Some(dist) = road.distance(x[k], y[k]) {
+                        a[k] = self.paint_road(a[k], dist, w[k]);
+                    }
+                }
+            }
+        }
+        if parts.distractors {
+            for k in 0..n {
+                a[k] = self.distractors.shade(x[k], y[k], w[k], a[k]);
+            }
+        }
+        let mut shade = [0.0f32; BATCH];
+        if parts.uav_shadow {
+            if let Some(s) = &f.ground_shadow {
+                for k in 0..n {
+                    shade[k] = s.occlusion(x[k], y[k], w[k]);
+                }
+            }
+        }
+        if parts.car_shadow {
+            if let Some(s) = &f.car_shadow {
+                for k in 0..n {
+                    shade[k] = (shade[k] + s.occlusion(x[k], y[k], w[k])).min(1.0);
+                }
+            }
+        }
+        for (k, r) in out.iter_mut().enumerate() {
+            *r = self.light(f, a[k], shade[k], t[k]);
+        }
     }
 
     /// Radiance of the sky along `d`.
@@ -149,7 +212,7 @@ impl Scene {
     }
 
     /// The ray against the car's box: `None` if it misses.
-    #[inline]
+    #[inline(always)]
     fn trace_car(&self, f: &Frame, car: &CarFrame, d: [f32; 3], alpha: f32) -> Option<(f32, u8)> {
         let tc = d[0] * car.sc[0] + d[1] * car.sc[1] + d[2] * car.sc[2];
         if car.sc2 - tc * tc > car.sr2 || (tc < 0.0 && car.sc2 > car.sr2) {

@@ -10,6 +10,8 @@ use rand_chacha::ChaCha8Rng;
 
 /// Texels along a side of the finest tile level (a power of two).
 const TILE: usize = 256;
+/// Most points [`GroundTexture::albedo_batch`] takes at once.
+pub const BATCH: usize = 16;
 /// Scale of the second, low-frequency lookup relative to the tile.
 const COARSE_SCALE: f32 = 17.37;
 
@@ -88,6 +90,14 @@ const QUADS: usize = OFFSETS[LEVELS - 1] + 1;
 /// Adding this to a float in [−2²², 2²²) rounds it to an integer held in the low mantissa bits
 /// (offset by 2²², a multiple of every level's side): a branch- and conversion-free floor.
 const ROUND_MAGIC: f32 = 12_582_912.0;
+
+/// The integer value of `v`, an integer in [0, 2²³), from its bits once shifted to exponent 23:
+/// unlike `as`, which saturates lane by lane, this vectorises.
+#[inline(always)]
+fn small_int(v: f32) -> i32 {
+    const TWO_23: f32 = 8_388_608.0;
+    ((v + TWO_23).to_bits() - TWO_23.to_bits()) as i32
+}
 
 /// A ground material ready for lookups.
 #[derive(Debug, Clone)]
@@ -179,16 +189,21 @@ impl GroundTexture {
         self.base
     }
 
-    /// Bilinear lookup in tile coordinates (texels of level 0) with footprint `fp` texels, at
-    /// the level ⌊log₂ fp⌋ (clamped). Exact for |coordinates| < 2²² texels of the level; beyond,
-    /// the result is still a finite texel blend.
+    /// Where a bilinear lookup in tile coordinates (texels of level 0) with footprint `fp`
+    /// texels reads, at the level ⌊log₂ fp⌋ (clamped): the quad's index and the weights along u
+    /// and v. Integer and float arithmetic only, without branches or table reads, so a batch of
+    /// them vectorises. Exact for |coordinates| < 2²² texels of the level; beyond, still a valid
+    /// index and finite weights.
     #[inline(always)]
-    fn lookup(&self, tu: f32, tv: f32, fp: f32) -> f32 {
+    fn locate(tu: f32, tv: f32, fp: f32) -> (u32, f32, f32) {
         // Level from the float's exponent; `max` also maps NaN to level 0.
-        let e = ((fp.max(1.0).to_bits() >> 23) - 127).min(LEVELS as u32 - 1);
-        // 2^−e, built from its exponent bits.
-        let s = f32::from_bits((127 - e) << 23);
-        let mask = (TILE >> e) - 1;
+        let e = ((fp.max(1.0).to_bits() >> 23) as i32 - 127).min(LEVELS as i32 - 1);
+        // 2^−e, built from its exponent bits; the level's side; its first quad, Σ_{l<e} side_l²
+        // = (4/3) TILE² (1 − 4^−e), exact in f32.
+        let s = f32::from_bits(((127 - e) << 23) as u32);
+        let side = small_int(TILE as f32 * s);
+        let all = (4 * TILE * TILE) as f32;
+        let offset = small_int((all - all * s * s) / 3.0);
         // Texel centres at integers: x = t · s − ½; the quad's corner is ⌊x⌋ and the weight
         // x − ⌊x⌋. ROUND_MAGIC rounds (x − ½) to the nearest integer, which is ⌊x⌋ (at exact
         // ties it may be ⌊x⌋ − 1 with weight 1: the same bilinear value).
@@ -197,24 +212,67 @@ impl GroundTexture {
             tu * s - 0.5 - (mu - ROUND_MAGIC),
             tv * s - 0.5 - (mv - ROUND_MAGIC),
         );
-        let i0 = mu.to_bits() as usize & mask;
-        let j0 = mv.to_bits() as usize & mask;
-        let q = self.quads[OFFSETS[e as usize] + (j0 << (TILE.trailing_zeros() - e)) + i0];
+        let i0 = mu.to_bits() as i32 & (side - 1);
+        let j0 = mv.to_bits() as i32 & (side - 1);
+        ((offset + j0 * side + i0) as u32, au, av)
+    }
+
+    /// The bilinear blend of quad `q` with weights (au, av).
+    #[inline(always)]
+    fn blend(&self, q: u32, au: f32, av: f32) -> f32 {
+        let q = self.quads.get(q as usize).copied().unwrap_or_default();
         let top = q[0] + au * (q[1] - q[0]);
         let bottom = q[2] + au * (q[3] - q[2]);
         top + av * (bottom - top)
     }
 
-    /// Reflectance at ground point (x, y), m, for a pixel footprint of `footprint_m`.
-    #[inline]
-    pub fn albedo(&self, x: f32, y: f32, footprint_m: f32) -> f32 {
-        // Wrap in f64-free arithmetic: coordinates are modulo the tile anyway; keep them small.
+    /// The fine and the coarse lookups' positions for ground point (x, y) and footprint
+    /// `footprint_m`.
+    #[inline(always)]
+    fn locate_both(&self, x: f32, y: f32, footprint_m: f32) -> [(u32, f32, f32); 2] {
         let (tu, tv) = (x * self.inv_texel, y * self.inv_texel);
         let fp = footprint_m * self.inv_texel;
-        let fine = self.lookup(tu, tv, fp);
         let k = 1.0 / COARSE_SCALE;
-        let coarse = self.lookup(tv * k + 37.0, -tu * k + 91.0, fp * k);
+        [
+            Self::locate(tu, tv, fp),
+            Self::locate(tv * k + 37.0, -tu * k + 91.0, fp * k),
+        ]
+    }
+
+    /// The reflectance from the fine and the coarse lookups.
+    #[inline(always)]
+    fn combine(&self, fine: f32, coarse: f32) -> f32 {
         (fine + self.coarse * (coarse - self.base)).clamp(0.0, 1.0)
+    }
+
+    /// Reflectance at ground point (x, y), m, for a pixel footprint of `footprint_m`.
+    #[inline(always)]
+    pub fn albedo(&self, x: f32, y: f32, footprint_m: f32) -> f32 {
+        let [(qf, uf, vf), (qc, uc, vc)] = self.locate_both(x, y, footprint_m);
+        self.combine(self.blend(qf, uf, vf), self.blend(qc, uc, vc))
+    }
+
+    /// [`GroundTexture::albedo`] for up to [`BATCH`] points at once (`out.len()` of them; the
+    /// inputs at least as long): the same values, computed in passes that vectorise (positions,
+    /// blends, combination) around the texel reads.
+    #[inline]
+    pub fn albedo_batch(&self, x: &[f32], y: &[f32], footprint_m: &[f32], out: &mut [f32]) {
+        let n = out.len().min(BATCH);
+        let (x, y, fp, out) = (&x[..n], &y[..n], &footprint_m[..n], &mut out[..n]);
+        // Structure of arrays, so that the position pass vectorises.
+        let (mut qf, mut uf, mut vf) = ([0u32; BATCH], [0.0f32; BATCH], [0.0f32; BATCH]);
+        let (mut qc, mut uc, mut vc) = ([0u32; BATCH], [0.0f32; BATCH], [0.0f32; BATCH]);
+        for k in 0..n {
+            let [f, c] = self.locate_both(x[k], y[k], fp[k]);
+            (qf[k], uf[k], vf[k]) = f;
+            (qc[k], uc[k], vc[k]) = c;
+        }
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = self.combine(
+                self.blend(qf[k], uf[k], vf[k]),
+                self.blend(qc[k], uc[k], vc[k]),
+            );
+        }
     }
 }
 
@@ -222,6 +280,45 @@ impl GroundTexture {
 mod tests {
     use super::*;
     use crate::rng::{stream, Stream};
+
+    #[test]
+    fn lookups_read_each_level_where_it_is_stored() {
+        for (e, &offset) in OFFSETS.iter().enumerate() {
+            let scale = (1u32 << e) as f32;
+            // Texel (0, 0) with weights ¼ at footprint 1.5 · 2^e.
+            let (q, au, av) = GroundTexture::locate(0.75 * scale, 0.75 * scale, 1.5 * scale);
+            assert_eq!((q as usize, au, av), (offset, 0.25, 0.25), "level {e}");
+            // Texel (side − 1, 1), wrapped from the left.
+            let side = TILE >> e;
+            let (q, ..) = GroundTexture::locate(-0.25 * scale, 1.75 * scale, 1.5 * scale);
+            let row = if side > 1 { side } else { 0 };
+            assert_eq!(q as usize, offset + row + side - 1, "level {e}");
+        }
+        let t = GroundTexture::new(GroundKind::Sand, 1.0, &mut stream(4, Stream::Render));
+        let (x, y, w): (Vec<f32>, Vec<f32>, Vec<f32>) = (0..BATCH)
+            .map(|k| {
+                (
+                    k as f32 * 0.731 - 3.0,
+                    k as f32 * -0.377,
+                    0.001 * (k * k) as f32,
+                )
+            })
+            .fold(
+                (vec![], vec![], vec![]),
+                |(mut a, mut b, mut c), (p, q, r)| {
+                    a.push(p);
+                    b.push(q);
+                    c.push(r);
+                    (a, b, c)
+                },
+            );
+        let mut out = [0.0; BATCH];
+        t.albedo_batch(&x, &y, &w, &mut out[..BATCH - 3]);
+        for k in 0..BATCH - 3 {
+            assert_eq!(out[k], t.albedo(x[k], y[k], w[k]));
+        }
+        assert_eq!(out[BATCH - 1], 0.0);
+    }
 
     #[test]
     fn every_material_averages_near_its_base_and_stays_in_range() {
