@@ -35,6 +35,8 @@
 
 mod config;
 mod distractor;
+mod fastmath;
+mod film;
 mod frame;
 mod noise;
 mod occupancy;
@@ -62,14 +64,29 @@ use alight_msgs::road::Track;
 use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
 use alight_vision::{CameraMount, FisheyeCamera};
 use distractor::Distractors;
+use film::Film;
 use frame::Frame;
-use noise::{mix64, pixel_hash, GaussTable};
+use noise::mix64;
 use pattern::PatternDims;
 use rays::Rays;
 use road::RoadField;
 use scene::{Scene, ID_GROUND, ID_OUTSIDE};
 use texture::{GroundTexture, BATCH};
 use tiles::{TileWork, Tiles};
+
+/// Pixels per span of the silhouette-edge scan.
+const EDGE_SPAN: usize = 32;
+
+/// Whether a pixel of class `id` is on a silhouette edge: inside the image circle, with a
+/// 4-neighbour of another class that is inside too.
+#[inline(always)]
+fn class_edge(id: u8, neighbours: [u8; 4]) -> bool {
+    let mut edge = false;
+    for n in neighbours {
+        edge |= (n != id) & (n != ID_OUTSIDE);
+    }
+    edge & (id != ID_OUTSIDE)
+}
 
 /// Why a renderer could not be built or a frame not rendered.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -124,9 +141,8 @@ pub struct Renderer {
     /// nothing).
     culling: bool,
     scene: Scene,
-    gauss: GaussTable,
-    /// Noise σ by 8-bit level.
-    sigma: [f32; 256],
+    /// Image formation and noise.
+    film: Film,
     radiance: Vec<f32>,
     accum: Vec<f32>,
     ids: Vec<u8>,
@@ -159,7 +175,7 @@ impl Renderer {
         let mut rng = stream(seed, Stream::Render);
         let ground = GroundTexture::new(config.ground, config.ground_texture_scale, &mut rng);
         let distractors = Distractors::new(&config.distractors, &config.pattern, &mut rng);
-        let gauss = GaussTable::new(&mut rng);
+        let film = Film::new(&config.noise, &mut rng);
         let road_cfg = &config.road;
         let road = match (track, road_cfg.style) {
             (Some(t), style) if style != RoadStyle::None => Some(
@@ -186,11 +202,6 @@ impl Renderer {
             sky: l.sky as f32,
             haze_m: l.haze_distance_m as f32,
         };
-        let n = &config.noise;
-        let mut sigma = [0.0f32; 256];
-        for (v, s) in sigma.iter_mut().enumerate() {
-            *s = (n.read_std_dn * n.read_std_dn + n.shot_dn * v as f64).sqrt() as f32;
-        }
         Ok(Renderer {
             config: config.clone(),
             camera: *camera,
@@ -202,8 +213,7 @@ impl Renderer {
             tiles,
             culling: true,
             scene,
-            gauss,
-            sigma,
+            film,
             radiance: vec![0.0; width * height],
             accum: vec![0.0; width * height],
             ids: vec![0; width * height],
@@ -346,13 +356,7 @@ impl Renderer {
             &self.radiance
         };
         let key = mix64(self.seed ^ mix64(t.as_nanos() as u64 ^ 0x5851_f42d_4c95_7f2d));
-        for (idx, ((o, &rad), &g)) in out.iter_mut().zip(src).zip(&self.rays.vignette).enumerate() {
-            let value = rad * g * gain;
-            // `as u8` saturates: the level is in 0..=255, so the σ lookup needs no bounds check.
-            let level = value as u8;
-            let noisy = value + self.sigma[level as usize] * self.gauss.get(pixel_hash(key, idx));
-            *o = (noisy + 0.5) as u8;
-        }
+        self.film.develop(src, &self.rays.vignette, gain, key, out);
         Ok(())
     }
 
@@ -415,50 +419,70 @@ impl Renderer {
         }
     }
 
-    /// Re-render with 2 × 2 samples the pixels whose class differs from a 4-neighbour's.
+    /// Re-render with 2 × 2 samples the pixels whose class differs from a 4-neighbour's. The
+    /// class rows are scanned in spans of [`EDGE_SPAN`] with a test that vectorises; only spans
+    /// with an edge are visited pixel by pixel.
     fn supersample_edges(&mut self, f: &Frame) {
         let (w, h) = (self.width, self.height);
         for j in 1..h - 1 {
-            for i in 1..w - 1 {
-                let idx = j * w + i;
-                let id = self.ids[idx];
-                if id == ID_OUTSIDE {
-                    continue;
-                }
-                let differs = |n: usize| {
-                    let o = self.ids[n];
-                    o != id && o != ID_OUTSIDE
+            let mut i0 = 1;
+            while i0 < w - 1 {
+                let i1 = (i0 + EDGE_SPAN).min(w - 1);
+                let at = |dj: usize, di: isize| {
+                    let start = ((j + dj - 1) * w + i0).wrapping_add_signed(di);
+                    &self.ids[start..start + (i1 - i0)]
                 };
-                if !(differs(idx - 1) || differs(idx + 1) || differs(idx - w) || differs(idx + w)) {
-                    continue;
+                let (centre, left, right, up, down) =
+                    (at(1, 0), at(1, -1), at(1, 1), at(0, 0), at(2, 0));
+                let mut any = false;
+                for k in 0..centre.len() {
+                    any |= class_edge(centre[k], [left[k], right[k], up[k], down[k]]);
                 }
-                let rays = &self.rays;
-                let (l, rr, u, dn) = (
-                    rays.get(idx - 1),
-                    rays.get(idx + 1),
-                    rays.get(idx - w),
-                    rays.get(idx + w),
-                );
-                if l[3] <= 0.0 || rr[3] <= 0.0 || u[3] <= 0.0 || dn[3] <= 0.0 {
-                    continue;
-                }
-                let c = rays.get(idx);
-                let mut sum = 0.0;
-                for (su, sv) in [
-                    (-0.25f32, -0.25f32),
-                    (0.25, -0.25),
-                    (-0.25, 0.25),
-                    (0.25, 0.25),
-                ] {
-                    let mut p = [0.0f32; 3];
-                    for k in 0..3 {
-                        p[k] = c[k] + 0.5 * su * (rr[k] - l[k]) + 0.5 * sv * (dn[k] - u[k]);
+                if any {
+                    for i in i0..i1 {
+                        self.supersample_pixel(f, j * w + i);
                     }
-                    sum += self.scene.trace(f, f.rotate(p), 0.5 * c[3]).0;
                 }
-                self.radiance[idx] = 0.25 * sum;
+                i0 = i1;
             }
         }
+    }
+
+    /// Re-render pixel `idx` (not on the image border) with 2 × 2 samples if it is on a class
+    /// edge and its neighbours are all inside the image circle.
+    #[inline]
+    fn supersample_pixel(&mut self, f: &Frame, idx: usize) {
+        let w = self.width;
+        let ids = &self.ids;
+        let neighbours = [ids[idx - 1], ids[idx + 1], ids[idx - w], ids[idx + w]];
+        if !class_edge(ids[idx], neighbours) {
+            return;
+        }
+        let rays = &self.rays;
+        let (l, rr, u, dn) = (
+            rays.get(idx - 1),
+            rays.get(idx + 1),
+            rays.get(idx - w),
+            rays.get(idx + w),
+        );
+        if l[3] <= 0.0 || rr[3] <= 0.0 || u[3] <= 0.0 || dn[3] <= 0.0 {
+            return;
+        }
+        let c = rays.get(idx);
+        let mut sum = 0.0;
+        for (su, sv) in [
+            (-0.25f32, -0.25f32),
+            (0.25, -0.25),
+            (-0.25, 0.25),
+            (0.25, 0.25),
+        ] {
+            let mut p = [0.0f32; 3];
+            for k in 0..3 {
+                p[k] = c[k] + 0.5 * su * (rr[k] - l[k]) + 0.5 * sv * (dn[k] - u[k]);
+            }
+            sum += self.scene.trace(f, f.rotate(p), 0.5 * c[3]).0;
+        }
+        self.radiance[idx] = 0.25 * sum;
     }
 
     /// The fraction (0..=1) of the pattern's white square that lies inside the image, seen from

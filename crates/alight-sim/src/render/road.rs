@@ -6,6 +6,13 @@
 use super::occupancy::Occupancy;
 use alight_msgs::road::Track;
 
+/// Bound on |field − distance to the polyline| anywhere the field is read: the bilinear blend
+/// of node values, each within 0.5 mm (rounding) of the distance, at a mean distance of at most
+/// H/√2 from the point (the distance is 1-Lipschitz), m.
+pub const FIELD_ERROR_M: f32 = H * std::f32::consts::FRAC_1_SQRT_2 + 1e-3;
+/// Diagonal of a grid cell, m: a point whose field reads far has a node beyond the stamped
+/// radius this close.
+pub const H_DIAGONAL: f32 = H * std::f32::consts::SQRT_2;
 /// Grid spacing, m. The distance field is almost linear across a line, so bilinear
 /// interpolation errs by ≈ h²/(8R) (0.08 mm on a 16 m radius).
 const H: f32 = 0.1;
@@ -32,6 +39,8 @@ pub struct RoadField {
     data: Vec<u16>,
     /// The non-empty blocks.
     occupancy: Occupancy,
+    /// The stamped radius, m: beyond it the field reads as far.
+    radius: f32,
 }
 
 impl RoadField {
@@ -130,12 +139,18 @@ impl RoadField {
             index,
             data,
             occupancy,
+            radius: r as f32,
         })
     }
 
     /// The blocks that hold distances: [`RoadField::distance`] is `None` outside them.
     pub fn occupancy(&self) -> &Occupancy {
         &self.occupancy
+    }
+
+    /// The stamped radius, m: [`RoadField::distance`] is `None` where the centre line is farther.
+    pub fn radius(&self) -> f32 {
+        self.radius
     }
 
     /// Distance from the centre line at (x, y), m; `None` when farther than the stamped radius.

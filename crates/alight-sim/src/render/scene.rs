@@ -6,7 +6,7 @@ use super::config::RoadStyle;
 use super::distractor::Distractors;
 use super::frame::{CarFrame, Frame};
 use super::pattern::{coverage, PatternDims};
-use super::road::RoadField;
+use super::road::{RoadField, FIELD_ERROR_M, H_DIAGONAL};
 use super::texture::{GroundTexture, BATCH};
 
 /// Pixel classes, for finding silhouette edges.
@@ -20,12 +20,24 @@ pub const ID_ROOF: u8 = 3;
 /// Sides: 4 + face index (back, front, right, left, bottom).
 pub const ID_SIDE: u8 = 4;
 
+/// How a group of pixels needs the road.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RoadPart {
+    /// No pixel is painted: each is farther from every marking than its footprint.
+    Clear,
+    /// Every pixel lies well inside the band, away from the lines: painted as such, without
+    /// reading the distance field.
+    Inside,
+    /// The distance is read per pixel.
+    Lookup,
+}
+
 /// Which parts of the ground shading a group of pixels may need: a part left out is known (from
 /// a conservative bound on the pixels' ground footprint) to change none of them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct GroundParts {
-    /// The road's distance field.
-    pub road: bool,
+    /// The road.
+    pub road: RoadPart,
     /// The distractors' bins.
     pub distractors: bool,
     /// The UAV's shadow.
@@ -37,7 +49,7 @@ pub struct GroundParts {
 impl GroundParts {
     /// Everything (no bound known).
     pub const ALL: GroundParts = GroundParts {
-        road: true,
+        road: RoadPart::Lookup,
         distractors: true,
         uav_shadow: true,
         car_shadow: true,
@@ -89,10 +101,14 @@ impl Scene {
         let (x, y) = (o[0] + t * d[0], o[1] + t * d[1]);
         let w = t * alpha * (0.5 - 0.5 / d[2]);
         let mut a = self.ground.albedo(x, y, w);
-        if parts.road {
-            if let Some(road) = &self.road {
-                if let Some(dist) = road.distance(x, y) {
-                    a = self.paint_road(a, dist, w);
+        match parts.road {
+            RoadPart::Clear => {}
+            RoadPart::Inside => a = self.paint_covered(a, 1.0, 0.0),
+            RoadPart::Lookup => {
+                if let Some(road) = &self.road {
+                    if let Some(dist) = road.distance(x, y) {
+                        a = self.paint_road(a, dist, w);
+                    }
                 }
             }
         }
@@ -147,11 +163,19 @@ impl Scene {
         }
         let mut a = [0.0f32; BATCH];
         self.ground.albedo_batch(&x, &y, &w, &mut a[..n]);
-        if parts.road {
-            if let Some(road) = &self.road {
-                for k in 0..n {
-                    if let Some(dist) = road.distance(x[k], y[k]) {
-                        a[k] = self.paint_road(a[k], dist, w[k]);
+        match parts.road {
+            RoadPart::Clear => {}
+            RoadPart::Inside => {
+                for a in &mut a[..n] {
+                    *a = self.paint_covered(*a, 1.0, 0.0);
+                }
+            }
+            RoadPart::Lookup => {
+                if let Some(road) = &self.road {
+                    for k in 0..n {
+                        if let Some(dist) = road.distance(x[k], y[k]) {
+                            a[k] = self.paint_road(a[k], dist, w[k]);
+                        }
                     }
                 }
             }
@@ -192,23 +216,63 @@ impl Scene {
         }
     }
 
-    #[inline]
+    /// Reflectance `a` with the road painted at distance `dist` from its centre line, for a
+    /// footprint `w`.
+    #[inline(always)]
     fn paint_road(&self, a: f32, dist: f32, w: f32) -> f32 {
+        let edge = self.road_half_width + self.road_half_line;
+        let band = coverage(dist - edge, w);
+        let line = coverage((dist - self.road_half_width).abs() - self.road_half_line, w);
+        self.paint_covered(a, band, line)
+    }
+
+    /// Reflectance `a` with the band and the lines painted at coverages `band` and `line`.
+    #[inline(always)]
+    fn paint_covered(&self, a: f32, band: f32, line: f32) -> f32 {
         let mut a = a;
         if matches!(self.road_style, RoadStyle::Band | RoadStyle::BandAndLines) {
-            let edge = self.road_half_width + self.road_half_line;
-            let c = coverage(dist - edge, w);
-            let band = self.band_albedo * (a / self.ground.base().max(1e-3)).min(1.5);
-            a += (band - a) * c;
+            let albedo = self.band_albedo * (a / self.ground.base().max(1e-3)).min(1.5);
+            a += (albedo - a) * band;
         }
         if matches!(
             self.road_style,
             RoadStyle::EdgeLines | RoadStyle::BandAndLines
         ) {
-            let c = coverage((dist - self.road_half_width).abs() - self.road_half_line, w);
-            a += (self.line_albedo - a) * c;
+            a += (self.line_albedo - a) * line;
         }
         a
+    }
+
+    /// How the pixels whose ground points lie within `r` of (x, y), with footprints of at most
+    /// `w_max`, need the road. The field differs from the distance to the centre line by at
+    /// most [`FIELD_ERROR_M`] and the distance changes by at most `r` over the disc, so the
+    /// field read at the centre bounds the field at every pixel.
+    pub fn road_part(&self, x: f32, y: f32, r: f32, w_max: f32) -> RoadPart {
+        let Some(road) = &self.road else {
+            return RoadPart::Clear;
+        };
+        if !road.occupancy().any_in(x - r, x + r, y - r, y + r) {
+            return RoadPart::Clear;
+        }
+        let margin = r + 2.0 * FIELD_ERROR_M + 1e-3;
+        let half = 0.5 * w_max + 1e-3;
+        let (hw, hl) = (self.road_half_width, self.road_half_line);
+        // Nearer than this, something is painted: the band's edge or the outer side of a line.
+        let outer = hw + hl + half;
+        match road.distance(x, y) {
+            Some(dc) if dc - margin >= outer => RoadPart::Clear,
+            Some(dc)
+                if dc + margin <= hw - hl - half
+                    && matches!(self.road_style, RoadStyle::Band | RoadStyle::BandAndLines) =>
+            {
+                RoadPart::Inside
+            }
+            Some(_) => RoadPart::Lookup,
+            // Far (a node within H·√2 is beyond the stamped radius) or in an empty block (beyond
+            // the radius).
+            None if road.radius() - H_DIAGONAL - margin >= outer => RoadPart::Clear,
+            None => RoadPart::Lookup,
+        }
     }
 
     /// The ray against the car's box: `None` if it misses.

@@ -4,6 +4,7 @@
 //! scale adds low-frequency variation and hides the tiling.
 
 use super::config::GroundKind;
+use super::fastmath::{small_int, ROUND_MAGIC};
 use super::noise::periodic_value_noise;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -86,18 +87,6 @@ const OFFSETS: [usize; LEVELS] = {
 
 /// Total number of quads over all levels.
 const QUADS: usize = OFFSETS[LEVELS - 1] + 1;
-
-/// Adding this to a float in [−2²², 2²²) rounds it to an integer held in the low mantissa bits
-/// (offset by 2²², a multiple of every level's side): a branch- and conversion-free floor.
-const ROUND_MAGIC: f32 = 12_582_912.0;
-
-/// The integer value of `v`, an integer in [0, 2²³), from its bits once shifted to exponent 23:
-/// unlike `as`, which saturates lane by lane, this vectorises.
-#[inline(always)]
-fn small_int(v: f32) -> i32 {
-    const TWO_23: f32 = 8_388_608.0;
-    ((v + TWO_23).to_bits() - TWO_23.to_bits()) as i32
-}
 
 /// A ground material ready for lookups.
 #[derive(Debug, Clone)]

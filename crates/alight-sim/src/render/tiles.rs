@@ -40,6 +40,8 @@ struct Cone {
     /// cos and sin of the half-angle.
     cos_t: f32,
     sin_t: f32,
+    /// The largest angular pixel size, rad.
+    alpha_max: f32,
 }
 
 /// What a tile needs this frame.
@@ -85,7 +87,9 @@ impl Tiles {
                 if any && norm > 1e-9 {
                     let c = sum.map(|v| v / norm);
                     let mut cos_min = 1.0f64;
+                    let mut alpha_max = 0.0f32;
                     for idx in pixels().filter(|&idx| rays.alpha[idx] > 0.0) {
+                        alpha_max = alpha_max.max(rays.alpha[idx]);
                         let d = [rays.x[idx], rays.y[idx], rays.z[idx]].map(f64::from);
                         let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
                         cos_min = cos_min.min((c[0] * d[0] + c[1] * d[1] + c[2] * d[2]) / n);
@@ -97,6 +101,7 @@ impl Tiles {
                             c: c.map(|v| v as f32),
                             cos_t: theta.cos() as f32,
                             sin_t: theta.sin() as f32,
+                            alpha_max,
                         });
                     }
                 }
@@ -156,12 +161,11 @@ impl Tile {
         let tc = oz / -c[2];
         let (px, py) = (f.o[0] + tc * c[0], f.o[1] + tc * c[1]);
         let r = oz * sin_t / (-c[2] * -max_dz) * 1.001 + 1e-3;
+        // Footprints: t · α · (½ − ½ / d_z) with t = o_z / −d_z and −d_z ≥ −max_dz.
+        let w_max = oz / -max_dz * cone.alpha_max * (0.5 + 0.5 / -max_dz) * 1.01;
         let (xmin, xmax, ymin, ymax) = (px - r, px + r, py - r, py + r);
         TileWork::Ground(GroundParts {
-            road: scene
-                .road
-                .as_ref()
-                .is_some_and(|road| road.occupancy().any_in(xmin, xmax, ymin, ymax)),
+            road: scene.road_part(px, py, r, w_max),
             distractors: scene.distractors.occupancy().any_in(xmin, xmax, ymin, ymax),
             uav_shadow: f.ground_shadow.is_some_and(|s| s.reaches(px, py, r)),
             car_shadow: f.car_shadow.is_some_and(|s| s.reaches(px, py, r)),

@@ -1,0 +1,57 @@
+//! Image formation: radiance to 8-bit values, value = radiance · vignetting · gain plus seeded
+//! Gaussian sensor noise (σ² = read² + shot · value), rounded and clamped to 0..=255. Pixels are
+//! developed in chunks: the arithmetic passes vectorise, only the noise-table reads are scalar.
+
+use super::config::NoiseConfig;
+use super::fastmath::to_u8;
+use super::noise::{pixel_hash, GaussTable};
+use rand_chacha::ChaCha8Rng;
+
+/// Pixels per chunk.
+const CHUNK: usize = 64;
+
+/// The sensor's noise model.
+#[derive(Debug, Clone)]
+pub struct Film {
+    gauss: GaussTable,
+    /// Noise σ by 8-bit level.
+    sigma: [f32; 256],
+}
+
+impl Film {
+    /// The noise model of `noise`, its Gaussian table drawn from `rng`.
+    pub fn new(noise: &NoiseConfig, rng: &mut ChaCha8Rng) -> Self {
+        let gauss = GaussTable::new(rng);
+        let mut sigma = [0.0f32; 256];
+        for (v, s) in sigma.iter_mut().enumerate() {
+            *s = (noise.read_std_dn * noise.read_std_dn + noise.shot_dn * v as f64).sqrt() as f32;
+        }
+        Film { gauss, sigma }
+    }
+
+    /// Develop `radiance` with the per-pixel `vignette` factors and `gain` into `out` (all the
+    /// same length), the noise keyed by `key` (a hash of the seed and the frame time).
+    pub fn develop(&self, radiance: &[f32], vignette: &[f32], gain: f32, key: u64, out: &mut [u8]) {
+        let chunks = out
+            .chunks_mut(CHUNK)
+            .zip(radiance.chunks(CHUNK))
+            .zip(vignette.chunks(CHUNK));
+        for (c, ((out, rad), vig)) in chunks.enumerate() {
+            let n = out.len().min(rad.len()).min(vig.len());
+            let (mut value, mut level) = ([0.0f32; CHUNK], [0u8; CHUNK]);
+            for k in 0..n {
+                value[k] = rad[k] * vig[k] * gain;
+                level[k] = to_u8(value[k]);
+            }
+            let mut noise = [0.0f32; CHUNK];
+            for k in 0..n {
+                let h = pixel_hash(key, c * CHUNK + k);
+                noise[k] = self.sigma[level[k] as usize] * self.gauss.get(h);
+            }
+            for k in 0..n {
+                // Round half up and clamp.
+                out[k] = to_u8(value[k] + noise[k] + 0.5);
+            }
+        }
+    }
+}
