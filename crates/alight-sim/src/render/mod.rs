@@ -404,6 +404,39 @@ impl Renderer {
                             *id = ID_GROUND;
                         }
                     }
+                    TileWork::CarOrGround(parts) => {
+                        // The car first; the rays that miss it are gathered and shaded as
+                        // ground in one batch.
+                        let mut miss = [0usize; BATCH];
+                        let mut batch = [[0.0f32; BATCH]; 4];
+                        for (c, r) in rad.chunks_mut(BATCH).enumerate() {
+                            let ids = &mut ids[c * BATCH..c * BATCH + r.len()];
+                            let mut n = 0;
+                            for (k, (r, id)) in r.iter_mut().zip(ids.iter_mut()).enumerate() {
+                                let g = c * BATCH + k;
+                                if alpha[g] <= 0.0 {
+                                    (*r, *id) = (0.0, ID_OUTSIDE);
+                                    continue;
+                                }
+                                let ray = [x[g], y[g], z[g]];
+                                if let Some(hit) = scene.car(f, f.rotate(ray), alpha[g]) {
+                                    (*r, *id) = hit;
+                                    continue;
+                                }
+                                miss[n] = k;
+                                for (b, v) in batch.iter_mut().zip([x[g], y[g], z[g], alpha[g]]) {
+                                    b[n] = v;
+                                }
+                                n += 1;
+                            }
+                            let mut ground = [0.0f32; BATCH];
+                            let rays = [0, 1, 2, 3].map(|a| &batch[a][..n]);
+                            scene.ground_batch(f, parts, rays, &mut ground[..n]);
+                            for (&k, &g) in miss[..n].iter().zip(&ground[..n]) {
+                                (r[k], ids[k]) = (g, ID_GROUND);
+                            }
+                        }
+                    }
                     TileWork::Full => {
                         for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate() {
                             if alpha[k] <= 0.0 {

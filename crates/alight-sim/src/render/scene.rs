@@ -275,6 +275,14 @@ impl Scene {
         }
     }
 
+    /// Radiance and class along `d` if it hits the car; `None` if it misses (or there is no car).
+    #[inline(always)]
+    pub fn car(&self, f: &Frame, d: [f32; 3], alpha: f32) -> Option<(f32, u8)> {
+        f.car
+            .as_ref()
+            .and_then(|car| self.trace_car(f, car, d, alpha))
+    }
+
     /// The ray against the car's box: `None` if it misses.
     #[inline(always)]
     fn trace_car(&self, f: &Frame, car: &CarFrame, d: [f32; 3], alpha: f32) -> Option<(f32, u8)> {

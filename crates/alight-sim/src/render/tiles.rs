@@ -3,8 +3,9 @@
 //! construction). Per frame, that cone tells what the tile can possibly see: whether any ray can
 //! hit the car's bounding sphere or miss the ground, and, when all of them hit the ground, a disc
 //! that contains their ground points, which is tested against the road's blocks, the distractors'
-//! bins and the shadows' reach. A tile that can only see the ground runs the ground shading
-//! without the parts that cannot touch it; the result is the same as the full per-pixel trace.
+//! bins and the shadows' reach. A tile that can only see the ground (or the car, else the ground)
+//! runs the ground shading without the parts that cannot touch it; the result is the same as the
+//! full per-pixel trace.
 
 use super::frame::Frame;
 use super::rays::Rays;
@@ -51,6 +52,8 @@ pub enum TileWork {
     Outside,
     /// Every ray hits the ground (not the car): only these parts of the ground shading.
     Ground(GroundParts),
+    /// Every ray hits the car or else the ground, with only these parts of the ground shading.
+    CarOrGround(GroundParts),
     /// Anything: the full per-pixel trace.
     Full,
 }
@@ -135,21 +138,19 @@ impl Tile {
         }
         let (cos_t, sin_t) = (cone.cos_t, cone.sin_t);
         let c = f.rotate(cone.c);
-        if let Some(car) = &f.car {
+        let car = f.car.as_ref().is_some_and(|car| {
             // The rays within θ of c miss the sphere seen under the half-angle β from the camera
             // if the angle between c and its centre exceeds θ + β (< 180° here).
             if car.sc2 <= car.sr2 {
-                return TileWork::Full;
+                return true;
             }
             let sin_b = (car.sr2 / car.sc2).sqrt();
             let cos_b = (1.0 - sin_b * sin_b).max(0.0).sqrt();
             let cos_tb = cos_t * cos_b - sin_t * sin_b;
             let dist = car.sc2.sqrt();
             let dot = c[0] * car.sc[0] + c[1] * car.sc[1] + c[2] * car.sc[2];
-            if dot >= dist * (cos_tb - 1e-4) {
-                return TileWork::Full;
-            }
-        }
+            dot >= dist * (cos_tb - 1e-4)
+        });
         // The highest ray: sin(elevation of c + θ).
         let max_dz = c[2] * cos_t + (1.0 - c[2] * c[2]).max(0.0).sqrt() * sin_t;
         if max_dz >= -1e-5 {
@@ -164,11 +165,16 @@ impl Tile {
         // Footprints: t · α · (½ − ½ / d_z) with t = o_z / −d_z and −d_z ≥ −max_dz.
         let w_max = oz / -max_dz * cone.alpha_max * (0.5 + 0.5 / -max_dz) * 1.01;
         let (xmin, xmax, ymin, ymax) = (px - r, px + r, py - r, py + r);
-        TileWork::Ground(GroundParts {
+        let parts = GroundParts {
             road: scene.road_part(px, py, r, w_max),
             distractors: scene.distractors.occupancy().any_in(xmin, xmax, ymin, ymax),
             uav_shadow: f.ground_shadow.is_some_and(|s| s.reaches(px, py, r)),
             car_shadow: f.car_shadow.is_some_and(|s| s.reaches(px, py, r)),
-        })
+        };
+        if car {
+            TileWork::CarOrGround(parts)
+        } else {
+            TileWork::Ground(parts)
+        }
     }
 }
