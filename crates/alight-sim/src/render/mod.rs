@@ -137,6 +137,8 @@ pub struct Renderer {
     rays: Rays,
     /// The tiles and their ray cones, for culling.
     tiles: Tiles,
+    /// Each tile's work in the frame being traced.
+    work: Vec<TileWork>,
     /// Whether tiles are culled (always, except in the tests that check culling changes
     /// nothing).
     culling: bool,
@@ -210,6 +212,7 @@ impl Renderer {
             width,
             height,
             rays,
+            work: vec![TileWork::Full; tiles.tiles.len()],
             tiles,
             culling: true,
             scene,
@@ -364,87 +367,99 @@ impl Renderer {
     /// and sky tests and the parts of the ground shading that cannot reach it.
     fn trace_all(&mut self, f: &Frame) {
         let (scene, rays, w) = (&self.scene, &self.rays, self.width);
-        for tile in &self.tiles.tiles {
-            let work = if self.culling {
+        for (work, tile) in self.work.iter_mut().zip(&self.tiles.tiles) {
+            *work = if self.culling {
                 tile.work(f, scene)
             } else {
                 TileWork::Full
             };
-            for j in tile.y0..tile.y1 {
-                let row = j * w + tile.x0..j * w + tile.x1;
-                let rad = &mut self.radiance[row.clone()];
-                let ids = &mut self.ids[row.clone()];
-                let (x, y, z, alpha) = (
-                    &rays.x[row.clone()],
-                    &rays.y[row.clone()],
-                    &rays.z[row.clone()],
-                    &rays.alpha[row],
-                );
-                match work {
-                    TileWork::Outside => {
-                        rad.fill(0.0);
-                        ids.fill(ID_OUTSIDE);
-                    }
-                    TileWork::Ground(parts) if tile.all_valid => {
-                        for (c, r) in rad.chunks_mut(BATCH).enumerate() {
-                            let span = c * BATCH..c * BATCH + r.len();
-                            let rays = [x, y, z, alpha].map(|a| &a[span.clone()]);
-                            scene.ground_batch(f, parts, rays, r);
+        }
+        // Image row by image row within each band of tiles, so that the per-pixel arrays are
+        // read and written in memory order.
+        let bands = self.tiles.tiles.chunks(self.tiles.across);
+        for (band, works) in bands.zip(self.work.chunks(self.tiles.across)) {
+            let Some(first) = band.first() else {
+                continue;
+            };
+            for j in first.y0..first.y1 {
+                for (tile, &work) in band.iter().zip(works) {
+                    let row = j * w + tile.x0..j * w + tile.x1;
+                    let rad = &mut self.radiance[row.clone()];
+                    let ids = &mut self.ids[row.clone()];
+                    let (x, y, z, alpha) = (
+                        &rays.x[row.clone()],
+                        &rays.y[row.clone()],
+                        &rays.z[row.clone()],
+                        &rays.alpha[row],
+                    );
+                    let all_valid = tile.all_valid;
+                    match work {
+                        TileWork::Outside => {
+                            rad.fill(0.0);
+                            ids.fill(ID_OUTSIDE);
                         }
-                        ids.fill(ID_GROUND);
-                    }
-                    TileWork::Ground(parts) => {
-                        for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate() {
-                            if alpha[k] <= 0.0 {
-                                (*r, *id) = (0.0, ID_OUTSIDE);
-                                continue;
+                        TileWork::Ground(parts) if all_valid => {
+                            for (c, r) in rad.chunks_mut(BATCH).enumerate() {
+                                let span = c * BATCH..c * BATCH + r.len();
+                                let rays = [x, y, z, alpha].map(|a| &a[span.clone()]);
+                                scene.ground_batch(f, parts, rays, r);
                             }
-                            let d = f.rotate([x[k], y[k], z[k]]);
-                            *r = scene.ground(f, d, alpha[k], parts);
-                            *id = ID_GROUND;
+                            ids.fill(ID_GROUND);
                         }
-                    }
-                    TileWork::CarOrGround(parts) => {
-                        // The car first; the rays that miss it are gathered and shaded as
-                        // ground in one batch.
-                        let mut miss = [0usize; BATCH];
-                        let mut batch = [[0.0f32; BATCH]; 4];
-                        for (c, r) in rad.chunks_mut(BATCH).enumerate() {
-                            let ids = &mut ids[c * BATCH..c * BATCH + r.len()];
-                            let mut n = 0;
-                            for (k, (r, id)) in r.iter_mut().zip(ids.iter_mut()).enumerate() {
-                                let g = c * BATCH + k;
-                                if alpha[g] <= 0.0 {
+                        TileWork::Ground(parts) => {
+                            for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate() {
+                                if alpha[k] <= 0.0 {
                                     (*r, *id) = (0.0, ID_OUTSIDE);
                                     continue;
                                 }
-                                let ray = [x[g], y[g], z[g]];
-                                if let Some(hit) = scene.car(f, f.rotate(ray), alpha[g]) {
-                                    (*r, *id) = hit;
-                                    continue;
-                                }
-                                miss[n] = k;
-                                for (b, v) in batch.iter_mut().zip([x[g], y[g], z[g], alpha[g]]) {
-                                    b[n] = v;
-                                }
-                                n += 1;
-                            }
-                            let mut ground = [0.0f32; BATCH];
-                            let rays = [0, 1, 2, 3].map(|a| &batch[a][..n]);
-                            scene.ground_batch(f, parts, rays, &mut ground[..n]);
-                            for (&k, &g) in miss[..n].iter().zip(&ground[..n]) {
-                                (r[k], ids[k]) = (g, ID_GROUND);
+                                let d = f.rotate([x[k], y[k], z[k]]);
+                                *r = scene.ground(f, d, alpha[k], parts);
+                                *id = ID_GROUND;
                             }
                         }
-                    }
-                    TileWork::Full => {
-                        for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate() {
-                            if alpha[k] <= 0.0 {
-                                (*r, *id) = (0.0, ID_OUTSIDE);
-                                continue;
+                        TileWork::CarOrGround(parts) => {
+                            // The car first; the rays that miss it are gathered and shaded as
+                            // ground in one batch.
+                            let mut miss = [0usize; BATCH];
+                            let mut batch = [[0.0f32; BATCH]; 4];
+                            for (c, r) in rad.chunks_mut(BATCH).enumerate() {
+                                let ids = &mut ids[c * BATCH..c * BATCH + r.len()];
+                                let mut n = 0;
+                                for (k, (r, id)) in r.iter_mut().zip(ids.iter_mut()).enumerate() {
+                                    let g = c * BATCH + k;
+                                    if alpha[g] <= 0.0 {
+                                        (*r, *id) = (0.0, ID_OUTSIDE);
+                                        continue;
+                                    }
+                                    let ray = [x[g], y[g], z[g]];
+                                    if let Some(hit) = scene.car(f, f.rotate(ray), alpha[g]) {
+                                        (*r, *id) = hit;
+                                        continue;
+                                    }
+                                    miss[n] = k;
+                                    for (b, v) in batch.iter_mut().zip([x[g], y[g], z[g], alpha[g]])
+                                    {
+                                        b[n] = v;
+                                    }
+                                    n += 1;
+                                }
+                                let mut ground = [0.0f32; BATCH];
+                                let rays = [0, 1, 2, 3].map(|a| &batch[a][..n]);
+                                scene.ground_batch(f, parts, rays, &mut ground[..n]);
+                                for (&k, &g) in miss[..n].iter().zip(&ground[..n]) {
+                                    (r[k], ids[k]) = (g, ID_GROUND);
+                                }
                             }
-                            let d = f.rotate([x[k], y[k], z[k]]);
-                            (*r, *id) = scene.trace(f, d, alpha[k]);
+                        }
+                        TileWork::Full => {
+                            for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate() {
+                                if alpha[k] <= 0.0 {
+                                    (*r, *id) = (0.0, ID_OUTSIDE);
+                                    continue;
+                                }
+                                let d = f.rotate([x[k], y[k], z[k]]);
+                                (*r, *id) = scene.trace(f, d, alpha[k]);
+                            }
                         }
                     }
                 }

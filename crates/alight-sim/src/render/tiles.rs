@@ -63,6 +63,8 @@ pub enum TileWork {
 pub struct Tiles {
     /// Row-major.
     pub tiles: Vec<Tile>,
+    /// Tiles per row.
+    pub across: usize,
 }
 
 impl Tiles {
@@ -119,7 +121,10 @@ impl Tiles {
                 });
             }
         }
-        Tiles { tiles }
+        Tiles {
+            tiles,
+            across: width.div_ceil(TILE),
+        }
     }
 }
 
