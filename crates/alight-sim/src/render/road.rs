@@ -3,7 +3,9 @@
 //! of `Track::point`; a pixel reads it with one bilinear lookup instead of projecting onto the
 //! track. Distances beyond the stamped radius read as "far".
 
+use super::fastmath::{floor_small, small_int};
 use super::occupancy::Occupancy;
+use super::texture::BATCH;
 use alight_msgs::road::Track;
 
 /// Bound on |field − distance to the polyline| anywhere the field is read: the bilinear blend
@@ -182,6 +184,64 @@ impl RoadField {
         let bottom = d01 as f32 + fx * (d11 as f32 - d01 as f32);
         Some((top + fy * (bottom - top)) * 1e-3)
     }
+
+    /// [`RoadField::distance`] for up to [`BATCH`] points (`dist.len()` of them): `ok[k]` tells
+    /// whether `dist[k]` holds a distance. The same values, computed in passes that vectorise
+    /// (grid positions, far tests, interpolation) around the block and node reads.
+    pub fn distance_batch(&self, x: &[f32], y: &[f32], dist: &mut [f32], ok: &mut [bool]) {
+        let n = dist.len().min(ok.len()).min(BATCH);
+        let (x, y, dist, ok) = (&x[..n], &y[..n], &mut dist[..n], &mut ok[..n]);
+        let (nx, ny) = ((self.blocks_x * B) as f32, (self.blocks_y * B) as f32);
+        if !(nx < (1 << 22) as f32 && ny < (1 << 22) as f32) {
+            // Beyond the range of the vectorising floor: one point at a time.
+            for k in 0..n {
+                let d = self.distance(x[k], y[k]);
+                (dist[k], ok[k]) = (d.unwrap_or(0.0), d.is_some());
+            }
+            return;
+        }
+        let (mut inside, mut cell, mut node) = ([false; BATCH], [0u32; BATCH], [0u32; BATCH]);
+        let (mut fx, mut fy) = ([0.0f32; BATCH], [0.0f32; BATCH]);
+        for k in 0..n {
+            let gx = (x[k] - self.x0) * (1.0 / H);
+            let gy = (y[k] - self.y0) * (1.0 / H);
+            // In the grid: the integer parts below blocks · B (NaN fails too).
+            inside[k] = gx >= 0.0 && gy >= 0.0 && gx < nx && gy < ny;
+            let (gx, gy) = if inside[k] { (gx, gy) } else { (0.0, 0.0) };
+            let (ixf, iyf) = (floor_small(gx), floor_small(gy));
+            (fx[k], fy[k]) = (gx - ixf, gy - iyf);
+            let (ix, iy) = (small_int(ixf) as u32, small_int(iyf) as u32);
+            let (bxi, byi) = (ix / B as u32, iy / B as u32);
+            cell[k] = byi * self.blocks_x as u32 + bxi;
+            node[k] = (iy - byi * B as u32) * BN as u32 + (ix - bxi * B as u32);
+        }
+        let mut d = [[0u16; 4]; BATCH];
+        for k in 0..n {
+            d[k] = [FAR; 4];
+            if !inside[k] {
+                continue;
+            }
+            let b = self
+                .index
+                .get(cell[k] as usize)
+                .copied()
+                .unwrap_or(u32::MAX);
+            if b == u32::MAX {
+                continue;
+            }
+            let base = b as usize * BN * BN + node[k] as usize;
+            if let Some(q) = self.data.get(base..base + BN + 2) {
+                d[k] = [q[0], q[1], q[BN], q[BN + 1]];
+            }
+        }
+        for k in 0..n {
+            let [d00, d10, d01, d11] = d[k];
+            ok[k] = d00 != FAR && d10 != FAR && d01 != FAR && d11 != FAR;
+            let top = d00 as f32 + fx[k] * (d10 as f32 - d00 as f32);
+            let bottom = d01 as f32 + fx[k] * (d11 as f32 - d01 as f32);
+            dist[k] = (top + fy[k] * (bottom - top)) * 1e-3;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -217,5 +277,30 @@ mod tests {
         assert!(field.distance(0.0, 10.0).is_none());
         assert!(field.distance(-1e4, 1e4).is_none());
         assert!(field.distance(f32::NAN, 0.0).is_none());
+        // The batch reads the same, near the road, off it, outside the grid, at NaN.
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for k in 0..3000 {
+            let p = track.point(track.length() * k as f64 / 3000.0);
+            let off = -4.0 + 8.0 * ((k * 37) % 100) as f64 / 100.0;
+            x.push((p.x - off * p.heading.sin()) as f32);
+            y.push((p.y + off * p.heading.cos()) as f32);
+        }
+        x.extend([f32::NAN, -1e4, 1e9, 0.0]);
+        y.extend([0.0, 1e4, 3.0, f32::INFINITY]);
+        let (mut some, mut none) = (0, 0);
+        for (xs, ys) in x.chunks(BATCH).zip(y.chunks(BATCH)) {
+            let (mut dist, mut ok) = ([0.0; BATCH], [false; BATCH]);
+            field.distance_batch(xs, ys, &mut dist[..xs.len()], &mut ok[..xs.len()]);
+            for k in 0..xs.len() {
+                let expected = field.distance(xs[k], ys[k]);
+                assert_eq!(expected, ok[k].then_some(dist[k]), "{} {}", xs[k], ys[k]);
+                if ok[k] {
+                    some += 1;
+                } else {
+                    none += 1;
+                }
+            }
+        }
+        assert!(some > 1000 && none > 100, "{some} {none}");
     }
 }

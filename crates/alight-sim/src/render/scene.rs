@@ -172,10 +172,11 @@ impl Scene {
             }
             RoadPart::Lookup => {
                 if let Some(road) = &self.road {
+                    let (mut dist, mut ok) = ([0.0f32; BATCH], [false; BATCH]);
+                    road.distance_batch(&x, &y, &mut dist[..n], &mut ok[..n]);
                     for k in 0..n {
-                        if let Some(dist) = road.distance(x[k], y[k]) {
-                            a[k] = self.paint_road(a[k], dist, w[k]);
-                        }
+                        let painted = self.paint_road(a[k], dist[k], w[k]);
+                        a[k] = if ok[k] { painted } else { a[k] };
                     }
                 }
             }
