@@ -30,8 +30,17 @@ impl Film {
     }
 
     /// Develop `radiance` with the per-pixel `vignette` factors and `gain` into `out` (all the
-    /// same length), the noise keyed by `key` (a hash of the seed and the frame time).
-    pub fn develop(&self, radiance: &[f32], vignette: &[f32], gain: f32, key: u64, out: &mut [u8]) {
+    /// same length; pixel indices from `first`), the noise keyed by `key` (a hash of the seed and
+    /// the frame time) and the pixel index, so any split of an image develops the same.
+    pub fn develop(
+        &self,
+        radiance: &[f32],
+        vignette: &[f32],
+        gain: f32,
+        key: u64,
+        first: usize,
+        out: &mut [u8],
+    ) {
         let chunks = out
             .chunks_mut(CHUNK)
             .zip(radiance.chunks(CHUNK))
@@ -45,7 +54,7 @@ impl Film {
             }
             let mut noise = [0.0f32; CHUNK];
             for k in 0..n {
-                let h = pixel_hash(key, c * CHUNK + k);
+                let h = pixel_hash(key, first + c * CHUNK + k);
                 noise[k] = self.sigma[level[k] as usize] * self.gauss.get(h);
             }
             for k in 0..n {

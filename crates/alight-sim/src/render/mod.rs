@@ -47,6 +47,7 @@ mod scene;
 mod shadow;
 mod texture;
 mod tiles;
+mod trace;
 
 #[cfg(test)]
 mod alloc_tests;
@@ -68,25 +69,16 @@ use film::Film;
 use frame::Frame;
 use noise::mix64;
 use pattern::PatternDims;
+use rayon::prelude::*;
 use rays::Rays;
 use road::RoadField;
-use scene::{Scene, ID_GROUND, ID_OUTSIDE};
-use texture::{GroundTexture, BATCH};
-use tiles::{TileWork, Tiles};
+use scene::Scene;
+use texture::GroundTexture;
+use tiles::{TileWork, Tiles, TILE};
+use trace::Tracer;
 
-/// Pixels per span of the silhouette-edge scan.
-const EDGE_SPAN: usize = 32;
-
-/// Whether a pixel of class `id` is on a silhouette edge: inside the image circle, with a
-/// 4-neighbour of another class that is inside too.
-#[inline(always)]
-fn class_edge(id: u8, neighbours: [u8; 4]) -> bool {
-    let mut edge = false;
-    for n in neighbours {
-        edge |= (n != id) & (n != ID_OUTSIDE);
-    }
-    edge & (id != ID_OUTSIDE)
-}
+/// Image rows per piece of work of the film pass.
+const DEVELOP_ROWS: usize = 16;
 
 /// Why a renderer could not be built or a frame not rendered.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -139,6 +131,8 @@ pub struct Renderer {
     tiles: Tiles,
     /// Each tile's work in the frame being traced.
     work: Vec<TileWork>,
+    /// Whether frames are rendered on rayon's thread pool.
+    parallel: bool,
     /// Whether tiles are culled (always, except in the tests that check culling changes
     /// nothing).
     culling: bool,
@@ -215,12 +209,20 @@ impl Renderer {
             work: vec![TileWork::Full; tiles.tiles.len()],
             tiles,
             culling: true,
+            parallel: false,
             scene,
             film,
             radiance: vec![0.0; width * height],
             accum: vec![0.0; width * height],
             ids: vec![0; width * height],
         })
+    }
+
+    /// Render frames on rayon's thread pool (bands of rows in parallel) or on the calling thread
+    /// (the default). The images are bit-identical either way; only on the calling thread does
+    /// [`Renderer::render`] never allocate (rayon's scheduler may).
+    pub fn set_parallel(&mut self, parallel: bool) {
+        self.parallel = parallel;
     }
 
     /// Image width, pixels.
@@ -359,14 +361,35 @@ impl Renderer {
             &self.radiance
         };
         let key = mix64(self.seed ^ mix64(t.as_nanos() as u64 ^ 0x5851_f42d_4c95_7f2d));
-        self.film.develop(src, &self.rays.vignette, gain, key, out);
+        let (film, vignette) = (&self.film, &self.rays.vignette);
+        let develop = |(c, out): (usize, &mut [u8])| {
+            let span = c * DEVELOP_ROWS * self.width..c * DEVELOP_ROWS * self.width + out.len();
+            film.develop(
+                &src[span.clone()],
+                &vignette[span.clone()],
+                gain,
+                key,
+                span.start,
+                out,
+            );
+        };
+        if self.parallel {
+            out.par_chunks_mut(DEVELOP_ROWS * self.width)
+                .enumerate()
+                .for_each(develop);
+        } else {
+            out.chunks_mut(DEVELOP_ROWS * self.width)
+                .enumerate()
+                .for_each(develop);
+        }
         Ok(())
     }
 
     /// One sample per pixel centre, tile by tile: a tile that sees only the ground skips the car
-    /// and sky tests and the parts of the ground shading that cannot reach it.
+    /// and sky tests and the parts of the ground shading that cannot reach it. Bands of tile rows
+    /// are independent: on rayon's pool when parallel.
     fn trace_all(&mut self, f: &Frame) {
-        let (scene, rays, w) = (&self.scene, &self.rays, self.width);
+        let (scene, w) = (&self.scene, self.width);
         for (work, tile) in self.work.iter_mut().zip(&self.tiles.tiles) {
             *work = if self.culling {
                 tile.work(f, scene)
@@ -374,163 +397,55 @@ impl Renderer {
                 TileWork::Full
             };
         }
-        // Image row by image row within each band of tiles, so that the per-pixel arrays are
-        // read and written in memory order.
-        let bands = self.tiles.tiles.chunks(self.tiles.across);
-        for (band, works) in bands.zip(self.work.chunks(self.tiles.across)) {
-            let Some(first) = band.first() else {
-                continue;
-            };
-            for j in first.y0..first.y1 {
-                for (tile, &work) in band.iter().zip(works) {
-                    let row = j * w + tile.x0..j * w + tile.x1;
-                    let rad = &mut self.radiance[row.clone()];
-                    let ids = &mut self.ids[row.clone()];
-                    let (x, y, z, alpha) = (
-                        &rays.x[row.clone()],
-                        &rays.y[row.clone()],
-                        &rays.z[row.clone()],
-                        &rays.alpha[row],
-                    );
-                    let all_valid = tile.all_valid;
-                    match work {
-                        TileWork::Outside => {
-                            rad.fill(0.0);
-                            ids.fill(ID_OUTSIDE);
-                        }
-                        TileWork::Ground(parts) if all_valid => {
-                            for (c, r) in rad.chunks_mut(BATCH).enumerate() {
-                                let span = c * BATCH..c * BATCH + r.len();
-                                let rays = [x, y, z, alpha].map(|a| &a[span.clone()]);
-                                scene.ground_batch(f, parts, rays, r);
-                            }
-                            ids.fill(ID_GROUND);
-                        }
-                        TileWork::Ground(parts) => {
-                            for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate() {
-                                if alpha[k] <= 0.0 {
-                                    (*r, *id) = (0.0, ID_OUTSIDE);
-                                    continue;
-                                }
-                                let d = f.rotate([x[k], y[k], z[k]]);
-                                *r = scene.ground(f, d, alpha[k], parts);
-                                *id = ID_GROUND;
-                            }
-                        }
-                        TileWork::CarOrGround(parts) => {
-                            // The car first; the rays that miss it are gathered and shaded as
-                            // ground in one batch.
-                            let mut miss = [0usize; BATCH];
-                            let mut batch = [[0.0f32; BATCH]; 4];
-                            for (c, r) in rad.chunks_mut(BATCH).enumerate() {
-                                let ids = &mut ids[c * BATCH..c * BATCH + r.len()];
-                                let mut n = 0;
-                                for (k, (r, id)) in r.iter_mut().zip(ids.iter_mut()).enumerate() {
-                                    let g = c * BATCH + k;
-                                    if alpha[g] <= 0.0 {
-                                        (*r, *id) = (0.0, ID_OUTSIDE);
-                                        continue;
-                                    }
-                                    let ray = [x[g], y[g], z[g]];
-                                    if let Some(hit) = scene.car(f, f.rotate(ray), alpha[g]) {
-                                        (*r, *id) = hit;
-                                        continue;
-                                    }
-                                    miss[n] = k;
-                                    for (b, v) in batch.iter_mut().zip([x[g], y[g], z[g], alpha[g]])
-                                    {
-                                        b[n] = v;
-                                    }
-                                    n += 1;
-                                }
-                                let mut ground = [0.0f32; BATCH];
-                                let rays = [0, 1, 2, 3].map(|a| &batch[a][..n]);
-                                scene.ground_batch(f, parts, rays, &mut ground[..n]);
-                                for (&k, &g) in miss[..n].iter().zip(&ground[..n]) {
-                                    (r[k], ids[k]) = (g, ID_GROUND);
-                                }
-                            }
-                        }
-                        TileWork::Full => {
-                            for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate() {
-                                if alpha[k] <= 0.0 {
-                                    (*r, *id) = (0.0, ID_OUTSIDE);
-                                    continue;
-                                }
-                                let d = f.rotate([x[k], y[k], z[k]]);
-                                (*r, *id) = scene.trace(f, d, alpha[k]);
-                            }
-                        }
-                    }
-                }
+        let (tiles, across, band_len) = (&self.tiles, self.tiles.across, TILE * w);
+        let tracer = Tracer {
+            scene,
+            frame: f,
+            width: w,
+        };
+        let bands = tiles.tiles.chunks(across).zip(self.work.chunks(across));
+        let buffers = self
+            .radiance
+            .chunks_mut(band_len)
+            .zip(self.ids.chunks_mut(band_len));
+        if self.parallel {
+            let bands = tiles
+                .tiles
+                .par_chunks(across)
+                .zip(self.work.par_chunks(across));
+            let buffers = self
+                .radiance
+                .par_chunks_mut(band_len)
+                .zip(self.ids.par_chunks_mut(band_len));
+            bands
+                .zip(buffers)
+                .for_each(|((band, works), (rad, ids))| tracer.band(tiles, band, works, rad, ids));
+        } else {
+            for ((band, works), (rad, ids)) in bands.zip(buffers) {
+                tracer.band(tiles, band, works, rad, ids);
             }
         }
     }
 
-    /// Re-render with 2 × 2 samples the pixels whose class differs from a 4-neighbour's. The
-    /// class rows are scanned in spans of [`EDGE_SPAN`] with a test that vectorises; only spans
-    /// with an edge are visited pixel by pixel.
+    /// Re-render with 2 × 2 samples the pixels whose class differs from a 4-neighbour's, row by
+    /// row (on rayon's pool when parallel).
     fn supersample_edges(&mut self, f: &Frame) {
-        let (w, h) = (self.width, self.height);
-        for j in 1..h - 1 {
-            let mut i0 = 1;
-            while i0 < w - 1 {
-                let i1 = (i0 + EDGE_SPAN).min(w - 1);
-                let at = |dj: usize, di: isize| {
-                    let start = ((j + dj - 1) * w + i0).wrapping_add_signed(di);
-                    &self.ids[start..start + (i1 - i0)]
-                };
-                let (centre, left, right, up, down) =
-                    (at(1, 0), at(1, -1), at(1, 1), at(0, 0), at(2, 0));
-                let mut any = false;
-                for k in 0..centre.len() {
-                    any |= class_edge(centre[k], [left[k], right[k], up[k], down[k]]);
-                }
-                if any {
-                    for i in i0..i1 {
-                        self.supersample_pixel(f, j * w + i);
-                    }
-                }
-                i0 = i1;
+        let (rays, ids, w, h) = (&self.rays, &self.ids, self.width, self.height);
+        let tracer = Tracer {
+            scene: &self.scene,
+            frame: f,
+            width: w,
+        };
+        let row = |(j, rad): (usize, &mut [f32])| {
+            if j > 0 && j + 1 < h {
+                tracer.supersample_row(rays, ids, j, rad);
             }
+        };
+        if self.parallel {
+            self.radiance.par_chunks_mut(w).enumerate().for_each(row);
+        } else {
+            self.radiance.chunks_mut(w).enumerate().for_each(row);
         }
-    }
-
-    /// Re-render pixel `idx` (not on the image border) with 2 × 2 samples if it is on a class
-    /// edge and its neighbours are all inside the image circle.
-    #[inline]
-    fn supersample_pixel(&mut self, f: &Frame, idx: usize) {
-        let w = self.width;
-        let ids = &self.ids;
-        let neighbours = [ids[idx - 1], ids[idx + 1], ids[idx - w], ids[idx + w]];
-        if !class_edge(ids[idx], neighbours) {
-            return;
-        }
-        let rays = &self.rays;
-        let (l, rr, u, dn) = (
-            rays.get(idx - 1),
-            rays.get(idx + 1),
-            rays.get(idx - w),
-            rays.get(idx + w),
-        );
-        if l[3] <= 0.0 || rr[3] <= 0.0 || u[3] <= 0.0 || dn[3] <= 0.0 {
-            return;
-        }
-        let c = rays.get(idx);
-        let mut sum = 0.0;
-        for (su, sv) in [
-            (-0.25f32, -0.25f32),
-            (0.25, -0.25),
-            (-0.25, 0.25),
-            (0.25, 0.25),
-        ] {
-            let mut p = [0.0f32; 3];
-            for k in 0..3 {
-                p[k] = c[k] + 0.5 * su * (rr[k] - l[k]) + 0.5 * sv * (dn[k] - u[k]);
-            }
-            sum += self.scene.trace(f, f.rotate(p), 0.5 * c[3]).0;
-        }
-        self.radiance[idx] = 0.25 * sum;
     }
 
     /// The fraction (0..=1) of the pattern's white square that lies inside the image, seen from

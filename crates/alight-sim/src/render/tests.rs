@@ -455,3 +455,41 @@ fn tile_culling_changes_no_pixel() {
     }
     assert_eq!(checked, 24);
 }
+
+#[test]
+fn parallel_rendering_gives_the_same_image() {
+    let track = Track::mbzirc2017();
+    let mut config = RenderConfig::default();
+    config.distractors.random_count = 40;
+    config.motion_blur = MotionBlurConfig {
+        samples: 2,
+        exposure_time_s: 0.01,
+    };
+    let mut serial = Renderer::new(
+        &config,
+        &FisheyeCamera::default(),
+        &CameraMount::default(),
+        Some(&track),
+        21,
+    )
+    .expect("valid");
+    let mut parallel = serial.clone();
+    parallel.set_parallel(true);
+    let p = track.point(8.0);
+    let car = CarState {
+        p_w: Vec3::new(p.x, p.y, 1.5),
+        heading: p.heading,
+        ..car_at(0.0, 0.0, 0.0)
+    };
+    for (k, height) in [8.0, 2.0, 0.4].iter().enumerate() {
+        let uav = UavState {
+            q_wb: Quat::from_euler_angles(0.2, -0.1, 0.5 * k as f64),
+            v_w: Vec3::new(2.0, -1.0, 0.0),
+            ..UavState::at_rest(Vec3::new(p.x + 0.4, p.y - 0.3, 1.5 + height))
+        };
+        let t = Time::from_millis(33 * k as i64);
+        let a = image(&mut serial, t, &uav, Some(&car));
+        let b = image(&mut parallel, t, &uav, Some(&car));
+        assert!(a == b, "height {height}");
+    }
+}

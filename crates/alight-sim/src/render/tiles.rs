@@ -25,6 +25,8 @@ pub struct Tile {
     pub x1: usize,
     pub y0: usize,
     pub y1: usize,
+    /// Index of its first ray in [`Tiles::rays`].
+    pub start: usize,
     /// Whether every pixel is inside the valid image circle.
     pub all_valid: bool,
     /// Whether any pixel is.
@@ -63,6 +65,9 @@ pub enum TileWork {
 pub struct Tiles {
     /// Row-major.
     pub tiles: Vec<Tile>,
+    /// The rays (x, y, z, angular size, as in [`Rays`]) in tile order: tile by tile, each
+    /// row-major from its `start`, so a tile's rays are read from one contiguous range.
+    pub rays: [Vec<f32>; 4],
     /// Tiles per row.
     pub across: usize,
 }
@@ -71,10 +76,18 @@ impl Tiles {
     /// The tiles of a `width` × `height` image with rays `rays`.
     pub fn new(rays: &Rays, width: usize, height: usize) -> Self {
         let mut tiles = Vec::new();
+        let mut ordered: [Vec<f32>; 4] = Default::default();
         for y0 in (0..height).step_by(TILE) {
             for x0 in (0..width).step_by(TILE) {
                 let (x1, y1) = ((x0 + TILE).min(width), (y0 + TILE).min(height));
                 let pixels = || (y0..y1).flat_map(move |j| (x0..x1).map(move |i| j * width + i));
+                let start = ordered[0].len();
+                for idx in pixels() {
+                    let ray = rays.get(idx);
+                    for (o, v) in ordered.iter_mut().zip(ray) {
+                        o.push(v);
+                    }
+                }
                 let mut sum = [0.0f64; 3];
                 let (mut any, mut all) = (false, true);
                 for idx in pixels() {
@@ -115,6 +128,7 @@ impl Tiles {
                     x1,
                     y0,
                     y1,
+                    start,
                     all_valid: all,
                     any_valid: any,
                     cone,
@@ -123,6 +137,7 @@ impl Tiles {
         }
         Tiles {
             tiles,
+            rays: ordered,
             across: width.div_ceil(TILE),
         }
     }

@@ -1,0 +1,253 @@
+//! Tracing one (sub-)frame into the radiance and class buffers: one sample per pixel centre,
+//! tile by tile (each tile doing only the work its cone allows, see [`super::tiles`]), then a
+//! 2 × 2 re-render of the pixels on silhouette edges. A band of tile rows, or an image row for
+//! the edges, depends on nothing but the frame and the static data, so the passes run band by
+//! band on this thread or on rayon's pool with bit-identical results.
+
+use super::frame::Frame;
+use super::rays::Rays;
+use super::scene::{Scene, ID_GROUND, ID_OUTSIDE};
+use super::texture::BATCH;
+use super::tiles::{Tile, TileWork, Tiles};
+
+/// Pixels per span of the silhouette-edge scan.
+const EDGE_SPAN: usize = 32;
+
+/// What the pixels of one (sub-)frame are traced against.
+#[derive(Clone, Copy)]
+pub struct Tracer<'a> {
+    /// The static scene.
+    pub scene: &'a Scene,
+    /// The frame's geometry.
+    pub frame: &'a Frame,
+    /// Image width, pixels.
+    pub width: usize,
+}
+
+impl Tracer<'_> {
+    /// Trace one band of tiles (a row of them, `works` their work this frame) into the band's
+    /// radiance and class rows (`rad` and `ids`, from the band's first image row).
+    pub fn band(
+        &self,
+        tiles: &Tiles,
+        band: &[Tile],
+        works: &[TileWork],
+        rad: &mut [f32],
+        ids: &mut [u8],
+    ) {
+        trace_band(
+            self.scene, self.frame, tiles, band, works, self.width, rad, ids,
+        );
+    }
+
+    /// Re-render the silhouette-edge pixels of row `j` (see [`supersample_row`]).
+    pub fn supersample_row(&self, rays: &Rays, ids: &[u8], j: usize, rad: &mut [f32]) {
+        supersample_row(self.scene, self.frame, rays, ids, self.width, j, rad);
+    }
+}
+
+/// Trace one band of tiles (a row of them, `works` their work this frame) into the band's
+/// radiance and class rows (`rad` and `ids`, from the band's first image row, `width` a row).
+#[allow(clippy::too_many_arguments)] // The private body of Tracer::band.
+fn trace_band(
+    scene: &Scene,
+    f: &Frame,
+    tiles: &Tiles,
+    band: &[Tile],
+    works: &[TileWork],
+    width: usize,
+    rad: &mut [f32],
+    ids: &mut [u8],
+) {
+    let Some(y_band) = band.first().map(|t| t.y0) else {
+        return;
+    };
+    for (tile, &work) in band.iter().zip(works) {
+        let tw = tile.x1 - tile.x0;
+        for (r, j) in (tile.y0..tile.y1).enumerate() {
+            let row = (j - y_band) * width + tile.x0..(j - y_band) * width + tile.x1;
+            let src = tile.start + r * tw..tile.start + (r + 1) * tw;
+            let rays = tiles.rays.each_ref().map(|a| &a[src.clone()]);
+            trace_span(
+                scene,
+                f,
+                work,
+                tile.all_valid,
+                rays,
+                &mut rad[row.clone()],
+                &mut ids[row],
+            );
+        }
+    }
+}
+
+/// Trace the pixels of one tile row: camera-frame rays `[x, y, z, alpha]`, the tile's `work`,
+/// whether all its pixels are inside the image circle.
+#[inline]
+fn trace_span(
+    scene: &Scene,
+    f: &Frame,
+    work: TileWork,
+    all_valid: bool,
+    [x, y, z, alpha]: [&[f32]; 4],
+    rad: &mut [f32],
+    ids: &mut [u8],
+) {
+    match work {
+        TileWork::Outside => {
+            rad.fill(0.0);
+            ids.fill(ID_OUTSIDE);
+        }
+        TileWork::Ground(parts) if all_valid => {
+            for (c, r) in rad.chunks_mut(BATCH).enumerate() {
+                let span = c * BATCH..c * BATCH + r.len();
+                let rays = [x, y, z, alpha].map(|a| &a[span.clone()]);
+                scene.ground_batch(f, parts, rays, r);
+            }
+            ids.fill(ID_GROUND);
+        }
+        TileWork::Ground(parts) => {
+            for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate() {
+                if alpha[k] <= 0.0 {
+                    (*r, *id) = (0.0, ID_OUTSIDE);
+                    continue;
+                }
+                let d = f.rotate([x[k], y[k], z[k]]);
+                *r = scene.ground(f, d, alpha[k], parts);
+                *id = ID_GROUND;
+            }
+        }
+        TileWork::CarOrGround(parts) => {
+            // The car first; the rays that miss it are gathered and shaded as
+            // ground in one batch.
+            let mut miss = [0usize; BATCH];
+            let mut batch = [[0.0f32; BATCH]; 4];
+            for (c, r) in rad.chunks_mut(BATCH).enumerate() {
+                let ids = &mut ids[c * BATCH..c * BATCH + r.len()];
+                let mut n = 0;
+                for (k, (r, id)) in r.iter_mut().zip(ids.iter_mut()).enumerate() {
+                    let g = c * BATCH + k;
+                    if alpha[g] <= 0.0 {
+                        (*r, *id) = (0.0, ID_OUTSIDE);
+                        continue;
+                    }
+                    let ray = [x[g], y[g], z[g]];
+                    if let Some(hit) = scene.car(f, f.rotate(ray), alpha[g]) {
+                        (*r, *id) = hit;
+                        continue;
+                    }
+                    miss[n] = k;
+                    for (b, v) in batch.iter_mut().zip([x[g], y[g], z[g], alpha[g]]) {
+                        b[n] = v;
+                    }
+                    n += 1;
+                }
+                let mut ground = [0.0f32; BATCH];
+                let rays = [0, 1, 2, 3].map(|a| &batch[a][..n]);
+                scene.ground_batch(f, parts, rays, &mut ground[..n]);
+                for (&k, &g) in miss[..n].iter().zip(&ground[..n]) {
+                    (r[k], ids[k]) = (g, ID_GROUND);
+                }
+            }
+        }
+        TileWork::Full => {
+            for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate() {
+                if alpha[k] <= 0.0 {
+                    (*r, *id) = (0.0, ID_OUTSIDE);
+                    continue;
+                }
+                let d = f.rotate([x[k], y[k], z[k]]);
+                (*r, *id) = scene.trace(f, d, alpha[k]);
+            }
+        }
+    }
+}
+
+/// Re-render with 2 × 2 samples the pixels of row `j` (not the first or last) whose class differs
+/// from a 4-neighbour's; `rad` is the row's radiance, `ids` the whole image's classes. The row is
+/// scanned in spans of [`EDGE_SPAN`] with a test that vectorises; only spans with an edge are
+/// visited pixel by pixel.
+fn supersample_row(
+    scene: &Scene,
+    f: &Frame,
+    rays: &Rays,
+    ids: &[u8],
+    width: usize,
+    j: usize,
+    rad: &mut [f32],
+) {
+    let w = width;
+    let mut i0 = 1;
+    while i0 < w - 1 {
+        let i1 = (i0 + EDGE_SPAN).min(w - 1);
+        let at = |dj: usize, di: isize| {
+            let start = ((j + dj - 1) * w + i0).wrapping_add_signed(di);
+            &ids[start..start + (i1 - i0)]
+        };
+        let (centre, left, right, up, down) = (at(1, 0), at(1, -1), at(1, 1), at(0, 0), at(2, 0));
+        let mut any = false;
+        for k in 0..centre.len() {
+            any |= class_edge(centre[k], [left[k], right[k], up[k], down[k]]);
+        }
+        if any {
+            for (i, r) in rad.iter_mut().enumerate().take(i1).skip(i0) {
+                if let Some(v) = supersample_pixel(scene, f, rays, ids, w, j * w + i) {
+                    *r = v;
+                }
+            }
+        }
+        i0 = i1;
+    }
+}
+
+/// Whether a pixel of class `id` is on a silhouette edge: inside the image circle, with a
+/// 4-neighbour of another class that is inside too.
+#[inline(always)]
+fn class_edge(id: u8, neighbours: [u8; 4]) -> bool {
+    let mut edge = false;
+    for n in neighbours {
+        edge |= (n != id) & (n != ID_OUTSIDE);
+    }
+    edge & (id != ID_OUTSIDE)
+}
+
+/// The 2 × 2-sample radiance of pixel `idx` (not on the image border) if it is on a class edge
+/// and its neighbours are all inside the image circle.
+#[inline]
+fn supersample_pixel(
+    scene: &Scene,
+    f: &Frame,
+    rays: &Rays,
+    ids: &[u8],
+    w: usize,
+    idx: usize,
+) -> Option<f32> {
+    let neighbours = [ids[idx - 1], ids[idx + 1], ids[idx - w], ids[idx + w]];
+    if !class_edge(ids[idx], neighbours) {
+        return None;
+    }
+    let (l, rr, u, dn) = (
+        rays.get(idx - 1),
+        rays.get(idx + 1),
+        rays.get(idx - w),
+        rays.get(idx + w),
+    );
+    if l[3] <= 0.0 || rr[3] <= 0.0 || u[3] <= 0.0 || dn[3] <= 0.0 {
+        return None;
+    }
+    let c = rays.get(idx);
+    let mut sum = 0.0;
+    for (su, sv) in [
+        (-0.25f32, -0.25f32),
+        (0.25, -0.25),
+        (-0.25, 0.25),
+        (0.25, 0.25),
+    ] {
+        let mut p = [0.0f32; 3];
+        for k in 0..3 {
+            p[k] = c[k] + 0.5 * su * (rr[k] - l[k]) + 0.5 * sv * (dn[k] - u[k]);
+        }
+        sum += scene.trace(f, f.rotate(p), 0.5 * c[3]).0;
+    }
+    Some(0.25 * sum)
+}
