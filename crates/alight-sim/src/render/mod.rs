@@ -33,6 +33,7 @@
 //! hash of (seed, frame time, pixel), so a frame depends on nothing but its inputs.
 //! [`Renderer::render`] allocates nothing.
 
+mod car;
 mod config;
 mod distractor;
 mod fastmath;

@@ -64,7 +64,7 @@ impl PatternDims {
     }
 
     /// Signed distance to the union of the black marks (border, ring, X along the diagonals).
-    #[inline]
+    #[inline(always)]
     pub fn sdf_black(&self, u: f32, v: f32) -> f32 {
         let m = u.abs().max(v.abs());
         let border = self.half_inner - m;
@@ -86,6 +86,21 @@ impl PatternDims {
         let ink = coverage(self.sdf_black(u, v), w);
         let face = self.white + (self.black - self.white) * ink;
         background + (face - background) * square
+    }
+
+    /// [`PatternDims::albedo`] without the early exit outside the square (the same value), so a
+    /// batch of them vectorises.
+    #[inline(always)]
+    pub fn albedo_blend(&self, u: f32, v: f32, w: f32, background: f32) -> f32 {
+        let square = coverage(sdf_box(u, v, self.half_square, self.half_square), w);
+        let ink = coverage(self.sdf_black(u, v), w);
+        let face = self.white + (self.black - self.white) * ink;
+        let blended = background + (face - background) * square;
+        if square <= 0.0 {
+            background
+        } else {
+            blended
+        }
     }
 }
 

@@ -4,7 +4,7 @@
 
 use super::config::RoadStyle;
 use super::distractor::Distractors;
-use super::frame::{CarFrame, Frame};
+use super::frame::Frame;
 use super::pattern::{coverage, PatternDims};
 use super::road::{RoadField, FIELD_ERROR_M, H_DIAGONAL};
 use super::texture::{GroundTexture, BATCH};
@@ -81,10 +81,8 @@ impl Scene {
     /// angular size (rad). Returns (radiance, pixel class).
     #[inline(always)]
     pub fn trace(&self, f: &Frame, d: [f32; 3], alpha: f32) -> (f32, u8) {
-        if let Some(car) = &f.car {
-            if let Some(hit) = self.trace_car(f, car, d, alpha) {
-                return hit;
-            }
+        if let Some(hit) = self.car(f, d, alpha) {
+            return hit;
         }
         if d[2] < -1e-6 && f.o[2] > 0.0 {
             return (self.ground(f, d, alpha, GroundParts::ALL), ID_GROUND);
@@ -274,79 +272,5 @@ impl Scene {
             None if road.radius() - H_DIAGONAL - margin >= outer => RoadPart::Clear,
             None => RoadPart::Lookup,
         }
-    }
-
-    /// Radiance and class along `d` if it hits the car; `None` if it misses (or there is no car).
-    #[inline(always)]
-    pub fn car(&self, f: &Frame, d: [f32; 3], alpha: f32) -> Option<(f32, u8)> {
-        f.car
-            .as_ref()
-            .and_then(|car| self.trace_car(f, car, d, alpha))
-    }
-
-    /// The ray against the car's box: `None` if it misses.
-    #[inline(always)]
-    fn trace_car(&self, f: &Frame, car: &CarFrame, d: [f32; 3], alpha: f32) -> Option<(f32, u8)> {
-        let tc = d[0] * car.sc[0] + d[1] * car.sc[1] + d[2] * car.sc[2];
-        if car.sc2 - tc * tc > car.sr2 || (tc < 0.0 && car.sc2 > car.sr2) {
-            return None;
-        }
-        let dl = [
-            d[0] * car.cos + d[1] * car.sin,
-            -d[0] * car.sin + d[1] * car.cos,
-            d[2],
-        ];
-        let lo = [-car.hl, -car.hw, 0.0];
-        let hi = [car.hl, car.hw, car.top];
-        let (mut tn, mut tf, mut face) = (f32::NEG_INFINITY, f32::INFINITY, 0usize);
-        for k in 0..3 {
-            if dl[k].abs() < 1e-12 {
-                if car.lo[k] < lo[k] || car.lo[k] > hi[k] {
-                    return None;
-                }
-                continue;
-            }
-            let inv = 1.0 / dl[k];
-            let (t1, t2) = ((lo[k] - car.lo[k]) * inv, (hi[k] - car.lo[k]) * inv);
-            let (tmin, tmax, fk) = if t1 < t2 {
-                (t1, t2, 2 * k)
-            } else {
-                (t2, t1, 2 * k + 1)
-            };
-            if tmin > tn {
-                tn = tmin;
-                face = fk;
-            }
-            tf = tf.min(tmax);
-        }
-        if !(tn <= tf && tf > 0.0) {
-            return None;
-        }
-        if tn <= 0.0 {
-            // The camera is inside the box.
-            return Some((self.side_albedo * self.ambient, ID_SIDE));
-        }
-        if face == 5 {
-            let (u, v) = (car.lo[0] + tn * dl[0], car.lo[1] + tn * dl[1]);
-            let w = tn * alpha * (0.5 + 0.5 / d[2].abs().max(1e-3));
-            let a = self.pattern.albedo(u, v, w, self.roof_albedo);
-            let shade = match &car.roof_shadow {
-                Some(s) => s.occlusion(f.o[0] + tn * d[0], f.o[1] + tn * d[1], w),
-                None => 0.0,
-            };
-            return Some((a * (self.ambient + f.direct_z * (1.0 - shade)), ID_ROOF));
-        }
-        // Side faces: 0 back (−u), 1 front (+u), 2 right (−v), 3 left (+v), 4 bottom.
-        let (nu, nv, nz) = match face {
-            0 => (-1.0, 0.0, 0.0),
-            1 => (1.0, 0.0, 0.0),
-            2 => (0.0, -1.0, 0.0),
-            3 => (0.0, 1.0, 0.0),
-            _ => (0.0, 0.0, -1.0),
-        };
-        let n = [nu * car.cos - nv * car.sin, nu * car.sin + nv * car.cos, nz];
-        let lambert = (n[0] * f.sun[0] + n[1] * f.sun[1] + n[2] * f.sun[2]).max(0.0);
-        let rad = self.side_albedo * (self.ambient + self.direct * lambert);
-        Some((rad, ID_SIDE + face as u8))
     }
 }

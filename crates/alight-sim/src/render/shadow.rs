@@ -80,6 +80,25 @@ impl ShadowDisc {
         }
         coverage(sdf, w.max(self.penumbra))
     }
+
+    /// [`ShadowDisc::occlusion`] without the early exit beyond the reach (the same value), so a
+    /// batch of them vectorises.
+    #[inline(always)]
+    pub fn occlusion_blend(&self, x: f32, y: f32, w: f32) -> f32 {
+        let (dx, dy) = (x - self.cx, y - self.cy);
+        let r2 = dx * dx + dy * dy;
+        let mut sdf = r2.sqrt() - self.body_r;
+        for &(c, s) in &self.arms {
+            let (a, b) = (dx * c + dy * s, -dx * s + dy * c);
+            sdf = sdf.min(sdf_box(a, b, self.arm_half_len, self.arm_half_w));
+        }
+        let covered = coverage(sdf, w.max(self.penumbra));
+        if r2 > self.reach2 {
+            0.0
+        } else {
+            covered
+        }
+    }
 }
 
 /// The car's shadow on the ground: a convex polygon as half-planes (nx, ny, c), n · p − c ≤ 0

@@ -4,7 +4,7 @@
 //! scale adds low-frequency variation and hides the tiling.
 
 use super::config::GroundKind;
-use super::fastmath::{small_int, ROUND_MAGIC};
+use super::fastmath::{round_int, small_int, ROUND_MAGIC};
 use super::noise::periodic_value_noise;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -188,11 +188,12 @@ impl GroundTexture {
         // Level from the float's exponent; `max` also maps NaN to level 0.
         let e = ((fp.max(1.0).to_bits() >> 23) as i32 - 127).min(LEVELS as i32 - 1);
         // 2^−e, built from its exponent bits; the level's side; its first quad, Σ_{l<e} side_l²
-        // = (4/3) TILE² (1 − 4^−e), exact in f32.
+        // = (4/3) TILE² (1 − 4^−e), an integer that f32 gets within 0.01 of (a multiplication
+        // rather than a division by 3, which would not vectorise as cheaply).
         let s = f32::from_bits(((127 - e) << 23) as u32);
         let side = small_int(TILE as f32 * s);
-        let all = (4 * TILE * TILE) as f32;
-        let offset = small_int((all - all * s * s) / 3.0);
+        let third = (4 * TILE * TILE) as f32 / 3.0;
+        let offset = round_int(third - third * s * s);
         // Texel centres at integers: x = t · s − ½; the quad's corner is ⌊x⌋ and the weight
         // x − ⌊x⌋. ROUND_MAGIC rounds (x − ½) to the nearest integer, which is ⌊x⌋ (at exact
         // ties it may be ⌊x⌋ − 1 with weight 1: the same bilinear value).

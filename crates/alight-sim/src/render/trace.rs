@@ -118,29 +118,23 @@ fn trace_span(
             }
         }
         TileWork::CarOrGround(parts) => {
-            // The car first; the rays that miss it are gathered and shaded as
-            // ground in one batch.
+            // The car first; the rays that miss it are gathered and shaded as ground in one
+            // batch.
             let mut miss = [0usize; BATCH];
-            let mut batch = [[0.0f32; BATCH]; 4];
             for (c, r) in rad.chunks_mut(BATCH).enumerate() {
-                let ids = &mut ids[c * BATCH..c * BATCH + r.len()];
-                let mut n = 0;
-                for (k, (r, id)) in r.iter_mut().zip(ids.iter_mut()).enumerate() {
-                    let g = c * BATCH + k;
-                    if alpha[g] <= 0.0 {
-                        (*r, *id) = (0.0, ID_OUTSIDE);
-                        continue;
+                let span = c * BATCH..c * BATCH + r.len();
+                let ids = &mut ids[span.clone()];
+                let rays = [x, y, z, alpha].map(|a| &a[span.clone()]);
+                let n = if all_valid {
+                    scene.car_batch(f, rays, r, ids, &mut miss)
+                } else {
+                    car_one_by_one(scene, f, rays, r, ids, &mut miss)
+                };
+                let mut batch = [[0.0f32; BATCH]; 4];
+                for (i, &k) in miss[..n].iter().enumerate() {
+                    for (b, a) in batch.iter_mut().zip(rays) {
+                        b[i] = a[k];
                     }
-                    let ray = [x[g], y[g], z[g]];
-                    if let Some(hit) = scene.car(f, f.rotate(ray), alpha[g]) {
-                        (*r, *id) = hit;
-                        continue;
-                    }
-                    miss[n] = k;
-                    for (b, v) in batch.iter_mut().zip([x[g], y[g], z[g], alpha[g]]) {
-                        b[n] = v;
-                    }
-                    n += 1;
                 }
                 let mut ground = [0.0f32; BATCH];
                 let rays = [0, 1, 2, 3].map(|a| &batch[a][..n]);
@@ -161,6 +155,33 @@ fn trace_span(
             }
         }
     }
+}
+
+/// [`Scene::car_batch`] for rays some of which may be outside the image circle: one by one,
+/// those outside set to black.
+fn car_one_by_one(
+    scene: &Scene,
+    f: &Frame,
+    [x, y, z, alpha]: [&[f32]; 4],
+    rad: &mut [f32],
+    ids: &mut [u8],
+    miss: &mut [usize; BATCH],
+) -> usize {
+    let mut n = 0;
+    for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate().take(BATCH) {
+        if alpha[k] <= 0.0 {
+            (*r, *id) = (0.0, ID_OUTSIDE);
+            continue;
+        }
+        match scene.car(f, f.rotate([x[k], y[k], z[k]]), alpha[k]) {
+            Some(hit) => (*r, *id) = hit,
+            None => {
+                miss[n] = k;
+                n += 1;
+            }
+        }
+    }
+    n
 }
 
 /// Re-render with 2 × 2 samples the pixels of row `j` (not the first or last) whose class differs
