@@ -183,6 +183,7 @@ impl Renderer {
         };
         let l = &config.lighting;
         let scene = Scene {
+            inv_base: 1.0 / ground.base().max(1e-3),
             ground,
             road,
             road_style: road_cfg.style,

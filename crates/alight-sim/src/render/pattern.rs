@@ -13,6 +13,13 @@ pub fn coverage(sdf: f32, w: f32) -> f32 {
     (0.5 - sdf / w).clamp(0.0, 1.0)
 }
 
+/// [`coverage`] for a footprint given by its reciprocal `inv_w` (one division shared by several
+/// shapes).
+#[inline(always)]
+pub fn coverage_inv(sdf: f32, inv_w: f32) -> f32 {
+    (0.5 - sdf * inv_w).clamp(0.0, 1.0)
+}
+
 /// An axis-aligned box of half-sizes (hu, hv) centred at the origin (exact inside and along the
 /// edges, the max-norm approximation beyond the corners).
 #[inline]

@@ -5,7 +5,7 @@
 use super::config::RoadStyle;
 use super::distractor::Distractors;
 use super::frame::Frame;
-use super::pattern::{coverage, PatternDims};
+use super::pattern::{coverage_inv, PatternDims};
 use super::road::{RoadField, FIELD_ERROR_M, H_DIAGONAL};
 use super::texture::{GroundTexture, BATCH};
 
@@ -59,20 +59,37 @@ impl GroundParts {
 /// The static part of the scene.
 #[derive(Debug, Clone)]
 pub struct Scene {
+    /// The ground's texture.
     pub ground: GroundTexture,
+    /// 1 / the ground's mean reflectance (≥ 10⁻³), for the band's tint.
+    pub inv_base: f32,
+    /// The road's distance field, when a road is drawn.
     pub road: Option<RoadField>,
+    /// What is drawn of the road.
     pub road_style: RoadStyle,
+    /// Distance of the lines' centres from the centre line, m.
     pub road_half_width: f32,
+    /// Half a line's width, m.
     pub road_half_line: f32,
+    /// Reflectance of the lines.
     pub line_albedo: f32,
+    /// Reflectance of the band (on a ground of mean reflectance).
     pub band_albedo: f32,
+    /// The distractors painted on the ground.
     pub distractors: Distractors,
+    /// The landing pattern on the roof.
     pub pattern: PatternDims,
+    /// Reflectance of the roof around the pattern.
     pub roof_albedo: f32,
+    /// Reflectance of the car's sides.
     pub side_albedo: f32,
+    /// Ambient irradiance.
     pub ambient: f32,
+    /// Direct irradiance of the sun on a surface facing it.
     pub direct: f32,
+    /// Radiance of the sky.
     pub sky: f32,
+    /// Haze distance, m (0: none).
     pub haze_m: f32,
 }
 
@@ -95,9 +112,10 @@ impl Scene {
     #[inline(always)]
     pub fn ground(&self, f: &Frame, d: [f32; 3], alpha: f32, parts: GroundParts) -> f32 {
         let o = f.o;
-        let t = -o[2] / d[2];
+        let inv = 1.0 / d[2];
+        let t = -o[2] * inv;
         let (x, y) = (o[0] + t * d[0], o[1] + t * d[1]);
-        let w = t * alpha * (0.5 - 0.5 / d[2]);
+        let w = t * alpha * (0.5 - 0.5 * inv);
         let mut a = self.ground.albedo(x, y, w);
         match parts.road {
             RoadPart::Clear => {}
@@ -154,10 +172,12 @@ impl Scene {
             ([0.0f32; BATCH], [0.0; BATCH], [0.0; BATCH], [0.0; BATCH]);
         for k in 0..n {
             let d = f.rotate([rx[k], ry[k], rz[k]]);
-            t[k] = -o[2] / d[2];
+            // One division: the same expressions as in [`Scene::ground`].
+            let inv = 1.0 / d[2];
+            t[k] = -o[2] * inv;
             x[k] = o[0] + t[k] * d[0];
             y[k] = o[1] + t[k] * d[1];
-            w[k] = t[k] * alpha[k] * (0.5 - 0.5 / d[2]);
+            w[k] = t[k] * alpha[k] * (0.5 - 0.5 * inv);
         }
         let mut a = [0.0f32; BATCH];
         self.ground.albedo_batch(&x, &y, &w, &mut a[..n]);
@@ -220,8 +240,12 @@ impl Scene {
     #[inline(always)]
     fn paint_road(&self, a: f32, dist: f32, w: f32) -> f32 {
         let edge = self.road_half_width + self.road_half_line;
-        let band = coverage(dist - edge, w);
-        let line = coverage((dist - self.road_half_width).abs() - self.road_half_line, w);
+        let inv_w = 1.0 / w;
+        let band = coverage_inv(dist - edge, inv_w);
+        let line = coverage_inv(
+            (dist - self.road_half_width).abs() - self.road_half_line,
+            inv_w,
+        );
         self.paint_covered(a, band, line)
     }
 
@@ -230,7 +254,7 @@ impl Scene {
     fn paint_covered(&self, a: f32, band: f32, line: f32) -> f32 {
         let mut a = a;
         if matches!(self.road_style, RoadStyle::Band | RoadStyle::BandAndLines) {
-            let albedo = self.band_albedo * (a / self.ground.base().max(1e-3)).min(1.5);
+            let albedo = self.band_albedo * (a * self.inv_base).min(1.5);
             a += (albedo - a) * band;
         }
         if matches!(
