@@ -87,7 +87,7 @@ impl Scene {
             return Some(self.inside_car());
         }
         if s.face == 5 {
-            return Some((self.roof(f, car, d, s.dl, s.tn, alpha), ID_ROOF));
+            return Some((self.roof(f, car, d, s.dl, s.tn, alpha, false), ID_ROOF));
         }
         Some((self.side(f, car, s.face), ID_SIDE + s.face as u8))
     }
@@ -113,7 +113,13 @@ impl Scene {
             return n;
         };
         let (x, y, z, alpha) = (&x[..n], &y[..n], &z[..n], &alpha[..n]);
-        let mut d = [[0.0f32; 3]; BATCH];
+        // The bounding sphere first, for all (cheap, vectorises): most rays of a tile that may
+        // see the car miss it, and need no slab test.
+        let (mut d, mut near) = ([[0.0f32; 3]; BATCH], [false; BATCH]);
+        for k in 0..n {
+            d[k] = f.rotate([x[k], y[k], z[k]]);
+            near[k] = !misses_sphere(car, d[k]);
+        }
         let mut slabs = [Slab {
             hit: false,
             tn: 0.0,
@@ -121,8 +127,9 @@ impl Scene {
             dl: [0.0; 3],
         }; BATCH];
         for k in 0..n {
-            d[k] = f.rotate([x[k], y[k], z[k]]);
-            slabs[k] = slab(car, d[k], misses_sphere(car, d[k]));
+            if near[k] {
+                slabs[k] = slab(car, d[k], false);
+            }
         }
         let (mut misses, mut roofs) = (0, 0);
         let mut roof = [0usize; BATCH];
@@ -151,7 +158,7 @@ impl Scene {
         }
         let mut shaded = [0.0f32; BATCH];
         for i in 0..roofs {
-            shaded[i] = self.roof(f, car, rd[i], rl[i], rt[i], ra[i]);
+            shaded[i] = self.roof(f, car, rd[i], rl[i], rt[i], ra[i], true);
         }
         for (&k, &r) in roof[..roofs].iter().zip(&shaded) {
             (rad[k], ids[k]) = (r, ID_ROOF);
@@ -167,6 +174,7 @@ impl Scene {
 
     /// Radiance of the roof where the ray `d` (`dl` in the car's frame) enters it at `tn`.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)] // The pieces of one ray–roof hit.
     fn roof(
         &self,
         f: &Frame,
@@ -175,13 +183,22 @@ impl Scene {
         dl: [f32; 3],
         tn: f32,
         alpha: f32,
+        batch: bool,
     ) -> f32 {
         let (u, v) = (car.lo[0] + tn * dl[0], car.lo[1] + tn * dl[1]);
         let w = tn * alpha * (0.5 + 0.5 / d[2].abs().max(1e-3));
-        let a = self.pattern.albedo_blend(u, v, w, self.roof_albedo);
-        let shade = match &car.roof_shadow {
-            Some(s) => s.occlusion_blend(f.o[0] + tn * d[0], f.o[1] + tn * d[1], w),
-            None => 0.0,
+        let (x, y) = (f.o[0] + tn * d[0], f.o[1] + tn * d[1]);
+        // One ray at a time, the early exits outside the square and beyond the shadow's reach
+        // pay; in a batch, the branch-free forms vectorise. The values are the same.
+        let (a, shade) = if batch {
+            let a = self.pattern.albedo_blend(u, v, w, self.roof_albedo);
+            (
+                a,
+                car.roof_shadow.map_or(0.0, |s| s.occlusion_blend(x, y, w)),
+            )
+        } else {
+            let a = self.pattern.albedo(u, v, w, self.roof_albedo);
+            (a, car.roof_shadow.map_or(0.0, |s| s.occlusion(x, y, w)))
         };
         a * (self.ambient + f.direct_z * (1.0 - shade))
     }
