@@ -87,6 +87,17 @@ const OFFSETS: [usize; LEVELS] = {
 
 /// Total number of quads over all levels.
 const QUADS: usize = OFFSETS[LEVELS - 1] + 1;
+/// The quads' storage: the next power of two, so that a masked index needs no bounds check (the
+/// padding is never read; its pages are never touched).
+const STORE: usize = QUADS.next_power_of_two();
+
+/// The bilinear blend of the quad `q` (corners (0, 0), (1, 0), (0, 1), (1, 1)) at (au, av).
+#[inline(always)]
+fn lerp2(q: [f32; 4], au: f32, av: f32) -> f32 {
+    let top = q[0] + au * (q[1] - q[0]);
+    let bottom = q[2] + au * (q[3] - q[2]);
+    top + av * (bottom - top)
+}
 
 /// A ground material ready for lookups.
 #[derive(Debug, Clone)]
@@ -165,6 +176,7 @@ impl GroundTexture {
             }
         }
         debug_assert_eq!(quads.len(), QUADS);
+        quads.resize(STORE, [0.0; 4]);
         GroundTexture {
             quads,
             inv_texel: 1.0 / (r.texel_m * scale as f32),
@@ -207,13 +219,17 @@ impl GroundTexture {
         ((offset + j0 * side + i0) as u32, au, av)
     }
 
+    /// The quads as a fixed-size array (their storage has exactly [`STORE`] entries).
+    #[inline(always)]
+    fn store(&self) -> Option<&[[f32; 4]; STORE]> {
+        self.quads[..].try_into().ok()
+    }
+
     /// The bilinear blend of quad `q` with weights (au, av).
     #[inline(always)]
     fn blend(&self, q: u32, au: f32, av: f32) -> f32 {
         let q = self.quads.get(q as usize).copied().unwrap_or_default();
-        let top = q[0] + au * (q[1] - q[0]);
-        let bottom = q[2] + au * (q[3] - q[2]);
-        top + av * (bottom - top)
+        lerp2(q, au, av)
     }
 
     /// The fine and the coarse lookups' positions for ground point (x, y) and footprint
@@ -257,11 +273,24 @@ impl GroundTexture {
             (qf[k], uf[k], vf[k]) = f;
             (qc[k], uc[k], vc[k]) = c;
         }
+        // The texel reads (masked indices into the fixed-size store: no bounds checks), then
+        // the blends, which vectorise.
+        let Some(store) = self.store() else {
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = self.combine(
+                    self.blend(qf[k], uf[k], vf[k]),
+                    self.blend(qc[k], uc[k], vc[k]),
+                );
+            }
+            return;
+        };
+        let (mut tf, mut tc) = ([[0.0f32; 4]; BATCH], [[0.0f32; 4]; BATCH]);
+        for k in 0..n {
+            tf[k] = store[qf[k] as usize & (STORE - 1)];
+            tc[k] = store[qc[k] as usize & (STORE - 1)];
+        }
         for (k, o) in out.iter_mut().enumerate() {
-            *o = self.combine(
-                self.blend(qf[k], uf[k], vf[k]),
-                self.blend(qc[k], uc[k], vc[k]),
-            );
+            *o = self.combine(lerp2(tf[k], uf[k], vf[k]), lerp2(tc[k], uc[k], vc[k]));
         }
     }
 }
