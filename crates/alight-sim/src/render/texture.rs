@@ -4,12 +4,15 @@
 //! scale adds low-frequency variation and hides the tiling.
 
 use super::config::GroundKind;
+use super::fastmath::{round_int, small_int, ROUND_MAGIC};
 use super::noise::periodic_value_noise;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 /// Texels along a side of the finest tile level (a power of two).
 const TILE: usize = 256;
+/// Most points [`GroundTexture::albedo_batch`] takes at once.
+pub const BATCH: usize = 16;
 /// Scale of the second, low-frequency lookup relative to the tile.
 const COARSE_SCALE: f32 = 17.37;
 
@@ -67,11 +70,42 @@ fn recipe(kind: GroundKind) -> Recipe {
     }
 }
 
+/// Number of mip levels of a tile: `TILE >> l` texels a side for l in 0..LEVELS.
+const LEVELS: usize = TILE.trailing_zeros() as usize + 1;
+
+/// Offset of each level's first quad in [`GroundTexture::quads`].
+const OFFSETS: [usize; LEVELS] = {
+    let mut o = [0usize; LEVELS];
+    let mut l = 1;
+    while l < LEVELS {
+        let n = TILE >> (l - 1);
+        o[l] = o[l - 1] + n * n;
+        l += 1;
+    }
+    o
+};
+
+/// Total number of quads over all levels.
+const QUADS: usize = OFFSETS[LEVELS - 1] + 1;
+/// The quads' storage: the next power of two, so that a masked index needs no bounds check (the
+/// padding is never read; its pages are never touched).
+const STORE: usize = QUADS.next_power_of_two();
+
+/// The bilinear blend of the quad `q` (corners (0, 0), (1, 0), (0, 1), (1, 1)) at (au, av).
+#[inline(always)]
+fn lerp2(q: [f32; 4], au: f32, av: f32) -> f32 {
+    let top = q[0] + au * (q[1] - q[0]);
+    let bottom = q[2] + au * (q[3] - q[2]);
+    top + av * (bottom - top)
+}
+
 /// A ground material ready for lookups.
 #[derive(Debug, Clone)]
 pub struct GroundTexture {
-    /// Mip levels, finest first; level l has `TILE >> l` texels a side.
-    levels: Vec<Vec<f32>>,
+    /// Mip levels, finest first (level l has `TILE >> l` texels a side, starting at
+    /// `OFFSETS[l]`), stored as bilinear quads: the entry of texel (i, j) holds texels (i, j),
+    /// (i + 1, j), (i, j + 1), (i + 1, j + 1), wrapped, so a lookup is one 16-byte read.
+    quads: Vec<[f32; 4]>,
     /// Reciprocal texel size of level 0, 1/m.
     inv_texel: f32,
     /// Mean reflectance of the tile.
@@ -125,8 +159,26 @@ impl GroundTexture {
             n = m;
         }
         let mean = levels[levels.len() - 1][0];
+        let mut quads = Vec::with_capacity(QUADS);
+        for level in &levels {
+            let n = (level.len() as f64).sqrt() as usize;
+            for j in 0..n {
+                let j1 = (j + 1) % n;
+                for i in 0..n {
+                    let i1 = (i + 1) % n;
+                    quads.push([
+                        level[j * n + i],
+                        level[j * n + i1],
+                        level[j1 * n + i],
+                        level[j1 * n + i1],
+                    ]);
+                }
+            }
+        }
+        debug_assert_eq!(quads.len(), QUADS);
+        quads.resize(STORE, [0.0; 4]);
         GroundTexture {
-            levels,
+            quads,
             inv_texel: 1.0 / (r.texel_m * scale as f32),
             base: mean,
             coarse: r.coarse,
@@ -138,43 +190,108 @@ impl GroundTexture {
         self.base
     }
 
-    /// Bilinear lookup in tile coordinates (texels of level 0) with footprint `fp` texels.
-    #[inline]
-    fn lookup(&self, tu: f32, tv: f32, fp: f32) -> f32 {
-        // Level: ⌊log₂ fp⌋ from the float's exponent, clamped.
-        let e = ((fp.max(1.0).to_bits() >> 23) as i32 - 127).clamp(0, self.levels.len() as i32 - 1);
-        let level = &self.levels[e as usize];
-        let n = TILE >> e;
-        let s = 1.0 / (1u32 << e) as f32;
-        let (u, v) = (tu * s - 0.5, tv * s - 0.5);
-        // Branch-free floor (f32::floor is a libm call without SSE4.1).
-        let floor = |x: f32| {
-            let i = x as i64;
-            i - (x < i as f32) as i64
-        };
-        let (fu, fv) = (floor(u), floor(v));
-        let (au, av) = (u - fu as f32, v - fv as f32);
-        let mask = n - 1;
-        let i0 = (fu as usize) & mask;
-        let j0 = (fv as usize) & mask;
-        let i1 = (i0 + 1) & mask;
-        let j1 = (j0 + 1) & mask;
-        let (r0, r1) = (j0 * n, j1 * n);
-        let top = level[r0 + i0] + au * (level[r0 + i1] - level[r0 + i0]);
-        let bottom = level[r1 + i0] + au * (level[r1 + i1] - level[r1 + i0]);
-        top + av * (bottom - top)
+    /// Where a bilinear lookup in tile coordinates (texels of level 0) with footprint `fp`
+    /// texels reads, at the level ⌊log₂ fp⌋ (clamped): the quad's index and the weights along u
+    /// and v. Integer and float arithmetic only, without branches or table reads, so a batch of
+    /// them vectorises. Exact for |coordinates| < 2²² texels of the level; beyond, still a valid
+    /// index and finite weights.
+    #[inline(always)]
+    fn locate(tu: f32, tv: f32, fp: f32) -> (u32, f32, f32) {
+        // Level from the float's exponent; `max` also maps NaN to level 0.
+        let e = ((fp.max(1.0).to_bits() >> 23) as i32 - 127).min(LEVELS as i32 - 1);
+        // 2^−e, built from its exponent bits; the level's side; its first quad, Σ_{l<e} side_l²
+        // = (4/3) TILE² (1 − 4^−e), an integer that f32 gets within 0.01 of (a multiplication
+        // rather than a division by 3, which would not vectorise as cheaply).
+        let s = f32::from_bits(((127 - e) << 23) as u32);
+        let side = small_int(TILE as f32 * s);
+        let third = (4 * TILE * TILE) as f32 / 3.0;
+        let offset = round_int(third - third * s * s);
+        // Texel centres at integers: x = t · s − ½; the quad's corner is ⌊x⌋ and the weight
+        // x − ⌊x⌋. ROUND_MAGIC rounds (x − ½) to the nearest integer, which is ⌊x⌋ (at exact
+        // ties it may be ⌊x⌋ − 1 with weight 1: the same bilinear value).
+        let (mu, mv) = (tu * s + (ROUND_MAGIC - 1.0), tv * s + (ROUND_MAGIC - 1.0));
+        let (au, av) = (
+            tu * s - 0.5 - (mu - ROUND_MAGIC),
+            tv * s - 0.5 - (mv - ROUND_MAGIC),
+        );
+        let i0 = mu.to_bits() as i32 & (side - 1);
+        let j0 = mv.to_bits() as i32 & (side - 1);
+        ((offset + j0 * side + i0) as u32, au, av)
+    }
+
+    /// The quads as a fixed-size array (their storage has exactly [`STORE`] entries).
+    #[inline(always)]
+    fn store(&self) -> Option<&[[f32; 4]; STORE]> {
+        self.quads[..].try_into().ok()
+    }
+
+    /// The bilinear blend of quad `q` with weights (au, av).
+    #[inline(always)]
+    fn blend(&self, q: u32, au: f32, av: f32) -> f32 {
+        let q = self.quads.get(q as usize).copied().unwrap_or_default();
+        lerp2(q, au, av)
+    }
+
+    /// The fine and the coarse lookups' positions for ground point (x, y) and footprint
+    /// `footprint_m`.
+    #[inline(always)]
+    fn locate_both(&self, x: f32, y: f32, footprint_m: f32) -> [(u32, f32, f32); 2] {
+        let (tu, tv) = (x * self.inv_texel, y * self.inv_texel);
+        let fp = footprint_m * self.inv_texel;
+        let k = 1.0 / COARSE_SCALE;
+        [
+            Self::locate(tu, tv, fp),
+            Self::locate(tv * k + 37.0, -tu * k + 91.0, fp * k),
+        ]
+    }
+
+    /// The reflectance from the fine and the coarse lookups.
+    #[inline(always)]
+    fn combine(&self, fine: f32, coarse: f32) -> f32 {
+        (fine + self.coarse * (coarse - self.base)).clamp(0.0, 1.0)
     }
 
     /// Reflectance at ground point (x, y), m, for a pixel footprint of `footprint_m`.
-    #[inline]
+    #[inline(always)]
     pub fn albedo(&self, x: f32, y: f32, footprint_m: f32) -> f32 {
-        // Wrap in f64-free arithmetic: coordinates are modulo the tile anyway; keep them small.
-        let (tu, tv) = (x * self.inv_texel, y * self.inv_texel);
-        let fp = footprint_m * self.inv_texel;
-        let fine = self.lookup(tu, tv, fp);
-        let k = 1.0 / COARSE_SCALE;
-        let coarse = self.lookup(tv * k + 37.0, -tu * k + 91.0, fp * k);
-        (fine + self.coarse * (coarse - self.base)).clamp(0.0, 1.0)
+        let [(qf, uf, vf), (qc, uc, vc)] = self.locate_both(x, y, footprint_m);
+        self.combine(self.blend(qf, uf, vf), self.blend(qc, uc, vc))
+    }
+
+    /// [`GroundTexture::albedo`] for up to [`BATCH`] points at once (`out.len()` of them; the
+    /// inputs at least as long): the same values, computed in passes that vectorise (positions,
+    /// blends, combination) around the texel reads.
+    #[inline]
+    pub fn albedo_batch(&self, x: &[f32], y: &[f32], footprint_m: &[f32], out: &mut [f32]) {
+        let n = out.len().min(BATCH);
+        let (x, y, fp, out) = (&x[..n], &y[..n], &footprint_m[..n], &mut out[..n]);
+        // Structure of arrays, so that the position pass vectorises.
+        let (mut qf, mut uf, mut vf) = ([0u32; BATCH], [0.0f32; BATCH], [0.0f32; BATCH]);
+        let (mut qc, mut uc, mut vc) = ([0u32; BATCH], [0.0f32; BATCH], [0.0f32; BATCH]);
+        for k in 0..n {
+            let [f, c] = self.locate_both(x[k], y[k], fp[k]);
+            (qf[k], uf[k], vf[k]) = f;
+            (qc[k], uc[k], vc[k]) = c;
+        }
+        // The texel reads (masked indices into the fixed-size store: no bounds checks), then
+        // the blends, which vectorise.
+        let Some(store) = self.store() else {
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = self.combine(
+                    self.blend(qf[k], uf[k], vf[k]),
+                    self.blend(qc[k], uc[k], vc[k]),
+                );
+            }
+            return;
+        };
+        let (mut tf, mut tc) = ([[0.0f32; 4]; BATCH], [[0.0f32; 4]; BATCH]);
+        for k in 0..n {
+            tf[k] = store[qf[k] as usize & (STORE - 1)];
+            tc[k] = store[qc[k] as usize & (STORE - 1)];
+        }
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = self.combine(lerp2(tf[k], uf[k], vf[k]), lerp2(tc[k], uc[k], vc[k]));
+        }
     }
 }
 
@@ -182,6 +299,45 @@ impl GroundTexture {
 mod tests {
     use super::*;
     use crate::rng::{stream, Stream};
+
+    #[test]
+    fn lookups_read_each_level_where_it_is_stored() {
+        for (e, &offset) in OFFSETS.iter().enumerate() {
+            let scale = (1u32 << e) as f32;
+            // Texel (0, 0) with weights ¼ at footprint 1.5 · 2^e.
+            let (q, au, av) = GroundTexture::locate(0.75 * scale, 0.75 * scale, 1.5 * scale);
+            assert_eq!((q as usize, au, av), (offset, 0.25, 0.25), "level {e}");
+            // Texel (side − 1, 1), wrapped from the left.
+            let side = TILE >> e;
+            let (q, ..) = GroundTexture::locate(-0.25 * scale, 1.75 * scale, 1.5 * scale);
+            let row = if side > 1 { side } else { 0 };
+            assert_eq!(q as usize, offset + row + side - 1, "level {e}");
+        }
+        let t = GroundTexture::new(GroundKind::Sand, 1.0, &mut stream(4, Stream::Render));
+        let (x, y, w): (Vec<f32>, Vec<f32>, Vec<f32>) = (0..BATCH)
+            .map(|k| {
+                (
+                    k as f32 * 0.731 - 3.0,
+                    k as f32 * -0.377,
+                    0.001 * (k * k) as f32,
+                )
+            })
+            .fold(
+                (vec![], vec![], vec![]),
+                |(mut a, mut b, mut c), (p, q, r)| {
+                    a.push(p);
+                    b.push(q);
+                    c.push(r);
+                    (a, b, c)
+                },
+            );
+        let mut out = [0.0; BATCH];
+        t.albedo_batch(&x, &y, &w, &mut out[..BATCH - 3]);
+        for k in 0..BATCH - 3 {
+            assert_eq!(out[k], t.albedo(x[k], y[k], w[k]));
+        }
+        assert_eq!(out[BATCH - 1], 0.0);
+    }
 
     #[test]
     fn every_material_averages_near_its_base_and_stays_in_range() {

@@ -1,0 +1,300 @@
+//! The static scene and the radiance along one ray: the car's box (slab test after a
+//! bounding-sphere rejection), the ground plane (texture, road, distractors, shadows, haze) and
+//! the sky (with the sun's glare).
+
+use super::config::RoadStyle;
+use super::distractor::Distractors;
+use super::frame::Frame;
+use super::pattern::{coverage_inv, PatternDims};
+use super::road::{RoadField, FIELD_ERROR_M, H_DIAGONAL};
+use super::texture::{GroundTexture, BATCH};
+
+/// Pixel classes, for finding silhouette edges.
+pub const ID_OUTSIDE: u8 = 0;
+/// The sky.
+pub const ID_SKY: u8 = 1;
+/// The ground plane.
+pub const ID_GROUND: u8 = 2;
+/// The car's roof.
+pub const ID_ROOF: u8 = 3;
+/// Sides: 4 + face index (back, front, right, left, bottom).
+pub const ID_SIDE: u8 = 4;
+
+/// How a group of pixels needs the road.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RoadPart {
+    /// No pixel is painted: each is farther from every marking than its footprint.
+    Clear,
+    /// Every pixel lies well inside the band, away from the lines: painted as such, without
+    /// reading the distance field.
+    Inside,
+    /// The distance is read per pixel.
+    Lookup,
+}
+
+/// Which parts of the ground shading a group of pixels may need: a part left out is known (from
+/// a conservative bound on the pixels' ground footprint) to change none of them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GroundParts {
+    /// The road.
+    pub road: RoadPart,
+    /// The distractors' bins.
+    pub distractors: bool,
+    /// The UAV's shadow.
+    pub uav_shadow: bool,
+    /// The car's shadow.
+    pub car_shadow: bool,
+}
+
+impl GroundParts {
+    /// Everything (no bound known).
+    pub const ALL: GroundParts = GroundParts {
+        road: RoadPart::Lookup,
+        distractors: true,
+        uav_shadow: true,
+        car_shadow: true,
+    };
+}
+
+/// The static part of the scene.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The ground's texture.
+    pub ground: GroundTexture,
+    /// 1 / the ground's mean reflectance (≥ 10⁻³), for the band's tint.
+    pub inv_base: f32,
+    /// The road's distance field, when a road is drawn.
+    pub road: Option<RoadField>,
+    /// What is drawn of the road.
+    pub road_style: RoadStyle,
+    /// Distance of the lines' centres from the centre line, m.
+    pub road_half_width: f32,
+    /// Half a line's width, m.
+    pub road_half_line: f32,
+    /// Reflectance of the lines.
+    pub line_albedo: f32,
+    /// Reflectance of the band (on a ground of mean reflectance).
+    pub band_albedo: f32,
+    /// The distractors painted on the ground.
+    pub distractors: Distractors,
+    /// The landing pattern on the roof.
+    pub pattern: PatternDims,
+    /// Reflectance of the roof around the pattern.
+    pub roof_albedo: f32,
+    /// Reflectance of the car's sides.
+    pub side_albedo: f32,
+    /// Ambient irradiance.
+    pub ambient: f32,
+    /// Direct irradiance of the sun on a surface facing it.
+    pub direct: f32,
+    /// Radiance of the sky.
+    pub sky: f32,
+    /// Haze distance, m (0: none).
+    pub haze_m: f32,
+}
+
+impl Scene {
+    /// Radiance along the world direction `d` from the camera at `f.o`; `alpha` is the pixel's
+    /// angular size (rad). Returns (radiance, pixel class).
+    #[inline(always)]
+    pub fn trace(&self, f: &Frame, d: [f32; 3], alpha: f32) -> (f32, u8) {
+        if let Some(hit) = self.car(f, d, alpha) {
+            return hit;
+        }
+        if d[2] < -1e-6 && f.o[2] > 0.0 {
+            return (self.ground(f, d, alpha, GroundParts::ALL), ID_GROUND);
+        }
+        (self.sky(f, d), ID_SKY)
+    }
+
+    /// Radiance of the ground along `d` (which must point down from a camera above the ground:
+    /// d.z < 0 < o.z), shading only the `parts` given.
+    #[inline(always)]
+    pub fn ground(&self, f: &Frame, d: [f32; 3], alpha: f32, parts: GroundParts) -> f32 {
+        let o = f.o;
+        let inv = 1.0 / d[2];
+        let t = -o[2] * inv;
+        let (x, y) = (o[0] + t * d[0], o[1] + t * d[1]);
+        let w = t * alpha * (0.5 - 0.5 * inv);
+        let mut a = self.ground.albedo(x, y, w);
+        match parts.road {
+            RoadPart::Clear => {}
+            RoadPart::Inside => a = self.paint_covered(a, 1.0, 0.0),
+            RoadPart::Lookup => {
+                if let Some(road) = &self.road {
+                    if let Some(dist) = road.distance(x, y) {
+                        a = self.paint_road(a, dist, w);
+                    }
+                }
+            }
+        }
+        if parts.distractors {
+            a = self.distractors.shade(x, y, w, a);
+        }
+        let mut shade = 0.0;
+        if parts.uav_shadow {
+            if let Some(s) = &f.ground_shadow {
+                shade = s.occlusion(x, y, w);
+            }
+        }
+        if parts.car_shadow {
+            if let Some(s) = &f.car_shadow {
+                shade = (shade + s.occlusion(x, y, w)).min(1.0);
+            }
+        }
+        self.light(f, a, shade, t)
+    }
+
+    /// Radiance of a ground point of reflectance `a`, shadowed by `shade`, at distance `t`
+    /// along the ray (the haze).
+    #[inline(always)]
+    fn light(&self, f: &Frame, a: f32, shade: f32, t: f32) -> f32 {
+        let mut rad = a * (self.ambient + f.direct_z * (1.0 - shade));
+        if self.haze_m > 0.0 {
+            let h = t / (t + self.haze_m);
+            rad += (0.9 * self.sky - rad) * h;
+        }
+        rad
+    }
+
+    /// [`Scene::ground`] for up to [`BATCH`] rays at once (`out.len()` of them), given by their
+    /// camera-frame directions `x`, `y`, `z` and angular sizes `alpha`, all of which must point
+    /// down from a camera above the ground. The same values, computed in passes that vectorise
+    /// (ray–plane intersections, texture positions, lighting) with the parts that need lookups
+    /// per point (road, distractors, shadows) run only when `parts` asks for them.
+    #[inline]
+    pub fn ground_batch(&self, f: &Frame, parts: GroundParts, rays: [&[f32]; 4], out: &mut [f32]) {
+        let n = out.len().min(BATCH);
+        let out = &mut out[..n];
+        let [rx, ry, rz, alpha] = rays.map(|r| &r[..n]);
+        let o = f.o;
+        let (mut t, mut x, mut y, mut w) =
+            ([0.0f32; BATCH], [0.0; BATCH], [0.0; BATCH], [0.0; BATCH]);
+        for k in 0..n {
+            let d = f.rotate([rx[k], ry[k], rz[k]]);
+            // One division: the same expressions as in [`Scene::ground`].
+            let inv = 1.0 / d[2];
+            t[k] = -o[2] * inv;
+            x[k] = o[0] + t[k] * d[0];
+            y[k] = o[1] + t[k] * d[1];
+            w[k] = t[k] * alpha[k] * (0.5 - 0.5 * inv);
+        }
+        let mut a = [0.0f32; BATCH];
+        self.ground.albedo_batch(&x, &y, &w, &mut a[..n]);
+        match parts.road {
+            RoadPart::Clear => {}
+            RoadPart::Inside => {
+                for a in &mut a[..n] {
+                    *a = self.paint_covered(*a, 1.0, 0.0);
+                }
+            }
+            RoadPart::Lookup => {
+                if let Some(road) = &self.road {
+                    let (mut dist, mut ok) = ([0.0f32; BATCH], [false; BATCH]);
+                    road.distance_batch(&x, &y, &mut dist[..n], &mut ok[..n]);
+                    for k in 0..n {
+                        let painted = self.paint_road(a[k], dist[k], w[k]);
+                        a[k] = if ok[k] { painted } else { a[k] };
+                    }
+                }
+            }
+        }
+        if parts.distractors {
+            for k in 0..n {
+                a[k] = self.distractors.shade(x[k], y[k], w[k], a[k]);
+            }
+        }
+        let mut shade = [0.0f32; BATCH];
+        if parts.uav_shadow {
+            if let Some(s) = &f.ground_shadow {
+                for k in 0..n {
+                    shade[k] = s.occlusion(x[k], y[k], w[k]);
+                }
+            }
+        }
+        if parts.car_shadow {
+            if let Some(s) = &f.car_shadow {
+                for k in 0..n {
+                    shade[k] = (shade[k] + s.occlusion(x[k], y[k], w[k])).min(1.0);
+                }
+            }
+        }
+        for (k, r) in out.iter_mut().enumerate() {
+            *r = self.light(f, a[k], shade[k], t[k]);
+        }
+    }
+
+    /// Radiance of the sky along `d`.
+    #[inline]
+    fn sky(&self, f: &Frame, d: [f32; 3]) -> f32 {
+        let glare = d[0] * f.sun[0] + d[1] * f.sun[1] + d[2] * f.sun[2];
+        if glare > f.sun_glare_cos {
+            4.0 * self.sky
+        } else {
+            self.sky * (0.8 + 0.2 * d[2].max(0.0))
+        }
+    }
+
+    /// Reflectance `a` with the road painted at distance `dist` from its centre line, for a
+    /// footprint `w`.
+    #[inline(always)]
+    fn paint_road(&self, a: f32, dist: f32, w: f32) -> f32 {
+        let edge = self.road_half_width + self.road_half_line;
+        let inv_w = 1.0 / w;
+        let band = coverage_inv(dist - edge, inv_w);
+        let line = coverage_inv(
+            (dist - self.road_half_width).abs() - self.road_half_line,
+            inv_w,
+        );
+        self.paint_covered(a, band, line)
+    }
+
+    /// Reflectance `a` with the band and the lines painted at coverages `band` and `line`.
+    #[inline(always)]
+    fn paint_covered(&self, a: f32, band: f32, line: f32) -> f32 {
+        let mut a = a;
+        if matches!(self.road_style, RoadStyle::Band | RoadStyle::BandAndLines) {
+            let albedo = self.band_albedo * (a * self.inv_base).min(1.5);
+            a += (albedo - a) * band;
+        }
+        if matches!(
+            self.road_style,
+            RoadStyle::EdgeLines | RoadStyle::BandAndLines
+        ) {
+            a += (self.line_albedo - a) * line;
+        }
+        a
+    }
+
+    /// How the pixels whose ground points lie within `r` of (x, y), with footprints of at most
+    /// `w_max`, need the road. The field differs from the distance to the centre line by at
+    /// most [`FIELD_ERROR_M`] and the distance changes by at most `r` over the disc, so the
+    /// field read at the centre bounds the field at every pixel.
+    pub fn road_part(&self, x: f32, y: f32, r: f32, w_max: f32) -> RoadPart {
+        let Some(road) = &self.road else {
+            return RoadPart::Clear;
+        };
+        if !road.occupancy().any_in(x - r, x + r, y - r, y + r) {
+            return RoadPart::Clear;
+        }
+        let margin = r + 2.0 * FIELD_ERROR_M + 1e-3;
+        let half = 0.5 * w_max + 1e-3;
+        let (hw, hl) = (self.road_half_width, self.road_half_line);
+        // Nearer than this, something is painted: the band's edge or the outer side of a line.
+        let outer = hw + hl + half;
+        match road.distance(x, y) {
+            Some(dc) if dc - margin >= outer => RoadPart::Clear,
+            Some(dc)
+                if dc + margin <= hw - hl - half
+                    && matches!(self.road_style, RoadStyle::Band | RoadStyle::BandAndLines) =>
+            {
+                RoadPart::Inside
+            }
+            Some(_) => RoadPart::Lookup,
+            // Far (a node within H·√2 is beyond the stamped radius) or in an empty block (beyond
+            // the radius).
+            None if road.radius() - H_DIAGONAL - margin >= outer => RoadPart::Clear,
+            None => RoadPart::Lookup,
+        }
+    }
+}
