@@ -4,8 +4,8 @@
 //! Each frame (seeded) draws: the camera's height above the pad in [1, 12] m; the pad anywhere in
 //! the field of view (off-nadir angle up to 70°, any azimuth); roll and pitch up to 30° in total
 //! tilt; one of the five ground kinds; an exposure gain in [0.6, 1.4]; random ground distractors
-//! (white squares, circles, crosses) in a third of the frames; and in 15 % of the frames no car in
-//! view at all. A detection is correct when its centre lies within max(4 px, 0.2 × the ring's
+//! (white squares, circles, crosses) in a third of the frames; and in 15 % of the frames no car at
+//! all. A detection is correct when its centre lies within max(4 px, 0.2 × the ring's
 //! apparent diameter) of the true projection; any other detection is a false positive. Full view:
 //! the whole white square inside the image; partial: part of it. The full-view recall target
 //! ("1.5 m to 10 m") is read as the camera's range to the pad; the recall over heights 1.5–10 m
@@ -373,7 +373,7 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
         renderer.render(
             Time::from_secs_f64(k as f64 * 0.1),
             &uav,
-            Some(&car),
+            (!empty).then_some(&car),
             &mut image,
         )?;
         render_ms.push(start.elapsed().as_secs_f64() * 1e3);
@@ -382,7 +382,11 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
                 *p = (f64::from(*p) * gain).clamp(0.0, 255.0) as u8;
             }
         }
-        let truth = renderer.pattern_truth(&uav, &car);
+        let truth = if empty {
+            None
+        } else {
+            renderer.pattern_truth(&uav, &car)
+        };
         let start = Instant::now();
         let found = detector.detect(&image, Some(h), &camera);
         detect_ms.push(start.elapsed().as_secs_f64() * 1e3);

@@ -310,8 +310,20 @@ fn arc_fit(
             bins[b] = bins[b].saturating_add(1);
         }
     }
-    let covered = bins.iter().filter(|&&b| b >= 2).count() as f64;
-    (covered * 360.0 / COVERAGE_BINS as f64 >= cfg.arc_min_coverage_deg).then_some(e)
+    // Coverage of the part of the ellipse inside the image (a ring clipped by the image border
+    // can show no more than that), and at least 100° in all.
+    let (mut covered, mut in_image) = (0usize, 0usize);
+    for (k, &b) in bins.iter().enumerate() {
+        let t =
+            (k as f64 + 0.5) / COVERAGE_BINS as f64 * std::f64::consts::TAU - std::f64::consts::PI;
+        let q = e.point_at(t);
+        let inside = q[0] >= 1.0 && q[1] >= 1.0 && q[0] <= w as f64 - 2.0 && q[1] <= h as f64 - 2.0;
+        in_image += usize::from(inside);
+        covered += usize::from(b >= 2);
+    }
+    let deg = |bins: usize| bins as f64 * 360.0 / COVERAGE_BINS as f64;
+    (deg(covered) >= (cfg.arc_min_coverage_deg * in_image as f64 / COVERAGE_BINS as f64).max(100.0))
+        .then_some(e)
 }
 
 #[cfg(test)]

@@ -267,8 +267,14 @@ pub(crate) fn confirm_medium(
 }
 
 /// Two pairs of parallel lines among `lines` (bar borders): returns the crossing of the two
-/// mid-lines (undistorted coordinates), the mean pair separation and a score.
-fn two_parallel_pairs(lines: &[Line], cfg: &DetectorConfig) -> Option<([f64; 2], f64, f64)> {
+/// mid-lines (view coordinates), the mean pair separation and a score. With `through`, each
+/// mid-line's support must extend past the crossing on both sides (an X, not the L of the
+/// square's border corner: both are two bars of the same width at right angles).
+fn two_parallel_pairs(
+    lines: &[Line],
+    cfg: &DetectorConfig,
+    through: bool,
+) -> Option<([f64; 2], f64, f64)> {
     let par = cfg.parallel_tolerance_deg.to_radians();
     let mut best: Option<([f64; 2], f64, f64)> = None;
     let n = lines.len();
@@ -318,6 +324,13 @@ fn two_parallel_pairs(lines: &[Line], cfg: &DetectorConfig) -> Option<([f64; 2],
                     let Some(x) = m1.intersect(&m2) else {
                         continue;
                     };
+                    let inside = |m: &Line| {
+                        let along = (x[0] - m.p[0]) * m.d[0] + (x[1] - m.p[1]) * m.d[1];
+                        along.abs() <= CROSSING_WITHIN * m.extent
+                    };
+                    if through && !(inside(&m1) && inside(&m2)) {
+                        continue;
+                    }
                     let score = (m1.votes + m2.votes) as f64 / r;
                     if best.is_none_or(|b| score > b.2) {
                         best = Some((x, 0.5 * (s1 + s2), score));
@@ -329,9 +342,13 @@ fn two_parallel_pairs(lines: &[Line], cfg: &DetectorConfig) -> Option<([f64; 2],
     best
 }
 
-/// Collect the points of outer contours (not on the image border) accepted by `keep`, mapped
-/// into `view`.
-fn collect_outer_points<F: Fn(usize, [f64; 2]) -> bool>(
+/// With the ring-less test, the crossing lies within this fraction of a mid-line's extent from
+/// the centre of its support (0.5 would be its end).
+const CROSSING_WITHIN: f64 = 0.3;
+
+/// Collect the points of contours (not on the image border) accepted by `keep` (contour index,
+/// border type, pixel), mapped into `view`.
+fn collect_points<F: Fn(usize, BorderType, [f64; 2]) -> bool>(
     contours: &Contours,
     w: usize,
     h: usize,
@@ -342,15 +359,12 @@ fn collect_outer_points<F: Fn(usize, [f64; 2]) -> bool>(
 ) {
     out.clear();
     for (ci, c) in contours.iter().enumerate() {
-        if c.border_type != BorderType::Outer {
-            continue;
-        }
         for p in c.points {
             if p.x <= 0 || p.y <= 0 || p.x as usize >= w - 1 || p.y as usize >= h - 1 {
                 continue;
             }
             let px = [f64::from(p.x), f64::from(p.y)];
-            if keep(ci, px) {
+            if keep(ci, c.border_type, px) {
                 if let Some(q) = view.pixel_to_view(lens, p.x as u32, p.y as u32) {
                     out.push(q);
                 }
@@ -374,18 +388,19 @@ pub(crate) fn confirm_large(
     let mask = outer.scaled(cfg.cross_mask_radius);
     let norm = mask.normaliser();
     let view = View::local(lens.camera, outer.centre)?;
-    collect_outer_points(
+    collect_points(
         contours,
         w,
         h,
         lens,
         &view,
-        |_, p| norm.normalized_radius(p) < 1.0,
+        // Holes too: when the cross touches the ring its outline is on the quadrants' holes.
+        |_, _, p| norm.normalized_radius(p) < 1.0,
         &mut s.points,
     );
     let min_votes = ((0.1 * outer.minor_axis_px()) as usize).max(8);
     hough_lines(&mut s.points, &mut s.acc, 1.5, min_votes, 6, &mut s.lines);
-    let (x, _sep, _) = two_parallel_pairs(&s.lines, cfg)?;
+    let (x, _sep, _) = two_parallel_pairs(&s.lines, cfg, false)?;
     let x = view.to_image(lens.camera, x)?;
     let off = (x[0] - outer.centre[0]).hypot(x[1] - outer.centre[1]);
     let tol = cfg.centre_tolerance * outer.semi_axes[1];
@@ -416,12 +431,20 @@ pub(crate) fn find_large_without_ring(
         if c.border_type != BorderType::Outer || c.points.len() < cfg.ringless_min_points {
             continue;
         }
-        collect_outer_points(contours, w, h, lens, &view, |k, _| k == ci, &mut s.points);
+        collect_points(
+            contours,
+            w,
+            h,
+            lens,
+            &view,
+            |k, t, _| k == ci && t == BorderType::Outer,
+            &mut s.points,
+        );
         if s.points.len() < cfg.ringless_min_points / 2 {
             continue;
         }
         hough_lines(&mut s.points, &mut s.acc, 1.5, 12, 6, &mut s.lines);
-        let Some((x, sep, _)) = two_parallel_pairs(&s.lines, cfg) else {
+        let Some((x, sep, _)) = two_parallel_pairs(&s.lines, cfg, true) else {
             continue;
         };
         if let Some(e) = expected_bar_px {

@@ -131,10 +131,16 @@ pub struct DetectorConfig {
     pub large_min_length_to_width: f64,
     /// Large regime: largest ratio of the two bars' widths.
     pub large_max_width_ratio: f64,
+    /// Large regime: a confirmation with a ring below this confidence yields to a more confident
+    /// ring-less one.
+    pub large_min_confidence: f64,
     /// Ring-less large regime: contours with fewer points are not tried as the cross.
     pub ringless_min_points: usize,
     /// Ring-less large regime: visible ring arc needed, degrees.
     pub ringless_min_arc_deg: f64,
+    /// Ring-less large regime: tried only when the ring expected from the height is wider than
+    /// this at the image centre, px (or without a height).
+    pub ringless_min_expected_ring_px: f64,
 }
 
 impl Default for DetectorConfig {
@@ -170,8 +176,10 @@ impl Default for DetectorConfig {
             parallel_tolerance_deg: 6.0,
             large_min_length_to_width: 2.5,
             large_max_width_ratio: 1.6,
+            large_min_confidence: 0.5,
             ringless_min_points: 120,
             ringless_min_arc_deg: 60.0,
+            ringless_min_expected_ring_px: 60.0,
         }
     }
 }
@@ -459,6 +467,7 @@ impl Detector {
             &mut self.candidates,
         );
         let bin = self.binary.as_raw();
+        let mut weak_large: Option<Detection> = None;
         self.attempts.clear();
         for cand in self.candidates.iter().take(cfg.max_candidates) {
             let minor = cand.outer.minor_axis_px();
@@ -471,15 +480,25 @@ impl Detector {
                     cross::confirm_medium(bin, w, h, &cand.outer, &lens, cfg, &mut self.scratch);
                 (Regime::Medium, c)
             } else {
-                let c = cross::confirm_large(
-                    contours,
-                    w,
-                    h,
-                    &cand.outer,
-                    &lens,
-                    cfg,
-                    &mut self.scratch,
-                );
+                // A large ring clipped by the image border is fitted to part of itself only:
+                // its centre is then too uncertain to anchor the cross, which the ring-less
+                // search below finds from the cross's own borders (Fig. 7b).
+                let b = cand.outer.bounding_box();
+                let clipped =
+                    b[0] < 0.0 || b[1] < 0.0 || b[2] > w as f64 - 1.0 || b[3] > h as f64 - 1.0;
+                let c = (!clipped)
+                    .then(|| {
+                        cross::confirm_large(
+                            contours,
+                            w,
+                            h,
+                            &cand.outer,
+                            &lens,
+                            cfg,
+                            &mut self.scratch,
+                        )
+                    })
+                    .flatten();
                 (Regime::Large, c)
             };
             self.attempts.push(Attempt {
@@ -496,16 +515,23 @@ impl Detector {
                     ],
                     _ => c.centre,
                 };
-                return Ok(Some(Detection {
+                let found = Detection {
                     centre_px: centre,
                     ellipse: cand.outer,
                     regime,
                     confidence: c.confidence,
-                }));
+                };
+                // A weak large-regime confirmation (a ring fitted to part of itself) is kept
+                // only if the ring-less search below finds nothing more convincing.
+                if regime == Regime::Large && c.confidence < cfg.large_min_confidence {
+                    weak_large = weak_large.or(Some(found));
+                    continue;
+                }
+                return Ok(Some(found));
             }
         }
         // Ring clipped or not fitted (Fig. 7b): only where the large regime is plausible.
-        let plausible = expected_ring_px.is_none_or(|d| d > 0.8 * cfg.large_min_minor_px);
+        let plausible = expected_ring_px.is_none_or(|d| d > cfg.ringless_min_expected_ring_px);
         if plausible {
             let expected_bar = height.and_then(|z| {
                 let k = camera.intrinsics();
@@ -521,19 +547,21 @@ impl Detector {
                 &mut self.scratch,
             ) {
                 let r = 0.5 * cfg.pattern.ring_outer_diameter_m / cfg.pattern.bar_width_m * sep;
-                return Ok(Some(Detection {
-                    centre_px: c.centre,
-                    ellipse: Ellipse {
-                        centre: c.centre,
-                        semi_axes: [r, r],
-                        angle: 0.0,
-                    },
-                    regime: Regime::Large,
-                    confidence: c.confidence,
-                }));
+                if weak_large.is_none_or(|d| d.confidence < c.confidence) {
+                    return Ok(Some(Detection {
+                        centre_px: c.centre,
+                        ellipse: Ellipse {
+                            centre: c.centre,
+                            semi_axes: [r, r],
+                            angle: 0.0,
+                        },
+                        regime: Regime::Large,
+                        confidence: c.confidence,
+                    }));
+                }
             }
         }
-        Ok(None)
+        Ok(weak_large)
     }
 }
 
