@@ -61,6 +61,69 @@ impl Shape {
     }
 }
 
+impl Shape {
+    /// [`Shape::shade`] over points `x`, `y` with footprints `w`, updating the reflectances `a`
+    /// in place: one loop per kind, so that each vectorises. The same values.
+    #[inline]
+    fn shade_many(&self, x: &[f32], y: &[f32], w: &[f32], a: &mut [f32]) {
+        let n = a.len().min(x.len()).min(y.len()).min(w.len());
+        let (x, y, w, a) = (&x[..n], &y[..n], &w[..n], &mut a[..n]);
+        let local = |k: usize| {
+            let (dx, dy) = (x[k] - self.cx, y[k] - self.cy);
+            (
+                dx * self.cos + dy * self.sin,
+                -dx * self.sin + dy * self.cos,
+            )
+        };
+        let paint = |a: f32, sdf: f32, w: f32| a + (self.albedo - a) * coverage(sdf, w);
+        match self.kind {
+            DistractorKind::Square => {
+                for k in 0..n {
+                    let (u, v) = local(k);
+                    a[k] = paint(a[k], sdf_box(u, v, self.half, self.half), w[k]);
+                }
+            }
+            DistractorKind::Circle => {
+                for k in 0..n {
+                    let (u, v) = local(k);
+                    a[k] = paint(a[k], (u * u + v * v).sqrt() - self.half, w[k]);
+                }
+            }
+            DistractorKind::Ring => {
+                let (mid, hw) = (self.half - self.half_stroke, self.half_stroke);
+                for k in 0..n {
+                    let (u, v) = local(k);
+                    a[k] = paint(a[k], sdf_ring(u, v, mid, hw), w[k]);
+                }
+            }
+            DistractorKind::Cross => {
+                for k in 0..n {
+                    let (u, v) = local(k);
+                    let sdf = sdf_box(u, v, self.half, self.half_stroke).min(sdf_box(
+                        u,
+                        v,
+                        self.half_stroke,
+                        self.half,
+                    ));
+                    a[k] = paint(a[k], sdf, w[k]);
+                }
+            }
+            DistractorKind::Line => {
+                for k in 0..n {
+                    let (u, v) = local(k);
+                    a[k] = paint(a[k], sdf_box(u, v, self.half, self.half_stroke), w[k]);
+                }
+            }
+            DistractorKind::Pattern => {
+                for k in 0..n {
+                    let (u, v) = local(k);
+                    a[k] = self.pattern.albedo_blend(u, v, w[k], a[k]);
+                }
+            }
+        }
+    }
+}
+
 /// All distractors, binned.
 #[derive(Debug, Clone)]
 pub struct Distractors {
@@ -225,6 +288,41 @@ impl Distractors {
     /// Number of distractors.
     pub fn len(&self) -> usize {
         self.shapes.len()
+    }
+
+    /// The bin that holds every point of the rectangle [xmin, xmax] × [ymin, ymax] (m), if one
+    /// does (`None` when it spans bins or lies off the grid).
+    pub fn single_bin(&self, xmin: f32, xmax: f32, ymin: f32, ymax: f32) -> Option<usize> {
+        let cell = |v: f32, v0: f32, n: usize| {
+            let g = (v - v0) / CELL;
+            (g >= 0.0 && g < n as f32).then_some(g as usize)
+        };
+        let (i0, i1) = (cell(xmin, self.x0, self.nx)?, cell(xmax, self.x0, self.nx)?);
+        let (j0, j1) = (cell(ymin, self.y0, self.ny)?, cell(ymax, self.y0, self.ny)?);
+        (i0 == i1 && j0 == j1).then_some(j0 * self.nx + i0)
+    }
+
+    /// Whether bin `b` holds any distractor.
+    pub fn bin_is_empty(&self, b: usize) -> bool {
+        match (self.starts.get(b), self.starts.get(b + 1)) {
+            (Some(s), Some(e)) => s >= e,
+            _ => true,
+        }
+    }
+
+    /// [`Distractors::shade`] for points that all lie in bin `b` (see
+    /// [`Distractors::single_bin`]), updating the reflectances `a` in place: the bin's shapes in
+    /// its order, each over all the points. The same values.
+    #[inline]
+    pub fn shade_bin(&self, b: usize, x: &[f32], y: &[f32], w: &[f32], a: &mut [f32]) {
+        let (Some(&s), Some(&e)) = (self.starts.get(b), self.starts.get(b + 1)) else {
+            return;
+        };
+        for &k in self.list.get(s as usize..e as usize).unwrap_or_default() {
+            if let Some(shape) = self.shapes.get(k as usize) {
+                shape.shade_many(x, y, w, a);
+            }
+        }
     }
 
     /// Reflectance at (x, y) over a ground of reflectance `ground`, footprint `w`.

@@ -32,14 +32,25 @@ pub enum RoadPart {
     Lookup,
 }
 
+/// How a group of pixels needs the distractors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DistractorPart {
+    /// None can touch them.
+    Clear,
+    /// They all lie in this (non-empty) bin.
+    Bin(usize),
+    /// The bin is looked up per pixel.
+    Lookup,
+}
+
 /// Which parts of the ground shading a group of pixels may need: a part left out is known (from
 /// a conservative bound on the pixels' ground footprint) to change none of them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct GroundParts {
     /// The road.
     pub road: RoadPart,
-    /// The distractors' bins.
-    pub distractors: bool,
+    /// The distractors.
+    pub distractors: DistractorPart,
     /// The UAV's shadow.
     pub uav_shadow: bool,
     /// The car's shadow.
@@ -50,7 +61,7 @@ impl GroundParts {
     /// Everything (no bound known).
     pub const ALL: GroundParts = GroundParts {
         road: RoadPart::Lookup,
-        distractors: true,
+        distractors: DistractorPart::Lookup,
         uav_shadow: true,
         car_shadow: true,
     };
@@ -128,7 +139,7 @@ impl Scene {
                 }
             }
         }
-        if parts.distractors {
+        if parts.distractors != DistractorPart::Clear {
             a = self.distractors.shade(x, y, w, a);
         }
         let mut shade = 0.0;
@@ -199,9 +210,13 @@ impl Scene {
                 }
             }
         }
-        if parts.distractors {
-            for k in 0..n {
-                a[k] = self.distractors.shade(x[k], y[k], w[k], a[k]);
+        match parts.distractors {
+            DistractorPart::Clear => {}
+            DistractorPart::Bin(b) => self.distractors.shade_bin(b, &x, &y, &w, &mut a[..n]),
+            DistractorPart::Lookup => {
+                for k in 0..n {
+                    a[k] = self.distractors.shade(x[k], y[k], w[k], a[k]);
+                }
             }
         }
         let mut shade = [0.0f32; BATCH];

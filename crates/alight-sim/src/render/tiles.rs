@@ -9,7 +9,7 @@
 
 use super::frame::Frame;
 use super::rays::Rays;
-use super::scene::{GroundParts, Scene};
+use super::scene::{DistractorPart, GroundParts, Scene};
 
 /// Tile side, pixels.
 pub const TILE: usize = 16;
@@ -187,7 +187,15 @@ impl Tile {
         let (xmin, xmax, ymin, ymax) = (px - r, px + r, py - r, py + r);
         let parts = GroundParts {
             road: scene.road_part(px, py, r, w_max),
-            distractors: scene.distractors.occupancy().any_in(xmin, xmax, ymin, ymax),
+            distractors: {
+                let d = &scene.distractors;
+                match d.single_bin(xmin, xmax, ymin, ymax) {
+                    Some(b) if d.bin_is_empty(b) => DistractorPart::Clear,
+                    Some(b) => DistractorPart::Bin(b),
+                    None if d.occupancy().any_in(xmin, xmax, ymin, ymax) => DistractorPart::Lookup,
+                    None => DistractorPart::Clear,
+                }
+            },
             uav_shadow: f.ground_shadow.is_some_and(|s| s.reaches(px, py, r)),
             car_shadow: f.car_shadow.is_some_and(|s| s.reaches(px, py, r)),
         };
