@@ -120,30 +120,33 @@ impl Scene {
             d[k] = f.rotate([x[k], y[k], z[k]]);
             near[k] = !misses_sphere(car, d[k]);
         }
-        let mut slabs = [Slab {
-            hit: false,
-            tn: 0.0,
-            face: 0,
-            dl: [0.0; 3],
-        }; BATCH];
-        for k in 0..n {
-            if near[k] {
-                slabs[k] = slab(car, d[k], false);
+        if !near[..n].iter().any(|&v| v) {
+            for (k, m) in miss[..n].iter_mut().enumerate() {
+                *m = k;
             }
+            return n;
+        }
+        // The slab test for all (structure of arrays, so that it vectorises; the rays far from
+        // the car are misses whatever it finds).
+        let (mut hit, mut tn, mut face) = ([false; BATCH], [0.0f32; BATCH], [0usize; BATCH]);
+        let mut dl = [[0.0f32; 3]; BATCH];
+        for k in 0..n {
+            let s = slab(car, d[k], !near[k]);
+            (hit[k], tn[k], face[k], dl[k]) = (s.hit, s.tn, s.face, s.dl);
         }
         let (mut misses, mut roofs) = (0, 0);
         let mut roof = [0usize; BATCH];
-        for (k, s) in slabs[..n].iter().enumerate() {
-            if !s.hit {
+        for k in 0..n {
+            if !hit[k] {
                 miss[misses] = k;
                 misses += 1;
-            } else if s.tn <= 0.0 {
+            } else if tn[k] <= 0.0 {
                 (rad[k], ids[k]) = self.inside_car();
-            } else if s.face == 5 {
+            } else if face[k] == 5 {
                 roof[roofs] = k;
                 roofs += 1;
             } else {
-                (rad[k], ids[k]) = (self.side(f, car, s.face), ID_SIDE + s.face as u8);
+                (rad[k], ids[k]) = (self.side(f, car, face[k]), ID_SIDE + face[k] as u8);
             }
         }
         // The roof hits, gathered so that the pattern and the shadow vectorise.
@@ -154,7 +157,7 @@ impl Scene {
             [0.0f32; BATCH],
         );
         for (i, &k) in roof[..roofs].iter().enumerate() {
-            (rd[i], rl[i], rt[i], ra[i]) = (d[k], slabs[k].dl, slabs[k].tn, alpha[k]);
+            (rd[i], rl[i], rt[i], ra[i]) = (d[k], dl[k], tn[k], alpha[k]);
         }
         let mut shaded = [0.0f32; BATCH];
         for i in 0..roofs {
