@@ -22,6 +22,15 @@
 //! antialiased analytically (box filter over the pixel's footprint on the surface); silhouette
 //! edges (car against ground, roof against side, ground against sky) are supersampled 2 × 2.
 //!
+//! Speed (modules `tiles`, `trace`): the image is traced in 16 × 16 pixel tiles whose ray
+//! cones are known from construction. Per frame, a cone tells conservatively whether the tile
+//! can see the car or the sky and bounds its ground footprint, which is tested against the
+//! road's distance field, the distractors' bins and the shadows' reach; a tile then shades only
+//! what can touch it (the same values as the full trace, tested), in batches of 16 rays whose
+//! arithmetic vectorises around the table reads (structure of arrays, conversion-free
+//! float-to-integer maths, `fastmath`). Bands of tiles are independent, so
+//! [`Renderer::set_parallel`] can run them on rayon's pool with bit-identical images.
+//!
 //! Image formation: value = 255 · gain · exposure(t) · vignetting(θ) · radiance, radiance =
 //! albedo · (ambient + direct · max(0, n · sun) · lit), plus seeded Gaussian sensor noise
 //! (σ² = read² + shot · value), rounded and clamped to 0..=255 (linear, no gamma). Pixels
@@ -31,7 +40,7 @@
 //! Randomness: the texture tile, the random distractors and the Gaussian table are drawn from
 //! `rng::stream(seed, Stream::Render)` at construction; the per-pixel noise indexes the table by a
 //! hash of (seed, frame time, pixel), so a frame depends on nothing but its inputs.
-//! [`Renderer::render`] allocates nothing.
+//! [`Renderer::render`] allocates nothing (on the calling thread; see [`Renderer::set_parallel`]).
 
 mod car;
 mod config;

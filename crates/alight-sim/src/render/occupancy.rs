@@ -10,7 +10,8 @@ pub struct Occupancy {
     inv_cell: f32,
     nx: usize,
     ny: usize,
-    /// (nx + 1) × (ny + 1): sat[j][i] = occupied cells with column < i and row < j.
+    /// (nx + 1) × (ny + 1), row-major: entry (i, j) counts the occupied cells with column < i
+    /// and row < j.
     sat: Vec<u32>,
 }
 
