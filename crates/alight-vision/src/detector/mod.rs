@@ -179,7 +179,7 @@ impl Default for DetectorConfig {
             large_min_confidence: 0.5,
             ringless_min_points: 120,
             ringless_min_arc_deg: 60.0,
-            ringless_min_expected_ring_px: 60.0,
+            ringless_min_expected_ring_px: 120.0,
         }
     }
 }
