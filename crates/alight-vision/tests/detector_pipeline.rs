@@ -22,12 +22,22 @@ enum Content {
     CrossOnly,
     /// The full pattern with a shadow bar (the UAV's arm) joining the ring to the border.
     Shadowed,
+    /// No pattern: two roads (3 m wide, white 0.15 m edge lines) crossing at 60° at the pad's
+    /// place, as under the figure 8's crossing where the UAV waits.
+    RoadCrossing,
 }
 
 /// Shade of a pad-local point (m), or `None` outside the white square.
 fn pattern(x: f64, y: f64, content: Content) -> Option<f64> {
     const WHITE: f64 = 230.0;
     const BLACK: f64 = 25.0;
+    if content == Content::RoadCrossing {
+        let (s, c) = 60f64.to_radians().sin_cos();
+        let line = |d: f64| ((d.abs() - 1.5).abs() <= 0.075).then_some(WHITE);
+        return line(y)
+            .or(line(-s * x + c * y))
+            .or_else(|| (y.abs() < 1.5 || (-s * x + c * y).abs() < 1.5).then_some(70.0));
+    }
     if x.abs() > 0.75 || y.abs() > 0.75 {
         return None;
     }
@@ -44,6 +54,7 @@ fn pattern(x: f64, y: f64, content: Content) -> Option<f64> {
         Content::SquareOnly => square_border,
         Content::RingOnly => ring,
         Content::CrossOnly => cross,
+        Content::RoadCrossing => false,
     };
     // The "alone" variants draw their element on the ground colour, without the white square.
     if matches!(content, Content::RingOnly | Content::CrossOnly) && !dark {
@@ -246,6 +257,19 @@ fn far_off_the_axis_and_foreshortened() {
             d.ellipse.semi_axes[1] / d.ellipse.semi_axes[0] < 0.5,
             "{d:?}"
         );
+    }
+}
+
+#[test]
+fn a_road_crossing_is_not_a_cross() {
+    // The ring-less large-regime search looks for two pairs of parallel borders crossing: the
+    // edge lines of two crossing roads are that; their ring evidence must not pass.
+    for h in [1.2, 1.5, 2.0, 3.5, 6.5] {
+        for yaw in [0.0, 0.4, 1.1] {
+            let c = Case { yaw, ..case(h) };
+            let (d, _, _) = run(&c, Content::RoadCrossing, 5);
+            assert!(d.is_none(), "false positive at h = {h}, yaw {yaw}: {d:?}");
+        }
     }
 }
 

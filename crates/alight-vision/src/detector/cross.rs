@@ -453,27 +453,48 @@ pub(crate) fn find_large_without_ring(
                 continue;
             }
         }
-        // Ring evidence: angular coverage of other contours' points in the ring's radius band.
+        // Ring evidence: angular coverage of other contours' points in the ring's radius band
+        // whose border runs around the crossing (tangent within ~20° of perpendicular to the
+        // radius): a straight line through the band, such as a road's edge, does not count.
         let mut bins = [false; 36];
+        let in_image = |p: &imageproc::point::Point<i32>| {
+            p.x > 0 && p.y > 0 && (p.x as usize) < w - 1 && (p.y as usize) < h - 1
+        };
         for (k, o) in contours.iter().enumerate() {
             // Only long contours (an arc of the ring), not noise blobs.
-            if k == ci || o.parent == Some(ci) || o.points.len() < cfg.ringless_min_points / 2 {
+            let n = o.points.len();
+            if k == ci || o.parent == Some(ci) || n < cfg.ringless_min_points / 2 {
                 continue;
             }
-            for p in o.points.iter().step_by(2) {
-                if p.x <= 0 || p.y <= 0 || p.x as usize >= w - 1 || p.y as usize >= h - 1 {
+            for i in (0..n).step_by(2) {
+                let (p, pa, pb) = (
+                    o.points[i],
+                    o.points[(i + n - 3) % n],
+                    o.points[(i + 3) % n],
+                );
+                if !(in_image(&p) && in_image(&pa) && in_image(&pb)) {
                     continue;
                 }
-                let Some(q) = view.pixel_to_view(lens, p.x as u32, p.y as u32) else {
+                let to_view = |p: imageproc::point::Point<i32>| {
+                    view.pixel_to_view(lens, p.x as u32, p.y as u32)
+                };
+                let (Some(q), Some(qa), Some(qb)) = (to_view(p), to_view(pa), to_view(pb)) else {
                     continue;
                 };
                 let (dx, dy) = (q[0] - x[0], q[1] - x[1]);
-                let r = dx.hypot(dy) / sep;
-                if (3.9..=5.3).contains(&r) {
-                    let a = dy.atan2(dx) + std::f64::consts::PI;
-                    let b = ((a / std::f64::consts::TAU * 36.0) as usize).min(35);
-                    bins[b] = true;
+                let rr = dx.hypot(dy);
+                let r = rr / sep;
+                if !(3.9..=5.3).contains(&r) {
+                    continue;
                 }
+                let (tx, ty) = (qb[0] - qa[0], qb[1] - qa[1]);
+                let t = tx.hypot(ty);
+                if t <= 0.0 || (tx * dx + ty * dy).abs() > 0.35 * t * rr {
+                    continue;
+                }
+                let a = dy.atan2(dx) + std::f64::consts::PI;
+                let b = ((a / std::f64::consts::TAU * 36.0) as usize).min(35);
+                bins[b] = true;
             }
         }
         let arc = bins.iter().filter(|&&b| b).count() as f64 * 10.0;
