@@ -43,6 +43,7 @@ fn rendering_allocates_nothing() {
     let track = Track::mbzirc2017();
     let mut config = RenderConfig::default();
     config.distractors.random_count = 50;
+    config.arena = ArenaConfig::mbzirc_gantry();
     config.motion_blur = MotionBlurConfig {
         samples: 3,
         exposure_time_s: 0.01,

@@ -1,6 +1,6 @@
 //! The car's box along a ray: a bounding-sphere rejection, then the slab test in the car's
 //! frame; the roof shows the landing pattern (antialiased by the footprint) under the UAV's
-//! shadow, the sides are lit by the sun. Per ray, or per batch of rays whose passes vectorise
+//! shadow and the arena structures', the sides are lit by the sun. Per ray, or per batch of rays whose passes vectorise
 //! (the slab test, the pattern) around the per-ray classification; both give the same values.
 
 use super::frame::{CarFrame, Frame};
@@ -202,6 +202,11 @@ impl Scene {
         } else {
             let a = self.pattern.albedo(u, v, w, self.roof_albedo);
             (a, car.roof_shadow.map_or(0.0, |s| s.occlusion(x, y, w)))
+        };
+        let shade = if car.arena_roof.is_empty() {
+            shade
+        } else {
+            car.arena_roof.shade(u8::MAX, x, y, w, shade)
         };
         a * (self.ambient + f.direct_z * (1.0 - shade))
     }

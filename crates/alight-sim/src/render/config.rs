@@ -346,6 +346,72 @@ impl Default for UavShadowConfig {
     }
 }
 
+/// Most arena structures a scene may have (a frame holds their shadows without allocating).
+pub const MAX_ARENA_STRUCTURES: usize = 8;
+
+/// One structure of the arena (a pole, a beam of a gantry): an oriented box that casts a shadow
+/// on the ground and on the car's roof. The box itself is not drawn (the structures stand
+/// outside the camera's view or are thin): only its shadow is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ArenaStructure {
+    /// Centre of the box's footprint, [east, north], m.
+    pub centre_m: [f64; 2],
+    /// Length (along the yaw direction), width and height of the box, m.
+    pub size_m: [f64; 3],
+    /// Height of the box's bottom above the ground, m: 0 for a pole standing on the ground, > 0
+    /// for a beam carried by poles.
+    pub base_m: f64,
+    /// Rotation of the length axis, degrees counter-clockwise from east.
+    pub yaw_deg: f64,
+}
+
+impl Default for ArenaStructure {
+    /// A 0.3 × 0.3 × 6 m pole at the origin.
+    fn default() -> Self {
+        ArenaStructure {
+            centre_m: [0.0, 0.0],
+            size_m: [0.3, 0.3, 6.0],
+            base_m: 0.0,
+            yaw_deg: 0.0,
+        }
+    }
+}
+
+/// The arena's structures (at most [`MAX_ARENA_STRUCTURES`]), which cast shadows.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ArenaConfig {
+    /// The structures; none by default.
+    pub structures: Vec<ArenaStructure>,
+}
+
+impl ArenaConfig {
+    /// An illustrative support structure (not surveyed from the MBZIRC arena): a gantry across
+    /// the origin along east (two 0.3 × 0.3 × 6 m poles 20 m apart carrying a 20.3 × 0.4 ×
+    /// 0.4 m beam at 6 m) and two free-standing 6 m poles 15 m north and south of the origin.
+    pub fn mbzirc_gantry() -> Self {
+        let pole = |x: f64, y: f64| ArenaStructure {
+            centre_m: [x, y],
+            ..ArenaStructure::default()
+        };
+        ArenaConfig {
+            structures: vec![
+                pole(-10.0, 0.0),
+                pole(10.0, 0.0),
+                ArenaStructure {
+                    centre_m: [0.0, 0.0],
+                    size_m: [20.3, 0.4, 0.4],
+                    base_m: 6.0,
+                    yaw_deg: 0.0,
+                },
+                pole(0.0, 15.0),
+                pole(0.0, -15.0),
+            ],
+        }
+    }
+}
+
 /// Everything the renderer draws (scenario key `render`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -374,6 +440,8 @@ pub struct RenderConfig {
     pub uav_shadow: UavShadowConfig,
     /// Whether the car casts a shadow on the ground.
     pub car_shadow: bool,
+    /// The arena's structures, whose shadows fall on the ground and the roof.
+    pub arena: ArenaConfig,
     /// Supersample (2 × 2) the pixels at silhouette edges (car against ground, ground against
     /// sky); painted edges are always antialiased analytically.
     pub edge_supersampling: bool,
@@ -381,7 +449,7 @@ pub struct RenderConfig {
 
 impl Default for RenderConfig {
     /// Concrete ground, the MBZIRC pattern, a grey road with white edge lines, sun 60° high,
-    /// shadows and edge supersampling on, no motion blur, no distractors.
+    /// shadows and edge supersampling on, no motion blur, no distractors, no arena structures.
     fn default() -> Self {
         RenderConfig {
             ground: GroundKind::default(),
@@ -396,6 +464,7 @@ impl Default for RenderConfig {
             distractors: DistractorConfig::default(),
             uav_shadow: UavShadowConfig::default(),
             car_shadow: true,
+            arena: ArenaConfig::default(),
             edge_supersampling: true,
         }
     }
@@ -561,6 +630,38 @@ impl RenderConfig {
         in_range("uav_shadow.body_radius_m", s.body_radius_m, 0.0, 5.0)?;
         in_range("uav_shadow.arm_length_m", s.arm_length_m, 0.0, 5.0)?;
         in_range("uav_shadow.arm_width_m", s.arm_width_m, 0.0, 1.0)?;
+        let a = &self.arena;
+        if a.structures.len() > MAX_ARENA_STRUCTURES {
+            return Err(format!(
+                "render.arena.structures: at most {MAX_ARENA_STRUCTURES}, got {}",
+                a.structures.len()
+            ));
+        }
+        for (i, st) in a.structures.iter().enumerate() {
+            for (k, v) in st.centre_m.iter().enumerate() {
+                in_range(
+                    &format!("arena.structures[{i}].centre_m[{k}]"),
+                    *v,
+                    -1e5,
+                    1e5,
+                )?;
+            }
+            for (k, v) in st.size_m.iter().enumerate() {
+                in_range(&format!("arena.structures[{i}].size_m[{k}]"), *v, 1e-3, 1e3)?;
+            }
+            in_range(
+                &format!("arena.structures[{i}].base_m"),
+                st.base_m,
+                0.0,
+                1e3,
+            )?;
+            in_range(
+                &format!("arena.structures[{i}].yaw_deg"),
+                st.yaw_deg,
+                -1e4,
+                1e4,
+            )?;
+        }
         Ok(())
     }
 }

@@ -1,8 +1,8 @@
 //! The per-(sub-)frame geometry: the camera pose, the sun, the car's box in the camera's terms and
-//! the shadows, computed once per frame in f64 and handed to the per-pixel code in f32.
+//! the shadows (the UAV's, the car's, the arena structures'), computed once per frame in f64 and handed to the per-pixel code in f32.
 
 use super::config::RenderConfig;
-use super::shadow::{ShadowDisc, ShadowHull};
+use super::shadow::{ArenaShadows, ShadowDisc, ShadowHull};
 use alight_msgs::{CarState, UavState, Vec3};
 use alight_vision::CameraMount;
 
@@ -28,6 +28,8 @@ pub struct CarFrame {
     pub sr2: f32,
     /// The UAV's shadow on the roof plane.
     pub roof_shadow: Option<ShadowDisc>,
+    /// The shadows of the arena structures that rise above the roof, on the roof plane.
+    pub arena_roof: ArenaShadows,
 }
 
 /// Everything that changes per (sub-)frame.
@@ -49,6 +51,8 @@ pub struct Frame {
     pub ground_shadow: Option<ShadowDisc>,
     /// The car's shadow on the ground.
     pub car_shadow: Option<ShadowHull>,
+    /// The arena structures' shadows on the ground.
+    pub arena_shadows: ArenaShadows,
 }
 
 impl Frame {
@@ -95,6 +99,7 @@ impl Frame {
                 sc2: centre.norm_squared() as f32,
                 sr2: (sr2 * 1.0001 + 1e-4) as f32,
                 roof_shadow: ShadowDisc::cast(uav, sun, uav.p_w.z - top, &config.uav_shadow),
+                arena_roof: ArenaShadows::cast(&config.arena.structures, top, sun),
             }
         });
         let car_shadow = match car {
@@ -110,6 +115,7 @@ impl Frame {
             car: car_frame,
             ground_shadow: ShadowDisc::cast(uav, sun, uav.p_w.z, &config.uav_shadow),
             car_shadow,
+            arena_shadows: ArenaShadows::cast(&config.arena.structures, 0.0, sun),
         }
     }
 

@@ -65,9 +65,9 @@ mod alloc_tests;
 mod tests;
 
 pub use config::{
-    CarLookConfig, Distractor, DistractorConfig, DistractorKind, ExposureConfig, GroundKind,
-    LightingConfig, MotionBlurConfig, NoiseConfig, PatternConfig, RenderConfig, RoadConfig,
-    RoadStyle, UavShadowConfig,
+    ArenaConfig, ArenaStructure, CarLookConfig, Distractor, DistractorConfig, DistractorKind,
+    ExposureConfig, GroundKind, LightingConfig, MotionBlurConfig, NoiseConfig, PatternConfig,
+    RenderConfig, RoadConfig, RoadStyle, UavShadowConfig, MAX_ARENA_STRUCTURES,
 };
 
 use crate::rng::{stream, Stream};

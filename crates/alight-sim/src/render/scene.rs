@@ -1,5 +1,6 @@
 //! The static scene and the radiance along one ray: the car's box (slab test after a
-//! bounding-sphere rejection), the ground plane (texture, road, distractors, shadows, haze) and
+//! bounding-sphere rejection), the ground plane (texture, road, distractors, the UAV's, the car's
+//! and the arena structures' shadows, haze) and
 //! the sky (with the sun's glare).
 
 use super::config::RoadStyle;
@@ -55,6 +56,8 @@ pub struct GroundParts {
     pub uav_shadow: bool,
     /// The car's shadow.
     pub car_shadow: bool,
+    /// The arena structures' shadows: bit `i` for the frame's `i`-th.
+    pub arena_shadows: u8,
 }
 
 impl GroundParts {
@@ -64,6 +67,7 @@ impl GroundParts {
         distractors: DistractorPart::Lookup,
         uav_shadow: true,
         car_shadow: true,
+        arena_shadows: u8::MAX,
     };
 }
 
@@ -153,6 +157,9 @@ impl Scene {
                 shade = (shade + s.occlusion(x, y, w)).min(1.0);
             }
         }
+        if parts.arena_shadows != 0 {
+            shade = f.arena_shadows.shade(parts.arena_shadows, x, y, w, shade);
+        }
         self.light(f, a, shade, t)
     }
 
@@ -232,6 +239,12 @@ impl Scene {
                 for k in 0..n {
                     shade[k] = (shade[k] + s.occlusion(x[k], y[k], w[k])).min(1.0);
                 }
+            }
+        }
+        if parts.arena_shadows != 0 {
+            let arena = &f.arena_shadows;
+            for k in 0..n {
+                shade[k] = arena.shade(parts.arena_shadows, x[k], y[k], w[k], shade[k]);
             }
         }
         for (k, r) in out.iter_mut().enumerate() {

@@ -1,9 +1,10 @@
 //! Shadows cast by the sun: the UAV's (a horizontal disc and three arm bars) on a horizontal plane,
-//! and the car's on the ground (the convex hull of its footprint and its roof cast along the sun),
-//! both with a penumbra of the sun's angular size. Each has a reach circle outside which it
+//! the car's on the ground (the convex hull of its footprint and its roof cast along the sun), and
+//! the arena structures' on the ground and the roof (the hull of a box's corners cast along the
+//! sun), all with a penumbra of the sun's angular size. Each has a reach circle outside which it
 //! shadows nothing, so a pixel (or a whole tile of pixels) far from it skips the shape test.
 
-use super::config::UavShadowConfig;
+use super::config::{ArenaStructure, UavShadowConfig, MAX_ARENA_STRUCTURES};
 use super::pattern::{coverage, sdf_box};
 use alight_msgs::{CarState, UavState, Vec3};
 
@@ -101,7 +102,102 @@ impl ShadowDisc {
     }
 }
 
-/// The car's shadow on the ground: a convex polygon as half-planes (nx, ny, c), n · p − c ≤ 0
+/// A box with vertical sides: the car, an arena structure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrientedBox {
+    /// Centre of the footprint, world (x, y), m.
+    pub centre: [f64; 2],
+    /// Half-length (along the yaw direction) and half-width, m.
+    pub half: [f64; 2],
+    /// Rotation of the length axis, rad counter-clockwise from east.
+    pub yaw: f64,
+    /// Bottom and top heights, m.
+    pub z: [f64; 2],
+}
+
+impl OrientedBox {
+    /// The box of an arena structure.
+    pub fn structure(s: &ArenaStructure) -> Self {
+        OrientedBox {
+            centre: s.centre_m,
+            half: [0.5 * s.size_m[0], 0.5 * s.size_m[1]],
+            yaw: s.yaw_deg.to_radians(),
+            z: [s.base_m, s.base_m + s.size_m[2]],
+        }
+    }
+}
+
+/// The shadows of the arena's structures on one horizontal plane (the ground, or the roof) for
+/// one frame: a fixed-size array, so a frame holds them without allocating.
+#[derive(Debug, Clone, Copy)]
+pub struct ArenaShadows {
+    hulls: [Option<ShadowHull>; MAX_ARENA_STRUCTURES],
+    n: usize,
+}
+
+impl ArenaShadows {
+    /// No shadows.
+    pub const NONE: ArenaShadows = ArenaShadows {
+        hulls: [None; MAX_ARENA_STRUCTURES],
+        n: 0,
+    };
+
+    /// The shadows of `structures` (at most [`MAX_ARENA_STRUCTURES`]; more are ignored, which
+    /// `RenderConfig::validate` rejects) on the plane z = `plane`, for the sun direction `sun`:
+    /// none when the sun is down; a structure with no part above the plane casts nothing.
+    pub fn cast(structures: &[ArenaStructure], plane: f64, sun: &Vec3) -> Self {
+        let mut out = Self::NONE;
+        if sun.z <= 0.02 {
+            return out;
+        }
+        for s in structures.iter().take(MAX_ARENA_STRUCTURES) {
+            if let Some(h) = ShadowHull::cast_box(&OrientedBox::structure(s), plane, sun) {
+                out.hulls[out.n] = Some(h);
+                out.n += 1;
+            }
+        }
+        out
+    }
+
+    /// The shadows, in order (a bit `1 << i` of a mask selects the `i`-th).
+    #[inline(always)]
+    pub fn hulls(&self) -> impl Iterator<Item = &ShadowHull> {
+        self.hulls[..self.n].iter().flatten()
+    }
+
+    /// Whether there are none.
+    #[inline(always)]
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// The mask of the shadows that may reach the disc of radius `r` around (x, y).
+    #[inline]
+    pub fn reaching(&self, x: f32, y: f32, r: f32) -> u8 {
+        let mut mask = 0u8;
+        for (i, h) in self.hulls().enumerate() {
+            if h.reaches(x, y, r) {
+                mask |= 1 << i;
+            }
+        }
+        mask
+    }
+
+    /// `shade` (fraction of the sun hidden, 0..=1) with the shadows selected by `mask` added at
+    /// (x, y) for a footprint `w`, capped at 1.
+    #[inline(always)]
+    pub fn shade(&self, mask: u8, x: f32, y: f32, w: f32, shade: f32) -> f32 {
+        let mut shade = shade;
+        for (i, h) in self.hulls().enumerate() {
+            if mask & (1 << i) != 0 {
+                shade = (shade + h.occlusion(x, y, w)).min(1.0);
+            }
+        }
+        shade
+    }
+}
+
+/// The car's (or a structure's) shadow on a horizontal plane: a convex polygon as half-planes (nx, ny, c), n · p − c ≤ 0
 /// inside.
 #[derive(Debug, Clone, Copy)]
 pub struct ShadowHull {
@@ -118,18 +214,41 @@ impl ShadowHull {
     /// The shadow of the car `c` (a box `2 hl` × `2 hw` up to the pad height) for the sun
     /// direction `sun` (unit, sun.z > 0).
     pub fn cast(c: &CarState, hl: f64, hw: f64, sun: &Vec3) -> Self {
-        let (s, co) = c.heading.sin_cos();
         let top = c.p_w.z.max(0.05);
-        let shift = (-sun.x * top / sun.z, -sun.y * top / sun.z);
+        let car = OrientedBox {
+            centre: [c.p_w.x, c.p_w.y],
+            half: [hl, hw],
+            yaw: c.heading,
+            z: [0.0, top],
+        };
+        Self::cast_box(&car, 0.0, sun).expect("the car's box rises above the ground (top ≥ 0.05 m)")
+    }
+
+    /// The shadow of the box `b` on the plane z = `plane` for the sun direction `sun` (unit,
+    /// sun.z > 0): the convex hull of the corners of its part above the plane cast along the sun,
+    /// with the penumbra of the sun's angular size at the distance from its top to the plane.
+    /// `None` when no part of the box is above the plane.
+    pub fn cast_box(b: &OrientedBox, plane: f64, sun: &Vec3) -> Option<Self> {
+        let (z0, z1) = (b.z[0].max(plane), b.z[1]);
+        if z1 <= plane {
+            return None;
+        }
+        let (s, co) = b.yaw.sin_cos();
+        let (hl, hw) = (b.half[0], b.half[1]);
+        let shift = |z: f64| {
+            let h = z - plane;
+            (-sun.x * h / sun.z, -sun.y * h / sun.z)
+        };
+        let (lo, hi) = (shift(z0), shift(z1));
         let mut pts = [(0.0f64, 0.0f64); 8];
         for (k, (du, dv)) in [(hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw)]
             .iter()
             .enumerate()
         {
-            let x = c.p_w.x + du * co - dv * s;
-            let y = c.p_w.y + du * s + dv * co;
-            pts[k] = (x, y);
-            pts[k + 4] = (x + shift.0, y + shift.1);
+            let x = b.centre[0] + du * co - dv * s;
+            let y = b.centre[1] + du * s + dv * co;
+            pts[k] = (x + lo.0, y + lo.1);
+            pts[k + 4] = (x + hi.0, y + hi.1);
         }
         // Monotone chain, counter-clockwise.
         pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
@@ -170,15 +289,15 @@ impl ShadowHull {
             .map(|p| (p.0 - cx).hypot(p.1 - cy))
             .fold(0.0, f64::max)
             + 1.0;
-        ShadowHull {
+        Some(ShadowHull {
             edges,
             n: m,
             cx: cx as f32,
             cy: cy as f32,
             reach: reach as f32,
             reach2: (reach * reach) as f32,
-            penumbra: SUN_ANGLE_RAD * (top / sun.z) as f32,
-        }
+            penumbra: SUN_ANGLE_RAD * ((z1 - plane) / sun.z) as f32,
+        })
     }
 
     /// Whether the disc of radius `r` around (x, y) may be shadowed at all.

@@ -417,6 +417,35 @@ fn tile_culling_changes_no_pixel() {
         ..RenderConfig::default()
     };
     let p = track.point(8.0);
+    // The full number of structures: the gantry's five (the origin is in view from the higher
+    // poses) and three around the car's road: a beam above the roof, one below it, a pole.
+    let mut config = config;
+    config.arena = ArenaConfig::mbzirc_gantry();
+    for (dx, dy, size_m, base_m, yaw_deg) in [
+        (
+            0.5,
+            -0.5,
+            [30.0, 0.4, 0.4],
+            4.0,
+            p.heading.to_degrees() + 60.0,
+        ),
+        (
+            -1.0,
+            2.0,
+            [12.0, 0.3, 0.3],
+            0.8,
+            p.heading.to_degrees() - 20.0,
+        ),
+        (2.5, 1.5, [0.3, 0.3, 6.0], 0.0, 10.0),
+    ] {
+        config.arena.structures.push(ArenaStructure {
+            centre_m: [p.x + dx, p.y + dy],
+            size_m,
+            base_m,
+            yaw_deg,
+        });
+    }
+    assert_eq!(config.arena.structures.len(), MAX_ARENA_STRUCTURES);
     let mut checked = 0;
     for (k, sun_deg) in [60.0, 15.0, 85.0].iter().enumerate() {
         let mut config = config.clone();
@@ -461,6 +490,7 @@ fn parallel_rendering_gives_the_same_image() {
     let track = Track::mbzirc2017();
     let mut config = RenderConfig::default();
     config.distractors.random_count = 40;
+    config.arena = ArenaConfig::mbzirc_gantry();
     config.motion_blur = MotionBlurConfig {
         samples: 2,
         exposure_time_s: 0.01,
@@ -492,4 +522,217 @@ fn parallel_rendering_gives_the_same_image() {
         let b = image(&mut parallel, t, &uav, Some(&car));
         assert!(a == b, "height {height}");
     }
+}
+
+/// The image value at the world point `p` (the pixel nearest its projection).
+fn value_at(r: &Renderer, img: &[u8], uav: &UavState, p: Vec3) -> f64 {
+    let px = CameraMount::default()
+        .world_to_pixel(r.camera(), uav, &p)
+        .expect("in view");
+    img[px[1].round() as usize * r.width() + px[0].round() as usize] as f64
+}
+
+/// No noise and no haze, so that shadowed and lit values compare exactly.
+fn clean_config() -> RenderConfig {
+    let mut config = RenderConfig::default();
+    config.noise.read_std_dn = 0.0;
+    config.noise.shot_dn = 0.0;
+    config.lighting.haze_distance_m = 0.0;
+    config
+}
+
+/// The value ratio of a point in full shadow to the same point lit, sun at `elevation_deg`.
+fn shadow_ratio(config: &RenderConfig, elevation_deg: f64) -> f64 {
+    let l = &config.lighting;
+    l.ambient / (l.ambient + l.direct * elevation_deg.to_radians().sin())
+}
+
+#[test]
+fn an_arena_pole_shadows_the_ground_along_the_sun_and_the_shadow_moves_with_it() {
+    let mut config = clean_config();
+    // The sun turns from the south-east (azimuth −45°) to the north-east (45°) in 10 s.
+    config.lighting.sun_azimuth_rate_deg_per_s = 9.0;
+    let mut plain = renderer(&config, 31);
+    config.arena.structures = vec![ArenaStructure {
+        centre_m: [2.0, 0.0],
+        size_m: [0.5, 0.5, 6.0],
+        ..ArenaStructure::default()
+    }];
+    let mut r = renderer(&config, 31);
+    let uav = UavState::at_rest(Vec3::new(0.0, 0.0, 10.0));
+    let expected = shadow_ratio(&config, 60.0);
+    // Half-way up the pole (3 m) is cast 3 / tan 60° = 1.73 m away from the sun.
+    let d = 3.0 / 60f64.to_radians().tan() * std::f64::consts::FRAC_1_SQRT_2;
+    let nw = Vec3::new(2.0 - d, d, 0.0);
+    let sw = Vec3::new(2.0 - d, -d, 0.0);
+    let toward_sun = Vec3::new(2.0 + d, -d, 0.0);
+    for (t, shadowed, lit) in [(0.0, nw, [sw, toward_sun]), (10.0, sw, [nw, toward_sun])] {
+        let t = Time::from_secs_f64(t);
+        let with = image(&mut r, t, &uav, None);
+        let without = image(&mut plain, t, &uav, None);
+        let ratio = value_at(&r, &with, &uav, shadowed) / value_at(&r, &without, &uav, shadowed);
+        assert!((ratio - expected).abs() < 0.02, "{ratio} vs {expected}");
+        for p in lit {
+            assert_eq!(
+                value_at(&r, &with, &uav, p),
+                value_at(&r, &without, &uav, p),
+                "{p:?} at {t:?}"
+            );
+        }
+        // Only the shadow differs: a small part of the image, away from the pole's own place.
+        let differing = with.iter().zip(&without).filter(|(a, b)| a != b).count();
+        assert!(
+            differing > 500 && differing < with.len() / 10,
+            "{differing}"
+        );
+        save(
+            &format!("arena_pole_{}", t.as_nanos() / 1_000_000),
+            &r,
+            &with,
+        );
+    }
+}
+
+#[test]
+fn a_beam_above_the_car_shadows_part_of_the_roof_and_the_pattern() {
+    let config = clean_config();
+    let car = car_at(0.0, 0.0, 0.0);
+    let uav = UavState::at_rest(Vec3::new(0.0, 0.0, 6.0));
+    let t = Time::ZERO;
+    // A beam along north, 4.0–4.3 m up: its middle, 2.65 m above the roof, is cast 2.65 / tan 60°
+    // = 1.53 m to the north-west on the roof plane, 1.08 m west: over the roof's centre line.
+    let cast = 2.65 / 60f64.to_radians().tan() * std::f64::consts::FRAC_1_SQRT_2;
+    let beam = ArenaStructure {
+        centre_m: [cast, 0.0],
+        size_m: [20.0, 0.4, 0.3],
+        base_m: 4.0,
+        yaw_deg: 90.0,
+    };
+    let mut plain = renderer(&config, 32);
+    let without = image(&mut plain, t, &uav, Some(&car));
+    let mut with_cfg = config.clone();
+    with_cfg.arena.structures = vec![beam.clone()];
+    let mut r = renderer(&with_cfg, 32);
+    let with = image(&mut r, t, &uav, Some(&car));
+    let expected = shadow_ratio(&config, 60.0);
+    // White parts of the pattern: between the ring and the border, on the centre line (in the
+    // shadow) and off it (lit).
+    for (p, shadowed) in [
+        (Vec3::new(0.0, 0.58, 1.5), true),
+        (Vec3::new(0.0, -0.58, 1.5), true),
+        (Vec3::new(0.58, 0.0, 1.5), false),
+        (Vec3::new(-0.58, 0.0, 1.5), false),
+    ] {
+        let (a, b) = (
+            value_at(&r, &with, &uav, p),
+            value_at(&r, &without, &uav, p),
+        );
+        assert!(b > 150.0, "white at {p:?}: {b}");
+        if shadowed {
+            assert!((a / b - expected).abs() < 0.02, "{p:?}: {a} / {b}");
+        } else {
+            assert_eq!(a, b, "{p:?}");
+        }
+    }
+    save("arena_beam_roof", &r, &with);
+    // The same beam lower than the roof casts nothing on it (and its ground shadow is hidden
+    // under the car here): the roof's centre is as without it.
+    with_cfg.arena.structures = vec![ArenaStructure {
+        base_m: 0.5,
+        centre_m: [0.0, 0.0],
+        ..beam
+    }];
+    let low = image(&mut renderer(&with_cfg, 32), t, &uav, Some(&car));
+    let p = Vec3::new(0.0, 0.58, 1.5);
+    assert_eq!(value_at(&r, &low, &uav, p), value_at(&r, &without, &uav, p));
+}
+
+#[test]
+fn arena_shadows_are_deterministic_and_parallel_gives_the_same_image() {
+    let mut config = RenderConfig::default();
+    config.arena = ArenaConfig::mbzirc_gantry();
+    let uav = UavState {
+        q_wb: Quat::from_euler_angles(0.1, -0.05, 0.4),
+        ..UavState::at_rest(Vec3::new(-3.0, 2.0, 9.0))
+    };
+    let car = car_at(-2.0, 2.5, 0.3);
+    let t = Time::from_millis(250);
+    let mut r = renderer(&config, 33);
+    let a = image(&mut r, t, &uav, Some(&car));
+    let b = image(&mut renderer(&config, 33), t, &uav, Some(&car));
+    let mut p = renderer(&config, 33);
+    p.set_parallel(true);
+    let c = image(&mut p, t, &uav, Some(&car));
+    assert!(a == b && a == c);
+    // The gantry's beam and pole shadows are in view.
+    let plain = image(
+        &mut renderer(&RenderConfig::default(), 33),
+        t,
+        &uav,
+        Some(&car),
+    );
+    let differing = a.iter().zip(&plain).filter(|(x, y)| x != y).count();
+    assert!(differing > 2000, "{differing}");
+    save("arena_gantry", &r, &a);
+}
+
+#[test]
+fn arena_configuration_parses_and_rejects_bad_values() {
+    let parsed: RenderConfig = toml::from_str(
+        "[[arena.structures]]\ncentre_m = [1.0, 2.0]\nsize_m = [20.0, 0.4, 0.4]\nbase_m = 6.0\n",
+    )
+    .expect("parses");
+    assert_eq!(parsed.arena.structures.len(), 1);
+    assert_eq!(parsed.arena.structures[0].yaw_deg, 0.0);
+    assert!(parsed.validate().is_ok());
+    assert!(toml::from_str::<RenderConfig>("[[arena.structures]]\nheight = 3.0\n").is_err());
+    let gantry = RenderConfig {
+        arena: ArenaConfig::mbzirc_gantry(),
+        ..RenderConfig::default()
+    };
+    assert!(gantry.validate().is_ok());
+    let text = toml::to_string(&gantry).expect("serialises");
+    assert_eq!(
+        toml::from_str::<RenderConfig>(&text).expect("parses"),
+        gantry
+    );
+    let check = |edit: &dyn Fn(&mut ArenaStructure), key: &str| {
+        let mut bad = RenderConfig::default();
+        let mut s = ArenaStructure::default();
+        edit(&mut s);
+        bad.arena.structures = vec![ArenaStructure::default(), s];
+        let err = bad.validate().expect_err(key);
+        assert!(err.contains(key), "{err} does not name {key}");
+    };
+    check(
+        &|s| s.size_m[2] = 0.0,
+        "render.arena.structures[1].size_m[2]",
+    );
+    check(
+        &|s| s.size_m[0] = -1.0,
+        "render.arena.structures[1].size_m[0]",
+    );
+    check(&|s| s.base_m = -0.5, "render.arena.structures[1].base_m");
+    check(
+        &|s| s.centre_m[1] = f64::NAN,
+        "render.arena.structures[1].centre_m[1]",
+    );
+    check(
+        &|s| s.yaw_deg = f64::INFINITY,
+        "render.arena.structures[1].yaw_deg",
+    );
+    let mut many = RenderConfig::default();
+    many.arena.structures = vec![ArenaStructure::default(); MAX_ARENA_STRUCTURES + 1];
+    let err = many.validate().expect_err("too many");
+    assert!(err.contains("render.arena.structures"), "{err}");
+    assert!(matches!(
+        Renderer::new(
+            &many,
+            &FisheyeCamera::default(),
+            &CameraMount::default(),
+            None,
+            0
+        ),
+        Err(RenderError::Config(_))
+    ));
 }

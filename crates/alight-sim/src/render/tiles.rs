@@ -198,6 +198,7 @@ impl Tile {
             },
             uav_shadow: f.ground_shadow.is_some_and(|s| s.reaches(px, py, r)),
             car_shadow: f.car_shadow.is_some_and(|s| s.reaches(px, py, r)),
+            arena_shadows: f.arena_shadows.reaching(px, py, r),
         };
         if car {
             TileWork::CarOrGround(parts)
