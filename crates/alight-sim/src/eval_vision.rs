@@ -5,13 +5,16 @@
 //! the field of view (off-nadir angle up to 70°, any azimuth); roll and pitch up to 30° in total
 //! tilt; one of the five ground kinds; an exposure gain in [0.6, 1.4]; random ground distractors
 //! (white squares, circles, crosses) in a third of the frames; and in 15 % of the frames no car at
-//! all. A detection is correct when its centre lies within max(4 px, 0.2 × the ring's
+//! all. Every third frame (by index, so the draws above are those of a scene without them) adds
+//! the shadows of arena structures: per renderer (seeded), two near-parallel beams 2.5–6 m up
+//! across the area around the origin and a pole near it, whose shadows cross the pad in a share
+//! of those frames. A detection is correct when its centre lies within max(4 px, 0.2 × the ring's
 //! apparent diameter) of the true projection; any other detection is a false positive. Full view:
 //! the whole white square inside the image; partial: part of it. The full-view recall target
 //! ("1.5 m to 10 m") is read as the camera's range to the pad; the recall over heights 1.5–10 m
 //! at any range is reported beside it.
 
-use crate::render::{GroundKind, RenderConfig, RenderError, Renderer};
+use crate::render::{ArenaStructure, GroundKind, RenderConfig, RenderError, Renderer};
 use crate::rng::{stream, Stream};
 use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
 use alight_vision::detector::{localize, Attempt, Detector, DetectorConfig};
@@ -33,6 +36,11 @@ pub struct VisionReport {
     pub recall_full_view_by_height: Option<f64>,
     /// Recall with the pattern partly in view below 2 m.
     pub recall_partial_view: Option<f64>,
+    /// Frames counted in `recall_full_view` with an arena structure's shadow on the pattern's
+    /// white square (any part of it).
+    pub structure_shadow_frames: u64,
+    /// `recall_full_view` over those frames.
+    pub recall_full_view_structure_shadow: Option<f64>,
     /// Wrong detections per 1000 frames (distractor frames and empty frames included).
     pub false_positives_per_1000_frames: f64,
     /// Localization error over range.
@@ -145,6 +153,10 @@ pub struct FrameRecord {
     pub gain: f64,
     /// Whether random distractors were on the ground.
     pub distractors: bool,
+    /// Whether arena structures cast shadows.
+    pub arena_shadows: bool,
+    /// Fraction of the white square in the structures' shadows.
+    pub structure_shadow_fraction: f64,
     /// Fraction of the white square in the image.
     pub in_view_fraction: f64,
     /// The true centre and ring diameter, pixels.
@@ -273,6 +285,40 @@ fn sorted(mut v: Vec<f64>) -> Vec<f64> {
     v
 }
 
+/// Arena structures for the renderer variant seeded `seed`: two near-parallel beams (60 m long,
+/// 0.2–0.5 m wide, 0.3–0.5 m deep, 2.5–6 m up, 3–5 m apart) across the area around the origin,
+/// any direction, the first within 3 m of the origin, and a 4–8 m pole within 6 m of it. The
+/// sun (60° up) casts them 1.4–3.5 m aside: over the pads placed near the nadir.
+fn arena_structures(seed: u64) -> Vec<ArenaStructure> {
+    let mut rng = stream(seed, Stream::Render);
+    let yaw: f64 = rng.random_range(0.0..180.0);
+    let offset: f64 = rng.random_range(-3.0..3.0);
+    let spacing: f64 = rng.random_range(3.0..5.0) * if rng.random::<bool>() { 1.0 } else { -1.0 };
+    fn beam(rng: &mut impl Rng, offset: f64, yaw: f64) -> ArenaStructure {
+        let (s, c) = yaw.to_radians().sin_cos();
+        ArenaStructure {
+            centre_m: [-s * offset, c * offset],
+            size_m: [60.0, rng.random_range(0.2..0.5), rng.random_range(0.3..0.5)],
+            base_m: rng.random_range(2.5..6.0),
+            yaw_deg: yaw,
+        }
+    }
+    let first = beam(&mut rng, offset, yaw);
+    let tilt: f64 = rng.random_range(-10.0..10.0);
+    let second = beam(&mut rng, offset + spacing, yaw + tilt);
+    let (r, a): (f64, f64) = (
+        6.0 * rng.random::<f64>().sqrt(),
+        rng.random_range(0.0..std::f64::consts::TAU),
+    );
+    let pole = ArenaStructure {
+        centre_m: [r * a.cos(), r * a.sin()],
+        size_m: [0.3, 0.3, rng.random_range(4.0..8.0)],
+        base_m: 0.0,
+        yaw_deg: rng.random_range(0.0..90.0),
+    };
+    vec![first, second, pole]
+}
+
 /// Render and detect `frames` frames from `seed`.
 pub fn evaluate_vision(frames: u64, seed: u64) -> Result<VisionReport, RenderError> {
     evaluate_vision_with(frames, seed, |_, _| {})
@@ -307,6 +353,19 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
             renderers.push(Renderer::new(&cfg, &camera, &mount, None, seed + i as u64)?);
         }
     }
+    // The same renderers (same seeds: same textures and distractors) with arena structures.
+    let plain = renderers.len();
+    for j in 0..plain {
+        let mut cfg = renderers[j].config().clone();
+        cfg.arena.structures = arena_structures(seed.wrapping_add(1000 + j as u64));
+        renderers.push(Renderer::new(
+            &cfg,
+            &camera,
+            &mount,
+            None,
+            seed + (j / 2) as u64,
+        )?);
+    }
     let mut detector = Detector::new(&DetectorConfig::default(), camera.width(), camera.height())
         .map_err(|e| RenderError::Config(e.to_string()))?;
     detector
@@ -337,6 +396,7 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
     ];
     let mut range_hits = vec![(0u64, 0u64, Vec::new()); range_bands.len()];
     let (mut full_h, mut full_h_hit) = (0u64, 0u64);
+    let (mut shadow_full, mut shadow_full_hit) = (0u64, 0u64);
     let (mut full, mut full_hit, mut partial, mut partial_hit, mut false_pos) =
         (0u64, 0u64, 0u64, 0u64, 0u64);
     let (mut loc_errors, mut detect_ms, mut render_ms) = (Vec::new(), Vec::new(), Vec::new());
@@ -368,7 +428,9 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
             speed: 0.0,
             accel: 0.0,
         };
-        let renderer = &mut renderers[2 * kind + usize::from(distract)];
+        let arena = k % 3 == 2;
+        let renderer =
+            &mut renderers[2 * kind + usize::from(distract) + if arena { plain } else { 0 }];
         let start = Instant::now();
         renderer.render(
             Time::from_secs_f64(k as f64 * 0.1),
@@ -391,6 +453,11 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
         let found = detector.detect(&image, Some(h), &camera);
         detect_ms.push(start.elapsed().as_secs_f64() * 1e3);
         let in_view = truth.as_ref().map_or(0.0, |t| t.in_view_fraction);
+        let shadowed = if empty {
+            0.0
+        } else {
+            renderer.pattern_structure_shadow_fraction(Time::from_secs_f64(k as f64 * 0.1), &car)
+        };
         let correct = match (&found, &truth) {
             (Some(d), Some(t)) if in_view > 0.0 => {
                 let e = (d.centre_px[0] - t.centre_px[0]).hypot(d.centre_px[1] - t.centre_px[1]);
@@ -409,6 +476,8 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
             ground: kinds[kind],
             gain,
             distractors: distract,
+            arena_shadows: arena,
+            structure_shadow_fraction: shadowed,
             in_view_fraction: in_view,
             truth: truth.map(|t| (t.centre_px, t.ring_diameter_px)),
             detected_px: found.map(|d| d.centre_px),
@@ -430,6 +499,10 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
             if (1.5..10.0).contains(&range) {
                 full += 1;
                 full_hit += u64::from(correct);
+                if shadowed > 0.0 {
+                    shadow_full += 1;
+                    shadow_full_hit += u64::from(correct);
+                }
             }
             if (1.5..10.0).contains(&h) {
                 full_h += 1;
@@ -472,6 +545,8 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
         recall_full_view: ratio(full_hit, full),
         recall_full_view_by_height: ratio(full_h_hit, full_h),
         recall_partial_view: ratio(partial_hit, partial),
+        structure_shadow_frames: shadow_full,
+        recall_full_view_structure_shadow: ratio(shadow_full_hit, shadow_full),
         false_positives_per_1000_frames: 1000.0 * false_pos as f64 / frames.max(1) as f64,
         localization_error_rel: Quantiles {
             median: quantile(&loc, 0.5),
@@ -488,4 +563,41 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
             p99: quantile(&ren, 0.99),
         },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arena_variants_are_valid_and_shadow_the_area_around_the_origin() {
+        let camera = FisheyeCamera::default();
+        let mount = CameraMount::default();
+        let mut shadowed = 0;
+        for seed in 0..20u64 {
+            let structures = arena_structures(seed);
+            assert_eq!(structures, arena_structures(seed));
+            assert_eq!(structures.len(), 3);
+            let cfg = RenderConfig {
+                arena: crate::render::ArenaConfig { structures },
+                ..RenderConfig::default()
+            };
+            let r = Renderer::new(&cfg, &camera, &mount, None, seed).expect("valid");
+            // A pad 1 m off the origin, along either axis.
+            for (x, y) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
+                let car = CarState {
+                    p_w: Vec3::new(x, y, 1.5),
+                    heading: 0.3,
+                    curvature: 0.0,
+                    speed: 0.0,
+                    accel: 0.0,
+                };
+                if r.pattern_structure_shadow_fraction(Time::ZERO, &car) > 0.0 {
+                    shadowed += 1;
+                }
+            }
+        }
+        // Two beams 3–5 m apart over a 1.5 m square: roughly a third to a half of the pads.
+        assert!((15..=60).contains(&shadowed), "{shadowed} of 80");
+    }
 }

@@ -12,7 +12,12 @@
 //! - the sun (direction moving linearly in time): direct light on surfaces facing it, ambient
 //!   light everywhere; the UAV's shadow (a horizontal disc and three arm bars) on the ground and
 //!   the roof, the car's shadow on the ground, with a penumbra of the sun's angular size; the sky
-//!   (and a haze toward the horizon).
+//!   (and a haze toward the horizon);
+//! - arena structures ([`ArenaConfig`]: poles, the beams of a gantry; none by default): oriented
+//!   boxes that are not drawn themselves (they stand outside the view or are thin), only their
+//!   shadows: on the ground, the convex hull of the box's corners cast along the sun, and on the
+//!   roof, that of its part above the roof, with the penumbra of the sun's angular size at the
+//!   distance of the box's top.
 //!
 //! Camera: the [`FisheyeCamera`] model through the [`CameraMount`]: every pixel's unit ray is
 //! computed once in the camera frame ([`FisheyeCamera::unproject`] of the pixel centre) and
@@ -477,6 +482,33 @@ impl Renderer {
                 let v = half * (2.0 * (b as f64 + 0.5) / N as f64 - 1.0);
                 let p = car.p_w + Vec3::new(u * c - v * s, u * s + v * c, 0.0);
                 if self.mount.world_to_pixel(&self.camera, uav, &p).is_some() {
+                    inside += 1;
+                }
+            }
+        }
+        inside as f64 / (N * N) as f64
+    }
+
+    /// The fraction (0..=1) of the pattern's white square in the arena structures' shadows at
+    /// time `t` (a 16 × 16 grid of points on the square, a point counting when more than half
+    /// the sun is hidden there); 0 without structures or with the sun down.
+    pub fn pattern_structure_shadow_fraction(&self, t: Time, car: &CarState) -> f64 {
+        let top = car.p_w.z.max(0.05);
+        let shadows =
+            shadow::ArenaShadows::cast(&self.config.arena.structures, top, &self.sun_direction(t));
+        if shadows.is_empty() {
+            return 0.0;
+        }
+        let (s, c) = car.heading.sin_cos();
+        let half = 0.5 * self.config.pattern.square_m;
+        const N: usize = 16;
+        let mut inside = 0usize;
+        for a in 0..N {
+            for b in 0..N {
+                let u = half * (2.0 * (a as f64 + 0.5) / N as f64 - 1.0);
+                let v = half * (2.0 * (b as f64 + 0.5) / N as f64 - 1.0);
+                let (x, y) = (car.p_w.x + u * c - v * s, car.p_w.y + u * s + v * c);
+                if shadows.shade(u8::MAX, x as f32, y as f32, 0.0, 0.0) > 0.5 {
                     inside += 1;
                 }
             }

@@ -649,8 +649,10 @@ fn a_beam_above_the_car_shadows_part_of_the_roof_and_the_pattern() {
 
 #[test]
 fn arena_shadows_are_deterministic_and_parallel_gives_the_same_image() {
-    let mut config = RenderConfig::default();
-    config.arena = ArenaConfig::mbzirc_gantry();
+    let config = RenderConfig {
+        arena: ArenaConfig::mbzirc_gantry(),
+        ..RenderConfig::default()
+    };
     let uav = UavState {
         q_wb: Quat::from_euler_angles(0.1, -0.05, 0.4),
         ..UavState::at_rest(Vec3::new(-3.0, 2.0, 9.0))
