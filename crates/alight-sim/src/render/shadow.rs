@@ -171,12 +171,13 @@ impl ArenaShadows {
         self.n == 0
     }
 
-    /// The mask of the shadows that may reach the disc of radius `r` around (x, y).
+    /// The mask of the shadows that may reach the disc of radius `r` around (x, y) for
+    /// footprints up to `w_max` ([`ShadowHull::reaches_polygon`]).
     #[inline]
-    pub fn reaching(&self, x: f32, y: f32, r: f32) -> u8 {
+    pub fn reaching(&self, x: f32, y: f32, r: f32, w_max: f32) -> u8 {
         let mut mask = 0u8;
         for (i, h) in self.hulls().enumerate() {
-            if h.reaches(x, y, r) {
+            if h.reaches_polygon(x, y, r, w_max) {
                 mask |= 1 << i;
             }
         }
@@ -306,6 +307,23 @@ impl ShadowHull {
         let (dx, dy) = (x - self.cx, y - self.cy);
         let lim = r + self.reach;
         dx * dx + dy * dy <= lim * lim
+    }
+
+    /// [`ShadowHull::reaches`], and whether the disc comes near enough the polygon to be
+    /// shadowed by it with footprints up to `w_max` (what a long thin shadow's reach circle
+    /// cannot tell): the polygon's signed distance (the largest of the edges', 1-Lipschitz) is
+    /// at least its value at the centre less `r` over the disc, and [`ShadowHull::occlusion`] is
+    /// 0 from half the filter width on.
+    #[inline]
+    pub fn reaches_polygon(&self, x: f32, y: f32, r: f32, w_max: f32) -> bool {
+        if !self.reaches(x, y, r) {
+            return false;
+        }
+        let mut sdf = f32::NEG_INFINITY;
+        for &(nx, ny, c) in &self.edges[..self.n] {
+            sdf = sdf.max(nx * x + ny * y - c);
+        }
+        sdf - r <= 0.5 * w_max.max(self.penumbra) + 0.01
     }
 
     /// Fraction of the sun hidden at (x, y) for a footprint `w`.

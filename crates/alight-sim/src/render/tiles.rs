@@ -198,7 +198,7 @@ impl Tile {
             },
             uav_shadow: f.ground_shadow.is_some_and(|s| s.reaches(px, py, r)),
             car_shadow: f.car_shadow.is_some_and(|s| s.reaches(px, py, r)),
-            arena_shadows: f.arena_shadows.reaching(px, py, r),
+            arena_shadows: f.arena_shadows.reaching(px, py, r, w_max),
         };
         if car {
             TileWork::CarOrGround(parts)
