@@ -162,6 +162,11 @@ pub fn vision(frames: u64, seed: u64, json: bool, misses: Option<&Path>) -> Exit
         pct(report.recall_partial_view)
     );
     println!(
+        "  recall, full view, range 1.5–10 m, structure shadow on the pattern  {} ({} frames)",
+        pct(report.recall_full_view_structure_shadow),
+        report.structure_shadow_frames
+    );
+    println!(
         "  false positives per 1000 frames  {:.1}",
         report.false_positives_per_1000_frames
     );
