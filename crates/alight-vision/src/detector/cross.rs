@@ -112,7 +112,8 @@ fn four_areas(
     if s.roi[cv as usize * rw + cu as usize] == 0 {
         return None;
     }
-    let mut areas = [0usize; 5];
+    // The areas, largest first (at most 8 kept: more is never a cross).
+    let mut areas = [0usize; 8];
     let mut n_big = 0usize;
     let min_area = cfg.small_min_area_px.max(1);
     for start in 0..n {
@@ -148,12 +149,18 @@ fn four_areas(
         }
         if area >= min_area {
             if n_big < areas.len() {
-                areas[n_big] = area;
+                // Insert keeping the order, largest first.
+                let at = areas[..n_big].partition_point(|&a| a >= area);
+                areas.copy_within(at..n_big, at + 1);
+                areas[at] = area;
             }
             n_big += 1;
         }
     }
-    if n_big != 4 {
+    // Exactly four (§4); or four similar ones plus slivers (at most two, each under a third of
+    // the fourth): the edges of a shadow across the ring cut off such pieces.
+    let slivers_ok = (5..=6).contains(&n_big) && areas[4..n_big].iter().all(|&a| 3 * a < areas[3]);
+    if !(n_big == 4 || slivers_ok) {
         return None;
     }
     let big = &areas[..4];
