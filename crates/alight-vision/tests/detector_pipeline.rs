@@ -22,6 +22,9 @@ enum Content {
     CrossOnly,
     /// The full pattern with a shadow bar (the UAV's arm) joining the ring to the border.
     Shadowed,
+    /// The full pattern with a broad shadow (a structure's) across part of the ring: white is
+    /// darkened to 90 in the strip 0.05 m < x < 0.45 m.
+    StructureShadow,
     /// No pattern: two roads (3 m wide, white 0.15 m edge lines) crossing at 60° at the pad's
     /// place, as under the figure 8's crossing where the UAV waits.
     RoadCrossing,
@@ -51,6 +54,12 @@ fn pattern(x: f64, y: f64, content: Content) -> Option<f64> {
         Content::Full => square_border || ring || cross,
         Content::Shadowed if shadow && !(square_border || ring || cross) => return Some(70.0),
         Content::Shadowed => square_border || ring || cross,
+        Content::StructureShadow
+            if !(square_border || ring || cross) && (0.05..0.45).contains(&x) =>
+        {
+            return Some(90.0)
+        }
+        Content::StructureShadow => square_border || ring || cross,
         Content::SquareOnly => square_border,
         Content::RingOnly => ring,
         Content::CrossOnly => cross,
@@ -257,6 +266,14 @@ fn far_off_the_axis_and_foreshortened() {
             d.ellipse.semi_axes[1] / d.ellipse.semi_axes[0] < 0.5,
             "{d:?}"
         );
+    }
+}
+
+#[test]
+fn a_structure_shadow_across_a_small_ring() {
+    // The shadow's edges cut slivers off the quadrants; four similar areas remain.
+    for h in [8.0, 9.0, 10.0] {
+        expect_detection_of(&case(h), Content::StructureShadow, Regime::Small);
     }
 }
 
