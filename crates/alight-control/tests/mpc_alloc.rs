@@ -4,22 +4,10 @@
 
 use alight_control::mpc::{MpcConfig, MpcSetpoint, MpcSolverKind, MpcTracker};
 use alight_msgs::{Reference, Vec3};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator unchanged; only counts calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+#[path = "../../../tests-support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::{allocations, Counting};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -37,7 +25,7 @@ fn updates_do_not_allocate() {
             follow.v_w[k] = Vec3::new(4.2, 0.0, 0.0);
             follow.p_w[k].x += 4.2 * o;
         }
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let before = allocations();
         for _ in 0..300 {
             std::hint::black_box(t.update_positioning(Vec3::new(30.0, -10.0, 5.0), 0.5));
         }
@@ -58,7 +46,7 @@ fn updates_do_not_allocate() {
         }
         let clone = t.clone();
         std::hint::black_box(&clone);
-        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        let after = allocations();
         assert_eq!(
             after - before,
             0,

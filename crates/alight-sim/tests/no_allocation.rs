@@ -4,27 +4,10 @@
 
 use alight_control::mpc::MpcSolverKind;
 use alight_sim::{Scenario, Trial};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-#[allow(unsafe_code)]
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+#[path = "../../../tests-support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::{allocations, Counting};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -34,24 +17,24 @@ fn allocations_in_steps(name: &str, solver: MpcSolverKind, steps: usize) -> usiz
     scenario.mpc.solver = solver;
     let mut trial = Trial::new(&scenario, 3).unwrap();
     trial.step();
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     for _ in 0..steps {
         trial.step();
     }
-    ALLOCATIONS.load(Ordering::SeqCst) - before
+    allocations() - before
 }
 
 fn allocations_in_mission(steps: usize) -> usize {
     let scenario = Scenario::load("mbzirc2017").unwrap();
     let mut trial = alight_sim::mission::MissionTrial::new(&scenario, 2, false).unwrap();
     trial.step();
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     for _ in 0..steps {
         if !trial.is_done() {
             trial.step();
         }
     }
-    ALLOCATIONS.load(Ordering::SeqCst) - before
+    allocations() - before
 }
 
 // One test function: the counter is global, and tests in one binary run on parallel threads.
