@@ -43,6 +43,8 @@ pub(crate) struct Candidate {
 pub(crate) struct CandidateScratch {
     points: Vec<[f64; 2]>,
     order: Vec<(usize, usize)>,
+    /// Each contour's whole-contour ellipse fit, computed once per frame.
+    fits: Vec<Option<Ellipse>>,
 }
 
 /// The grey image and the pattern's proportions the verification needs.
@@ -182,8 +184,11 @@ pub(crate) fn collect(
         }
     };
     s.order.clear();
+    s.fits.clear();
+    s.fits
+        .extend(contours.iter().map(|c| whole_fit(cfg, c, w, h)));
     for (i, c) in contours.iter().enumerate() {
-        let Some(e) = whole_fit(cfg, c, w, h) else {
+        let Some(e) = s.fits[i] else {
             if c.points.len() >= cfg.arc_min_points {
                 s.order.push((c.points.len(), i));
             }
@@ -193,9 +198,11 @@ pub(crate) fn collect(
             // The ring's hole: a child hole contour concentric with it (children follow their
             // parent in the tracing order).
             let inner = (i + 1..contours.len())
-                .map(|k| contours.get(k))
-                .filter(|hc| hc.parent == Some(i) && hc.border_type == BorderType::Hole)
-                .filter_map(|hc| whole_fit(cfg, hc, w, h))
+                .filter(|&k| {
+                    let hc = contours.get(k);
+                    hc.parent == Some(i) && hc.border_type == BorderType::Hole
+                })
+                .filter_map(|k| s.fits[k])
                 .find(|e2| {
                     let d = (e2.centre[0] - e.centre[0]).hypot(e2.centre[1] - e.centre[1]);
                     let r = e2.semi_axes[0] / e.semi_axes[0];
