@@ -311,7 +311,8 @@ fn no_detection_without_the_pattern() {
     let mut rng = 5u64;
     let noise: Vec<u8> = (0..W * H).map(|_| (lcg(&mut rng) * 255.0) as u8).collect();
     for h in [None, Some(1.0), Some(4.0), Some(10.0)] {
-        assert!(det.detect(&noise, h, &cam).is_none());
+        let d = det.detect(&noise, h, &cam);
+        assert!(d.is_none(), "false positive in noise, height {h:?}: {d:?}");
     }
 }
 

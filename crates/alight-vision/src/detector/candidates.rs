@@ -17,6 +17,7 @@
 //! distractors on dark ground), which otherwise crowd out the ring. Candidates are ranked by that
 //! contrast.
 
+use super::arcs::{acceptable, arc_fit, paired_fit, ArcFit, ArcScratch};
 use super::contours::{Contour, Contours};
 use super::ellipse::{fit_ellipse, Ellipse};
 use super::DetectorConfig;
@@ -24,10 +25,8 @@ use imageproc::contours::BorderType;
 
 /// Angles sampled around a candidate by the verification.
 const SAMPLES: usize = 32;
-/// Bins of ellipse parameter angle for an arc's coverage.
-const COVERAGE_BINS: usize = 36;
-/// Seed windows tried per contour at most.
-const MAX_SEEDS: usize = 16;
+/// Partial arcs kept per frame for joining in pairs, at most.
+const MAX_PARTIAL: usize = 8;
 
 /// A ring candidate: the outer edge's ellipse, the inner edge's if fitted, and the verification's
 /// contrast in (0, 1].
@@ -41,10 +40,12 @@ pub(crate) struct Candidate {
 /// Reusable buffers of the candidate search.
 #[derive(Debug, Default)]
 pub(crate) struct CandidateScratch {
-    points: Vec<[f64; 2]>,
+    arcs: ArcScratch,
     order: Vec<(usize, usize)>,
-    /// Each contour's whole-contour ellipse fit, computed once per frame.
-    fits: Vec<Option<Ellipse>>,
+    /// Each contour's whole-contour ellipse fit and whether it is acceptable, once per frame.
+    fits: Vec<Option<(Ellipse, bool)>>,
+    /// Partial arcs (ellipse, contour) awaiting joining.
+    partial: Vec<(Ellipse, usize)>,
 }
 
 /// The grey image and the pattern's proportions the verification needs.
@@ -142,21 +143,13 @@ fn same_ring(a: &Ellipse, b: &Ellipse) -> bool {
     d < 0.3 * a.semi_axes[1].min(b.semi_axes[1]) + 1.0 && (0.8..=1.25).contains(&r)
 }
 
-/// An ellipse fit that passes the size, axis-ratio and residual tests.
-fn acceptable(cfg: &DetectorConfig, e: &Ellipse, rms_px: f64, w: usize, h: usize) -> bool {
-    let [a, b] = e.semi_axes;
-    b >= cfg.min_semi_minor_px
-        && a <= w.max(h) as f64
-        && b / a >= cfg.min_axis_ratio
-        && rms_px <= cfg.max_fit_rms_px + cfg.max_fit_rms_rel * b
-}
-
-fn whole_fit(cfg: &DetectorConfig, c: Contour<'_>, w: usize, h: usize) -> Option<Ellipse> {
+/// The whole contour's ellipse fit, and whether it passes the size, axis-ratio and residual tests.
+fn whole_fit(cfg: &DetectorConfig, c: Contour<'_>, w: usize, h: usize) -> Option<(Ellipse, bool)> {
     if c.points.len() < cfg.min_contour_points {
         return None;
     }
     let f = fit_ellipse(c.points.iter().map(|p| [f64::from(p.x), f64::from(p.y)]))?;
-    acceptable(cfg, &f.ellipse, f.rms_px, w, h).then_some(f.ellipse)
+    Some((f.ellipse, acceptable(cfg, &f.ellipse, f.rms_px, w, h)))
 }
 
 /// Candidates of one frame, best first, into `out`. `expected_ring_px` (the ring's diameter at
@@ -188,7 +181,7 @@ pub(crate) fn collect(
     s.fits
         .extend(contours.iter().map(|c| whole_fit(cfg, c, w, h)));
     for (i, c) in contours.iter().enumerate() {
-        let Some(e) = s.fits[i] else {
+        let Some((e, true)) = s.fits[i] else {
             if c.points.len() >= cfg.arc_min_points {
                 s.order.push((c.points.len(), i));
             }
@@ -202,7 +195,7 @@ pub(crate) fn collect(
                     let hc = contours.get(k);
                     hc.parent == Some(i) && hc.border_type == BorderType::Hole
                 })
-                .filter_map(|k| s.fits[k])
+                .filter_map(|k| s.fits[k].filter(|f| f.1).map(|f| f.0))
                 .find(|e2| {
                     let d = (e2.centre[0] - e.centre[0]).hypot(e2.centre[1] - e.centre[1]);
                     let r = e2.semi_axes[0] / e.semi_axes[0];
@@ -215,12 +208,14 @@ pub(crate) fn collect(
     }
     // Arcs, longest contours first, bounded in number and (with a height) in size.
     s.order.sort_unstable_by(|a, b| b.cmp(a));
+    s.partial.clear();
     let mut tried = 0usize;
     for k in 0..s.order.len() {
         if tried >= cfg.max_arc_contours {
             break;
         }
-        let c = contours.get(s.order[k].1);
+        let i = s.order[k].1;
+        let c = contours.get(i);
         if let Some(d) = expected_ring_px {
             // A ring's edge with whatever joined it: not much longer than a few circumferences,
             // and not much smaller than the ring seen far off the axis (a quarter of its size at
@@ -237,100 +232,33 @@ pub(crate) fn collect(
             }
         }
         tried += 1;
-        let Some(e) = arc_fit(c, cfg, w, h, &mut s.points) else {
-            continue;
-        };
-        push(out, e, None);
-        push(out, e.scaled(1.0 / verifier.inner_ratio), Some(e));
+        let whole = s.fits[i].map(|f| f.0);
+        match arc_fit(c, whole, expected_ring_px, cfg, w, h, &mut s.arcs) {
+            Some(ArcFit::Full(e, _)) => {
+                push(out, e, None);
+                push(out, e.scaled(1.0 / verifier.inner_ratio), Some(e));
+            }
+            Some(ArcFit::Partial(e)) if s.partial.len() < MAX_PARTIAL => {
+                s.partial.push((e, i));
+            }
+            _ => {}
+        }
+    }
+    // Partial arcs of one ring split between two contours, joined in pairs.
+    for j in 0..s.partial.len() {
+        for k in j + 1..s.partial.len() {
+            let ((ej, cj), (ek, ck)) = (s.partial[j], s.partial[k]);
+            if !same_ring(&ej, &ek) {
+                continue;
+            }
+            let (a, b) = (contours.get(cj), contours.get(ck));
+            if let Some(e) = paired_fit(a, b, &ej, cfg, w, h, &mut s.arcs) {
+                push(out, e, None);
+                push(out, e.scaled(1.0 / verifier.inner_ratio), Some(e));
+            }
+        }
     }
     out.sort_by(|a, b| b.contrast.total_cmp(&a.contrast));
-}
-
-/// The ellipse of the longest elliptical run of `c`'s points, if it covers at least
-/// `arc_min_coverage_deg` of the ellipse.
-fn arc_fit(
-    c: Contour<'_>,
-    cfg: &DetectorConfig,
-    w: usize,
-    h: usize,
-    pts: &mut Vec<[f64; 2]>,
-) -> Option<Ellipse> {
-    let n = c.points.len();
-    let at = |i: usize| {
-        let p = c.points[i % n];
-        [f64::from(p.x), f64::from(p.y)]
-    };
-    let tol = cfg.arc_inlier_px;
-    let count = |e: &Ellipse| {
-        let nz = e.normaliser();
-        c.points
-            .iter()
-            .filter(|p| nz.radial_distance([f64::from(p.x), f64::from(p.y)]).abs() <= tol)
-            .count()
-    };
-    let mut best: Option<(usize, Ellipse)> = None;
-    // Seeds of a quarter and an eighth of the contour: direct fits of short quantised arcs are
-    // biased toward small eccentric ellipses, long seeds may straddle a junction.
-    for div in [4, 8] {
-        let m = (n / div).clamp(12, 160).min(n);
-        let step = (m / 2).max(n / MAX_SEEDS).max(1);
-        for start in (0..n).step_by(step) {
-            let Some(f) = fit_ellipse((start..start + m).map(at)) else {
-                continue;
-            };
-            // Seeds are only loosely constrained (the refined fit must pass the tests).
-            let [a, b] = f.ellipse.semi_axes;
-            if !(f.rms_px <= 1.0 && b >= cfg.min_semi_minor_px && a <= 2.0 * w.max(h) as f64) {
-                continue;
-            }
-            let k = count(&f.ellipse);
-            if best.is_none_or(|(bk, _)| k > bk) {
-                best = Some((k, f.ellipse));
-            }
-        }
-    }
-    let (_, mut e) = best?;
-    let mut rms = f64::INFINITY;
-    for _ in 0..3 {
-        let nz = e.normaliser();
-        pts.clear();
-        pts.extend(
-            (0..n)
-                .map(at)
-                .filter(|&p| nz.radial_distance(p).abs() <= tol),
-        );
-        let f = fit_ellipse(pts.iter().copied())?;
-        e = f.ellipse;
-        rms = f.rms_px;
-    }
-    if !acceptable(cfg, &e, rms, w, h) {
-        return None;
-    }
-    let mut bins = [0u8; COVERAGE_BINS];
-    let nz = e.normaliser();
-    for i in 0..n {
-        let p = at(i);
-        if nz.radial_distance(p).abs() <= tol {
-            let t = e.parameter_of(p) + std::f64::consts::PI;
-            let b = ((t / std::f64::consts::TAU * COVERAGE_BINS as f64) as usize)
-                .min(COVERAGE_BINS - 1);
-            bins[b] = bins[b].saturating_add(1);
-        }
-    }
-    // Coverage of the part of the ellipse inside the image (a ring clipped by the image border
-    // can show no more than that), and at least 100° in all.
-    let (mut covered, mut in_image) = (0usize, 0usize);
-    for (k, &b) in bins.iter().enumerate() {
-        let t =
-            (k as f64 + 0.5) / COVERAGE_BINS as f64 * std::f64::consts::TAU - std::f64::consts::PI;
-        let q = e.point_at(t);
-        let inside = q[0] >= 1.0 && q[1] >= 1.0 && q[0] <= w as f64 - 2.0 && q[1] <= h as f64 - 2.0;
-        in_image += usize::from(inside);
-        covered += usize::from(b >= 2);
-    }
-    let deg = |bins: usize| bins as f64 * 360.0 / COVERAGE_BINS as f64;
-    (deg(covered) >= (cfg.arc_min_coverage_deg * in_image as f64 / COVERAGE_BINS as f64).max(100.0))
-        .then_some(e)
 }
 
 #[cfg(test)]
@@ -419,8 +347,20 @@ mod tests {
             parent: None,
         };
         let cfg = DetectorConfig::default();
-        assert!(whole_fit(&cfg, contour, W, H).is_none());
-        let e = arc_fit(contour, &cfg, W, H, &mut Vec::new()).unwrap();
+        let whole = whole_fit(&cfg, contour, W, H);
+        assert!(!matches!(whole, Some((_, true))));
+        let fit = arc_fit(
+            contour,
+            whole.map(|f| f.0),
+            None,
+            &cfg,
+            W,
+            H,
+            &mut ArcScratch::default(),
+        );
+        let Some(ArcFit::Full(e, _)) = fit else {
+            panic!("{fit:?}")
+        };
         assert!(
             (e.centre[0] - 100.0).abs() < 1.0 && (e.centre[1] - 100.0).abs() < 1.0,
             "{e:?}"

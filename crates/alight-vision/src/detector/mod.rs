@@ -14,6 +14,7 @@
 //! The frame buffers (integral image, binary image, contours, scratch) are owned by [`Detector`]
 //! and reused: after the first frames have grown them, a frame allocates nothing.
 
+mod arcs;
 mod candidates;
 mod contours;
 mod cross;
