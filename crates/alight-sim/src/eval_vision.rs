@@ -145,6 +145,8 @@ pub struct FrameRecord {
     pub height_m: f64,
     /// Angle of the pad from the nadir, degrees.
     pub off_nadir_deg: f64,
+    /// Camera-to-pad distance, m (NaN without a car).
+    pub range_m: f64,
     /// UAV tilt, degrees.
     pub tilt_deg: f64,
     /// Ground material.
@@ -472,6 +474,11 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
             index: k,
             height_m: h,
             off_nadir_deg: if empty { f64::NAN } else { off.to_degrees() },
+            range_m: if empty {
+                f64::NAN
+            } else {
+                (car.p_w - uav_p).norm()
+            },
             tilt_deg: tilt.to_degrees(),
             ground: kinds[kind],
             gain,

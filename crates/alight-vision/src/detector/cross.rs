@@ -6,6 +6,7 @@
 use super::contours::Contours;
 use super::ellipse::Ellipse;
 use super::lines::{hough_lines, Lens, Line, View};
+use super::spokes::confirm_spokes;
 use super::thinning::guo_hall;
 use super::DetectorConfig;
 use imageproc::contours::BorderType;
@@ -46,20 +47,28 @@ fn roi_of(e: &Ellipse, pad: f64, w: usize, h: usize) -> Option<[usize; 4]> {
 /// components inside the ring (normalised radius < `small_mask_radius`): exactly four large ones
 /// of similar area. A strongly foreshortened ring (minor axis under
 /// `small_no_closing_below_px`) leaves quadrants only a pixel or two wide, which the closing
-/// fills: there the test is repeated without it.
+/// fills: there the test is repeated without it. Failing both, the grey image's four spokes
+/// ([`confirm_spokes`]): a shadow's edge across the pattern cuts the binary quadrants.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn confirm_small(
     bin: &[u8],
+    gray: &[u8],
     w: usize,
     h: usize,
     outer: &Ellipse,
     cfg: &DetectorConfig,
     s: &mut Scratch,
 ) -> Option<Confirmed> {
-    four_areas(bin, w, h, outer, cfg, s, true).or_else(|| {
-        (outer.minor_axis_px() < cfg.small_no_closing_below_px)
-            .then(|| four_areas(bin, w, h, outer, cfg, s, false))
-            .flatten()
-    })
+    four_areas(bin, w, h, outer, cfg, s, true)
+        .or_else(|| {
+            (outer.minor_axis_px() < cfg.small_no_closing_below_px)
+                .then(|| four_areas(bin, w, h, outer, cfg, s, false))
+                .flatten()
+        })
+        .or_else(|| {
+            confirm_spokes(gray, w, h, outer, cfg)
+                .map(|(confidence, centre)| Confirmed { centre, confidence })
+        })
 }
 
 #[allow(clippy::too_many_arguments)]

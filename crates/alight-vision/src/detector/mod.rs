@@ -21,6 +21,7 @@ mod cross;
 mod ellipse;
 mod lines;
 mod localizer;
+mod spokes;
 mod thinning;
 mod threshold;
 
@@ -474,7 +475,7 @@ impl Detector {
             let minor = cand.outer.minor_axis_px();
             let (regime, confirmed): (Regime, Option<Confirmed>) = if minor < cfg.small_max_minor_px
             {
-                let c = cross::confirm_small(bin, w, h, &cand.outer, cfg, &mut self.scratch);
+                let c = cross::confirm_small(bin, image, w, h, &cand.outer, cfg, &mut self.scratch);
                 (Regime::Small, c)
             } else if minor <= cfg.large_min_minor_px {
                 let c =
