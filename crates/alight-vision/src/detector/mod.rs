@@ -476,7 +476,31 @@ impl Detector {
             let (regime, confirmed): (Regime, Option<Confirmed>) = if minor < cfg.small_max_minor_px
             {
                 let c = cross::confirm_small(bin, image, w, h, &cand.outer, cfg, &mut self.scratch);
-                (Regime::Small, c)
+                // A ring squeezed by the fisheye near the image border (minor axis small, major
+                // not) holds a cross as large as its major axis: the medium regime's local
+                // pinhole view straightens it.
+                match c {
+                    None if cand.outer.major_axis_px() >= cfg.small_max_minor_px => {
+                        let c = cross::confirm_medium(
+                            bin,
+                            w,
+                            h,
+                            &cand.outer,
+                            &lens,
+                            cfg,
+                            &mut self.scratch,
+                        );
+                        (
+                            if c.is_some() {
+                                Regime::Medium
+                            } else {
+                                Regime::Small
+                            },
+                            c,
+                        )
+                    }
+                    c => (Regime::Small, c),
+                }
             } else if minor <= cfg.large_min_minor_px {
                 let c =
                     cross::confirm_medium(bin, w, h, &cand.outer, &lens, cfg, &mut self.scratch);
