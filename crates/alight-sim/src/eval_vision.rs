@@ -10,7 +10,10 @@
 //! across the area around the origin and a pole near it, whose shadows cross the pad in a share
 //! of those frames. A detection is correct when its centre lies within max(4 px, 0.2 × the ring's
 //! apparent diameter) of the true projection; any other detection is a false positive. Full view:
-//! the whole white square inside the image; partial: part of it. The full-view recall target
+//! the whole white square inside the image; partial: part of it with the pattern's centre in the
+//! image; partial with the centre outside is reported apart (only a part of the ring and the
+//! cross can be seen, none of it when the visible part is a corner of the square; a detection
+//! there is correct, not a false positive, if it places the centre right). The full-view recall target
 //! ("1.5 m to 10 m") is read as the camera's range to the pad; the recall over heights 1.5–10 m
 //! at any range is reported beside it.
 
@@ -34,8 +37,14 @@ pub struct VisionReport {
     /// Recall with the whole pattern in view and the camera 1.5–10 m above the pad, at any
     /// range (the stricter reading; the far, grazing views fail).
     pub recall_full_view_by_height: Option<f64>,
-    /// Recall with the pattern partly in view below 2 m.
+    /// Recall with the pattern partly in view (its centre in the image) below 2 m.
     pub recall_partial_view: Option<f64>,
+    /// Frames counted in `recall_partial_view`.
+    pub partial_view_frames: u64,
+    /// Recall with the pattern partly in view below 2 m and its centre outside the image.
+    pub recall_partial_view_centre_outside: Option<f64>,
+    /// Frames counted in `recall_partial_view_centre_outside`.
+    pub partial_view_centre_outside_frames: u64,
     /// Frames counted in `recall_full_view` with an arena structure's shadow on the pattern's
     /// white square (any part of it).
     pub structure_shadow_frames: u64,
@@ -399,6 +408,7 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
     let mut range_hits = vec![(0u64, 0u64, Vec::new()); range_bands.len()];
     let (mut full_h, mut full_h_hit) = (0u64, 0u64);
     let (mut shadow_full, mut shadow_full_hit) = (0u64, 0u64);
+    let (mut partial_out, mut partial_out_hit) = (0u64, 0u64);
     let (mut full, mut full_hit, mut partial, mut partial_hit, mut false_pos) =
         (0u64, 0u64, 0u64, 0u64, 0u64);
     let (mut loc_errors, mut detect_ms, mut render_ms) = (Vec::new(), Vec::new(), Vec::new());
@@ -537,8 +547,14 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
                 }
             }
         } else if in_view > 0.0 && h < 2.0 {
-            partial += 1;
-            partial_hit += u64::from(correct);
+            let centre_in = truth.as_ref().is_some_and(|t| camera.in_image(t.centre_px));
+            let (n, hit) = if centre_in {
+                (&mut partial, &mut partial_hit)
+            } else {
+                (&mut partial_out, &mut partial_out_hit)
+            };
+            *n += 1;
+            *hit += u64::from(correct);
         }
     }
     let ratio = |hit: u64, n: u64| (n > 0).then(|| hit as f64 / n as f64);
@@ -552,6 +568,9 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
         recall_full_view: ratio(full_hit, full),
         recall_full_view_by_height: ratio(full_h_hit, full_h),
         recall_partial_view: ratio(partial_hit, partial),
+        partial_view_frames: partial,
+        recall_partial_view_centre_outside: ratio(partial_out_hit, partial_out),
+        partial_view_centre_outside_frames: partial_out,
         structure_shadow_frames: shadow_full,
         recall_full_view_structure_shadow: ratio(shadow_full_hit, shadow_full),
         false_positives_per_1000_frames: 1000.0 * false_pos as f64 / frames.max(1) as f64,

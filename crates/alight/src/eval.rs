@@ -158,8 +158,14 @@ pub fn vision(frames: u64, seed: u64, json: bool, misses: Option<&Path>) -> Exit
         pct(report.recall_full_view_by_height)
     );
     println!(
-        "  recall, partial view (< 2 m)     {}",
-        pct(report.recall_partial_view)
+        "  recall, partial view (< 2 m)     {} ({} frames, centre in the image)",
+        pct(report.recall_partial_view),
+        report.partial_view_frames
+    );
+    println!(
+        "  recall, partial view (< 2 m)     {} ({} frames, centre outside the image)",
+        pct(report.recall_partial_view_centre_outside),
+        report.partial_view_centre_outside_frames
     );
     println!(
         "  recall, full view, range 1.5–10 m, structure shadow on the pattern  {} ({} frames)",

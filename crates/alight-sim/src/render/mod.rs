@@ -516,14 +516,20 @@ impl Renderer {
         inside as f64 / (N * N) as f64
     }
 
-    /// The true pattern centre pixel, ring size and in-view fraction; `None` when the centre is
-    /// not in the image or the camera is not above the roof.
+    /// The true pattern centre pixel, ring size and in-view fraction; `None` when no part of the
+    /// white square is in the image or the camera is not above the roof. With part of the pattern
+    /// in view the centre may lie outside the image (a detector sees the rest and places it
+    /// there).
     pub fn pattern_truth(&self, uav: &UavState, car: &CarState) -> Option<PatternTruth> {
         let o_w = uav.p_w + uav.q_wb * self.mount.offset_b;
         if o_w.z.partial_cmp(&car.p_w.z) != Some(std::cmp::Ordering::Greater) {
             return None;
         }
-        let centre = self.mount.world_to_pixel(&self.camera, uav, &car.p_w)?;
+        let in_view_fraction = self.pattern_in_view_fraction(uav, car);
+        let centre = self
+            .camera
+            .project(&self.mount.world_to_camera(uav, &car.p_w))
+            .filter(|&px| in_view_fraction > 0.0 || self.camera.in_image(px))?;
         let r = 0.5 * self.config.pattern.ring_outer_diameter_m;
         let project = |a: f64| {
             let p = car.p_w + Vec3::new(r * a.cos(), r * a.sin(), 0.0);
@@ -540,7 +546,7 @@ impl Renderer {
         Some(PatternTruth {
             centre_px: centre,
             ring_diameter_px: diameter,
-            in_view_fraction: self.pattern_in_view_fraction(uav, car),
+            in_view_fraction,
         })
     }
 }

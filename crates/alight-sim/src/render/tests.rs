@@ -157,6 +157,36 @@ fn pattern_is_absent_when_the_car_is_out_of_view() {
 }
 
 #[test]
+fn truth_of_a_pattern_partly_in_view_may_have_its_centre_outside_the_image() {
+    let config = RenderConfig::default();
+    let r = renderer(&config, 3);
+    let camera = FisheyeCamera::default();
+    let uav = UavState::at_rest(Vec3::new(0.0, 0.0, 3.0));
+    // Slide the car out along the image's short axis: in view, then half out with its centre
+    // beyond the border, then gone.
+    let (mut inside, mut straddling, mut gone) = (0, 0, 0);
+    for k in 0..60 {
+        let car = car_at(0.1 * k as f64, 0.0, 0.0);
+        let f = r.pattern_in_view_fraction(&uav, &car);
+        match r.pattern_truth(&uav, &car) {
+            Some(t) if camera.in_image(t.centre_px) => inside += 1,
+            Some(t) => {
+                assert!(f > 0.0 && f < 1.0, "{t:?}");
+                straddling += 1;
+            }
+            None => {
+                assert_eq!(f, 0.0);
+                gone += 1;
+            }
+        }
+    }
+    assert!(
+        inside > 0 && straddling > 0 && gone > 0,
+        "{inside} {straddling} {gone}"
+    );
+}
+
+#[test]
 fn extreme_attitudes_give_a_full_frame_and_the_sky() {
     let config = RenderConfig::default();
     let mut r = renderer(&config, 4);
