@@ -143,6 +143,15 @@ fn same_ring(a: &Ellipse, b: &Ellipse) -> bool {
     d < 0.3 * a.semi_axes[1].min(b.semi_axes[1]) + 1.0 && (0.8..=1.25).contains(&r)
 }
 
+/// The larger side of a contour's bounding box, px.
+fn span(c: Contour<'_>) -> i32 {
+    let (mut x0, mut y0, mut x1, mut y1) = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
+    for p in c.points {
+        (x0, y0, x1, y1) = (x0.min(p.x), y0.min(p.y), x1.max(p.x), y1.max(p.y));
+    }
+    (x1 - x0).max(y1 - y0)
+}
+
 /// The whole contour's ellipse fit, and whether it passes the size, axis-ratio and residual tests.
 fn whole_fit(cfg: &DetectorConfig, c: Contour<'_>, w: usize, h: usize) -> Option<(Ellipse, bool)> {
     if c.points.len() < cfg.min_contour_points {
@@ -152,9 +161,25 @@ fn whole_fit(cfg: &DetectorConfig, c: Contour<'_>, w: usize, h: usize) -> Option
     Some((f.ellipse, acceptable(cfg, &f.ellipse, f.rms_px, w, h)))
 }
 
-/// Candidates of one frame, best first, into `out`. `expected_ring_px` (the ring's diameter at
-/// the image centre from the height, if known) bounds which contours are searched for arcs.
-pub(crate) fn collect(
+/// `outer` (with its inner edge if fitted) into `out` unless a candidate of the same ring is
+/// there already or it fails the verification.
+fn push(verifier: &Verifier<'_>, out: &mut Vec<Candidate>, outer: Ellipse, inner: Option<Ellipse>) {
+    if out.iter().any(|c| same_ring(&c.outer, &outer)) {
+        return;
+    }
+    if let Some(contrast) = verifier.contrast(&outer) {
+        out.push(Candidate {
+            outer,
+            inner,
+            contrast,
+        });
+    }
+}
+
+/// The candidates of whole contours (sources 1 and 2), best first, into `out`; also notes the
+/// contours for [`collect_arcs`]. `expected_ring_px` (the ring's diameter at the image centre
+/// from the height, if known) bounds which contours are fitted.
+pub(crate) fn collect_whole(
     contours: &Contours,
     verifier: &Verifier<'_>,
     cfg: &DetectorConfig,
@@ -165,21 +190,19 @@ pub(crate) fn collect(
     let (w, h) = (verifier.width, verifier.height);
     out.clear();
     let push = |out: &mut Vec<Candidate>, outer: Ellipse, inner: Option<Ellipse>| {
-        if out.iter().any(|c| same_ring(&c.outer, &outer)) {
-            return;
-        }
-        if let Some(contrast) = verifier.contrast(&outer) {
-            out.push(Candidate {
-                outer,
-                inner,
-                contrast,
-            });
-        }
+        push(verifier, out, outer, inner)
     };
     s.order.clear();
     s.fits.clear();
-    s.fits
-        .extend(contours.iter().map(|c| whole_fit(cfg, c, w, h)));
+    // With a height, contours much smaller than the ring could be (a fifth of its size at the
+    // image centre: far off the axis, or its inner edge, it is still a quarter) are not fitted.
+    let smallest = expected_ring_px.map_or(0, |d| (0.2 * d) as i32);
+    s.fits.extend(contours.iter().map(|c| {
+        if smallest > 0 && c.points.len() >= cfg.min_contour_points && span(c) < smallest {
+            return None;
+        }
+        whole_fit(cfg, c, w, h)
+    }));
     for (i, c) in contours.iter().enumerate() {
         let Some((e, true)) = s.fits[i] else {
             if c.points.len() >= cfg.arc_min_points {
@@ -206,7 +229,25 @@ pub(crate) fn collect(
             push(out, e.scaled(1.0 / verifier.inner_ratio), Some(e));
         }
     }
-    // Arcs, longest contours first, bounded in number and (with a height) in size.
+    out.sort_by(|a, b| b.contrast.total_cmp(&a.contrast));
+}
+
+/// The candidates of arcs (source 3) and of joined pairs of arcs, appended to `out` (after
+/// [`collect_whole`] of the same frame), best first among themselves; none that `out` has.
+pub(crate) fn collect_arcs(
+    contours: &Contours,
+    verifier: &Verifier<'_>,
+    cfg: &DetectorConfig,
+    expected_ring_px: Option<f64>,
+    s: &mut CandidateScratch,
+    out: &mut Vec<Candidate>,
+) {
+    let (w, h) = (verifier.width, verifier.height);
+    let start = out.len();
+    let push = |out: &mut Vec<Candidate>, outer: Ellipse, inner: Option<Ellipse>| {
+        push(verifier, out, outer, inner)
+    };
+    // Longest contours first, bounded in number and (with a height) in size.
     s.order.sort_unstable_by(|a, b| b.cmp(a));
     s.partial.clear();
     let mut tried = 0usize;
@@ -223,11 +264,7 @@ pub(crate) fn collect(
             if c.points.len() as f64 > 4.0 * std::f64::consts::PI * d {
                 continue;
             }
-            let (mut x0, mut y0, mut x1, mut y1) = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
-            for p in c.points {
-                (x0, y0, x1, y1) = (x0.min(p.x), y0.min(p.y), x1.max(p.x), y1.max(p.y));
-            }
-            if f64::from((x1 - x0).max(y1 - y0)) < 0.25 * d {
+            if f64::from(span(c)) < 0.25 * d {
                 continue;
             }
         }
@@ -258,7 +295,7 @@ pub(crate) fn collect(
             }
         }
     }
-    out.sort_by(|a, b| b.contrast.total_cmp(&a.contrast));
+    out[start..].sort_by(|a, b| b.contrast.total_cmp(&a.contrast));
 }
 
 #[cfg(test)]

@@ -73,35 +73,41 @@ pub fn hough_lines(
         let t = i as f64 * std::f64::consts::PI / N_THETA as f64;
         *c = [t.cos(), t.sin()];
     }
+    // One accumulator for all the lines: the inliers of each line found are taken out of it
+    // (their votes subtracted) rather than the rest voting again. Origin at the centroid keeps
+    // ρ small.
+    let n = points.len() as f64;
+    let o = points
+        .iter()
+        .fold([0.0, 0.0], |a, p| [a[0] + p[0], a[1] + p[1]]);
+    let o = [o[0] / n, o[1] / n];
+    let r_max = points
+        .iter()
+        .map(|p| (p[0] - o[0]).hypot(p[1] - o[1]))
+        .fold(0.0, f64::max);
+    if !r_max.is_finite() {
+        return;
+    }
+    let n_rho = ((2.0 * r_max / res).ceil() as usize + 3).min(1 << 16);
+    acc.clear();
+    acc.resize(N_THETA * n_rho, 0);
+    // The bin of `p` at each θ, the same expression for adding and for taking out.
+    let bins = |p: &[f64; 2], f: &mut dyn FnMut(usize)| {
+        let (x, y) = (p[0] - o[0], p[1] - o[1]);
+        for (ti, c) in cs.iter().enumerate() {
+            let rho = x * c[0] + y * c[1];
+            let ri = ((rho + r_max) / res + 1.0) as usize;
+            if ri < n_rho {
+                f(ti * n_rho + ri);
+            }
+        }
+    };
+    for p in points.iter() {
+        bins(p, &mut |i| acc[i] += 1);
+    }
     for _ in 0..max_lines {
         if points.len() < min_votes.max(2) {
             break;
-        }
-        // Origin at the centroid keeps ρ small.
-        let n = points.len() as f64;
-        let o = points
-            .iter()
-            .fold([0.0, 0.0], |a, p| [a[0] + p[0], a[1] + p[1]]);
-        let o = [o[0] / n, o[1] / n];
-        let r_max = points
-            .iter()
-            .map(|p| (p[0] - o[0]).hypot(p[1] - o[1]))
-            .fold(0.0, f64::max);
-        if !r_max.is_finite() {
-            return;
-        }
-        let n_rho = ((2.0 * r_max / res).ceil() as usize + 3).min(1 << 16);
-        acc.clear();
-        acc.resize(N_THETA * n_rho, 0);
-        for p in points.iter() {
-            let (x, y) = (p[0] - o[0], p[1] - o[1]);
-            for (ti, c) in cs.iter().enumerate() {
-                let rho = x * c[0] + y * c[1];
-                let ri = ((rho + r_max) / res + 1.0) as usize;
-                if ri < n_rho {
-                    acc[ti * n_rho + ri] += 1;
-                }
-            }
         }
         // Peak with a 3-bin ρ smoothing (a line straddling two bins).
         let mut best = (0u32, 0usize, 0usize);
@@ -138,7 +144,13 @@ pub fn hough_lines(
             break;
         }
         out.push(line);
-        points.retain(|q| line.signed_distance(*q).abs() > 1.5 * band);
+        points.retain(|q| {
+            let keep = line.signed_distance(*q).abs() > 1.5 * band;
+            if !keep {
+                bins(q, &mut |i| acc[i] -= 1);
+            }
+            keep
+        });
     }
 }
 

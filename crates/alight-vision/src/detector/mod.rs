@@ -16,6 +16,7 @@
 
 mod arcs;
 mod candidates;
+mod confirm;
 mod contours;
 mod cross;
 mod ellipse;
@@ -34,7 +35,8 @@ pub use threshold::{adaptive_threshold, box_size_px, integral_image};
 
 use crate::{FisheyeCamera, UndistortionTable};
 use candidates::{Candidate, CandidateScratch, Verifier};
-use cross::{Confirmed, Scratch};
+use confirm::{first_confirmed, Frame};
+use cross::Scratch;
 use image::GrayImage;
 use lines::Lens;
 use nalgebra::Vector3;
@@ -460,102 +462,57 @@ impl Detector {
             min_contrast: cfg.min_ring_contrast,
             min_contrast_dn: cfg.min_ring_contrast_dn,
         };
-        candidates::collect(
+        let frame = Frame {
+            bin: self.binary.as_raw(),
+            gray: image,
+            width: w,
+            height: h,
+            contours,
+            lens,
+            cfg,
+        };
+        // Whole contours first; the arc search (costlier) only if none of them is the pattern.
+        let mut weak_large: Option<Detection> = None;
+        self.attempts.clear();
+        let cs = &mut self.candidate_scratch;
+        candidates::collect_whole(
             contours,
             &verifier,
             cfg,
             expected_ring_px,
-            &mut self.candidate_scratch,
+            cs,
             &mut self.candidates,
         );
-        let bin = self.binary.as_raw();
-        let mut weak_large: Option<Detection> = None;
-        self.attempts.clear();
-        for cand in self.candidates.iter().take(cfg.max_candidates) {
-            let minor = cand.outer.minor_axis_px();
-            let (regime, confirmed): (Regime, Option<Confirmed>) = if minor < cfg.small_max_minor_px
-            {
-                let c = cross::confirm_small(bin, image, w, h, &cand.outer, cfg, &mut self.scratch);
-                // A ring squeezed by the fisheye near the image border (minor axis small, major
-                // not) holds a cross as large as its major axis: the medium regime's local
-                // pinhole view straightens it.
-                match c {
-                    None if cand.outer.major_axis_px() >= cfg.small_max_minor_px => {
-                        let c = cross::confirm_medium(
-                            bin,
-                            w,
-                            h,
-                            &cand.outer,
-                            &lens,
-                            cfg,
-                            &mut self.scratch,
-                        );
-                        (
-                            if c.is_some() {
-                                Regime::Medium
-                            } else {
-                                Regime::Small
-                            },
-                            c,
-                        )
-                    }
-                    c => (Regime::Small, c),
-                }
-            } else if minor <= cfg.large_min_minor_px {
-                let c =
-                    cross::confirm_medium(bin, w, h, &cand.outer, &lens, cfg, &mut self.scratch);
-                (Regime::Medium, c)
-            } else {
-                // A large ring clipped by the image border is fitted to part of itself only:
-                // its centre is then too uncertain to anchor the cross, which the ring-less
-                // search below finds from the cross's own borders (Fig. 7b).
-                let b = cand.outer.bounding_box();
-                let clipped =
-                    b[0] < 0.0 || b[1] < 0.0 || b[2] > w as f64 - 1.0 || b[3] > h as f64 - 1.0;
-                let c = (!clipped)
-                    .then(|| {
-                        cross::confirm_large(
-                            contours,
-                            w,
-                            h,
-                            &cand.outer,
-                            &lens,
-                            cfg,
-                            &mut self.scratch,
-                        )
-                    })
-                    .flatten();
-                (Regime::Large, c)
-            };
-            self.attempts.push(Attempt {
-                ellipse: cand.outer,
-                has_hole: cand.inner.is_some(),
-                regime,
-                confirmed: confirmed.is_some(),
-            });
-            if let Some(c) = confirmed {
-                let centre = match (regime, cand.inner) {
-                    (Regime::Small, Some(inner)) => [
-                        0.5 * (cand.outer.centre[0] + inner.centre[0]),
-                        0.5 * (cand.outer.centre[1] + inner.centre[1]),
-                    ],
-                    _ => c.centre,
-                };
-                let found = Detection {
-                    centre_px: centre,
-                    ellipse: cand.outer,
-                    regime,
-                    confidence: c.confidence,
-                };
-                // A weak large-regime confirmation (a ring fitted to part of itself) is kept
-                // only if the ring-less search below finds nothing more convincing.
-                if regime == Regime::Large && c.confidence < cfg.large_min_confidence {
-                    weak_large = weak_large.or(Some(found));
-                    continue;
-                }
-                return Ok(Some(found));
-            }
+        let found = first_confirmed(
+            &frame,
+            &self.candidates,
+            &mut self.scratch,
+            &mut self.attempts,
+            &mut weak_large,
+        );
+        if found.is_some() {
+            return Ok(found);
         }
+        let tried = self.candidates.len();
+        candidates::collect_arcs(
+            contours,
+            &verifier,
+            cfg,
+            expected_ring_px,
+            cs,
+            &mut self.candidates,
+        );
+        let found = first_confirmed(
+            &frame,
+            &self.candidates[tried..],
+            &mut self.scratch,
+            &mut self.attempts,
+            &mut weak_large,
+        );
+        if found.is_some() {
+            return Ok(found);
+        }
+        let lens = frame.lens;
         // Ring clipped or not fitted (Fig. 7b): only where the large regime is plausible.
         let plausible = expected_ring_px.is_none_or(|d| d > cfg.ringless_min_expected_ring_px);
         if plausible {

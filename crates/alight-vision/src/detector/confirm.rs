@@ -1,0 +1,100 @@
+//! Trying ring candidates in order: each one's regime by its minor axis (§4) and that regime's
+//! cross confirmation ([`super::cross`]).
+
+use super::candidates::Candidate;
+use super::contours::Contours;
+use super::cross::{self, Confirmed, Scratch};
+use super::lines::Lens;
+use super::{Attempt, Detection, DetectorConfig, Regime};
+
+/// What the confirmations read of one frame.
+pub(crate) struct Frame<'a> {
+    pub bin: &'a [u8],
+    pub gray: &'a [u8],
+    pub width: usize,
+    pub height: usize,
+    pub contours: &'a Contours,
+    pub lens: Lens<'a>,
+    pub cfg: &'a DetectorConfig,
+}
+
+/// Try `candidates` in order (at most `max_candidates` per call), recording each in `attempts`:
+/// the first confident confirmation, if any. A weak large-regime one (a ring fitted to part of
+/// itself) goes to `weak_large` instead, if that is empty: it stands only if nothing more
+/// convincing is found.
+pub(crate) fn first_confirmed(
+    f: &Frame<'_>,
+    candidates: &[Candidate],
+    s: &mut Scratch,
+    attempts: &mut Vec<Attempt>,
+    weak_large: &mut Option<Detection>,
+) -> Option<Detection> {
+    let cfg = f.cfg;
+    for cand in candidates.iter().take(cfg.max_candidates) {
+        let (regime, confirmed) = confirm(f, cand, s);
+        attempts.push(Attempt {
+            ellipse: cand.outer,
+            has_hole: cand.inner.is_some(),
+            regime,
+            confirmed: confirmed.is_some(),
+        });
+        let Some(c) = confirmed else {
+            continue;
+        };
+        let centre = match (regime, cand.inner) {
+            (Regime::Small, Some(inner)) => [
+                0.5 * (cand.outer.centre[0] + inner.centre[0]),
+                0.5 * (cand.outer.centre[1] + inner.centre[1]),
+            ],
+            _ => c.centre,
+        };
+        let found = Detection {
+            centre_px: centre,
+            ellipse: cand.outer,
+            regime,
+            confidence: c.confidence,
+        };
+        if regime == Regime::Large && c.confidence < cfg.large_min_confidence {
+            weak_large.get_or_insert(found);
+            continue;
+        }
+        return Some(found);
+    }
+    None
+}
+
+/// The regime of `cand` and its confirmation.
+fn confirm(f: &Frame<'_>, cand: &Candidate, s: &mut Scratch) -> (Regime, Option<Confirmed>) {
+    let (cfg, w, h) = (f.cfg, f.width, f.height);
+    let outer = &cand.outer;
+    let minor = outer.minor_axis_px();
+    if minor < cfg.small_max_minor_px {
+        if let Some(c) = cross::confirm_small(f.bin, f.gray, w, h, outer, cfg, s) {
+            return (Regime::Small, Some(c));
+        }
+        // A ring squeezed by the fisheye near the image border (minor axis small, major not)
+        // holds a cross as large as its major axis: the medium regime's local pinhole view
+        // straightens it.
+        if outer.major_axis_px() >= cfg.small_max_minor_px {
+            if let Some(c) = cross::confirm_medium(f.bin, w, h, outer, &f.lens, cfg, s) {
+                return (Regime::Medium, Some(c));
+            }
+        }
+        (Regime::Small, None)
+    } else if minor <= cfg.large_min_minor_px {
+        (
+            Regime::Medium,
+            cross::confirm_medium(f.bin, w, h, outer, &f.lens, cfg, s),
+        )
+    } else {
+        // A large ring clipped by the image border is fitted to part of itself only: its centre
+        // is then too uncertain to anchor the cross, which the ring-less search finds from the
+        // cross's own borders (Fig. 7b).
+        let b = outer.bounding_box();
+        let clipped = b[0] < 0.0 || b[1] < 0.0 || b[2] > w as f64 - 1.0 || b[3] > h as f64 - 1.0;
+        let c = (!clipped)
+            .then(|| cross::confirm_large(f.contours, w, h, outer, &f.lens, cfg, s))
+            .flatten();
+        (Regime::Large, c)
+    }
+}
