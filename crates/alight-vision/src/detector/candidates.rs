@@ -189,9 +189,6 @@ pub(crate) fn collect_whole(
 ) {
     let (w, h) = (verifier.width, verifier.height);
     out.clear();
-    let push = |out: &mut Vec<Candidate>, outer: Ellipse, inner: Option<Ellipse>| {
-        push(verifier, out, outer, inner)
-    };
     s.order.clear();
     s.fits.clear();
     // With a height, contours much smaller than the ring could be (a fifth of its size at the
@@ -224,9 +221,9 @@ pub(crate) fn collect_whole(
                     let r = e2.semi_axes[0] / e.semi_axes[0];
                     d < 0.15 * e.semi_axes[1] + 1.0 && (0.6..=0.97).contains(&r)
                 });
-            push(out, e, inner);
+            push(verifier, out, e, inner);
         } else {
-            push(out, e.scaled(1.0 / verifier.inner_ratio), Some(e));
+            push(verifier, out, e.scaled(1.0 / verifier.inner_ratio), Some(e));
         }
     }
     out.sort_by(|a, b| b.contrast.total_cmp(&a.contrast));
@@ -244,9 +241,6 @@ pub(crate) fn collect_arcs(
 ) {
     let (w, h) = (verifier.width, verifier.height);
     let start = out.len();
-    let push = |out: &mut Vec<Candidate>, outer: Ellipse, inner: Option<Ellipse>| {
-        push(verifier, out, outer, inner)
-    };
     // Longest contours first, bounded in number and (with a height) in size.
     s.order.sort_unstable_by(|a, b| b.cmp(a));
     s.partial.clear();
@@ -272,8 +266,8 @@ pub(crate) fn collect_arcs(
         let whole = s.fits[i].map(|f| f.0);
         match arc_fit(c, whole, expected_ring_px, cfg, w, h, &mut s.arcs) {
             Some(ArcFit::Full(e, _)) => {
-                push(out, e, None);
-                push(out, e.scaled(1.0 / verifier.inner_ratio), Some(e));
+                push(verifier, out, e, None);
+                push(verifier, out, e.scaled(1.0 / verifier.inner_ratio), Some(e));
             }
             Some(ArcFit::Partial(e)) if s.partial.len() < MAX_PARTIAL => {
                 s.partial.push((e, i));
@@ -290,8 +284,8 @@ pub(crate) fn collect_arcs(
             }
             let (a, b) = (contours.get(cj), contours.get(ck));
             if let Some(e) = paired_fit(a, b, &ej, cfg, w, h, &mut s.arcs) {
-                push(out, e, None);
-                push(out, e.scaled(1.0 / verifier.inner_ratio), Some(e));
+                push(verifier, out, e, None);
+                push(verifier, out, e.scaled(1.0 / verifier.inner_ratio), Some(e));
             }
         }
     }

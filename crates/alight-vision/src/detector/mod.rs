@@ -475,42 +475,31 @@ impl Detector {
         let mut weak_large: Option<Detection> = None;
         self.attempts.clear();
         let cs = &mut self.candidate_scratch;
-        candidates::collect_whole(
-            contours,
-            &verifier,
-            cfg,
-            expected_ring_px,
-            cs,
-            &mut self.candidates,
-        );
-        let found = first_confirmed(
-            &frame,
-            &self.candidates,
-            &mut self.scratch,
-            &mut self.attempts,
-            &mut weak_large,
-        );
-        if found.is_some() {
-            return Ok(found);
-        }
-        let tried = self.candidates.len();
-        candidates::collect_arcs(
-            contours,
-            &verifier,
-            cfg,
-            expected_ring_px,
-            cs,
-            &mut self.candidates,
-        );
-        let found = first_confirmed(
-            &frame,
-            &self.candidates[tried..],
-            &mut self.scratch,
-            &mut self.attempts,
-            &mut weak_large,
-        );
-        if found.is_some() {
-            return Ok(found);
+        for arcs in [false, true] {
+            let collect = if arcs {
+                candidates::collect_arcs
+            } else {
+                candidates::collect_whole
+            };
+            let from = if arcs { self.candidates.len() } else { 0 };
+            collect(
+                contours,
+                &verifier,
+                cfg,
+                expected_ring_px,
+                cs,
+                &mut self.candidates,
+            );
+            let found = first_confirmed(
+                &frame,
+                &self.candidates[from..],
+                &mut self.scratch,
+                &mut self.attempts,
+                &mut weak_large,
+            );
+            if found.is_some() {
+                return Ok(found);
+            }
         }
         let lens = frame.lens;
         // Ring clipped or not fitted (Fig. 7b): only where the large regime is plausible.
