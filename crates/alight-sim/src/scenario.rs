@@ -269,6 +269,10 @@ const BUILTIN: &[(&str, &str)] = &[
         include_str!("../../../scenarios/mbzirc2017-wind.toml"),
     ),
     (
+        "mbzirc2017-gantry",
+        include_str!("../../../scenarios/mbzirc2017-gantry.toml"),
+    ),
+    (
         "mbzirc2017-baseline",
         include_str!("../../../scenarios/mbzirc2017-baseline.toml"),
     ),

@@ -37,7 +37,7 @@ enum Command {
     /// Run one simulated trial.
     Sim {
         /// A built-in scenario name (mbzirc2017, mbzirc2017-wind, mbzirc2017-baseline,
-        /// straight-road-50kmh, unknown-road, hover, step, follow, follow-wind, follow-estimated,
+        /// mbzirc2017-gantry, straight-road-50kmh, unknown-road, hover, step, follow, follow-wind, follow-estimated,
         /// spline-road) or a path to a TOML file.
         #[arg(long, default_value = "mbzirc2017")]
         scenario: String,
