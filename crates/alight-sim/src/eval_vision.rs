@@ -339,9 +339,19 @@ pub fn evaluate_vision(frames: u64, seed: u64) -> Result<VisionReport, RenderErr
 pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
     frames: u64,
     seed: u64,
+    on_frame: F,
+) -> Result<VisionReport, RenderError> {
+    evaluate_vision_on(frames, seed, &FisheyeCamera::default(), on_frame)
+}
+
+/// [`evaluate_vision_with`] through `camera` (rendered with it, detected and localized with it).
+pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
+    frames: u64,
+    seed: u64,
+    camera: &FisheyeCamera,
     mut on_frame: F,
 ) -> Result<VisionReport, RenderError> {
-    let camera = FisheyeCamera::default();
+    let camera = *camera;
     let mount = CameraMount::default();
     let kinds = [
         GroundKind::Concrete,

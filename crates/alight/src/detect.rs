@@ -2,8 +2,9 @@
 //! pattern detector (§4) on image files (PNG, JPEG, PGM). An unreadable or odd-sized image is an
 //! error for that file; the others are still processed.
 
+use crate::camera_file::load_camera;
 use alight_vision::detector::{Detection, Detector, DetectorConfig, Regime};
-use alight_vision::{FisheyeCalibration, FisheyeCamera};
+use alight_vision::FisheyeCamera;
 use image::{GrayImage, Rgb, RgbImage};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -18,7 +19,8 @@ pub struct DetectArgs {
     /// Height of the camera above the pad, m (sets the adaptive threshold's box size).
     #[arg(long)]
     pub height: Option<f64>,
-    /// Camera calibration: TOML (`K`, `D`, `image_width`, `image_height`) or OpenCV YAML.
+    /// Camera calibration: TOML (`K`, `D`, `image_width`, `image_height`), OpenCV YAML, or `mbzirc`
+    /// for the built-in MBZIRC 2017 calibration.
     #[arg(long)]
     pub camera: Option<PathBuf>,
     /// One JSON object per image instead of text.
@@ -56,27 +58,6 @@ fn regime_name(r: Regime) -> &'static str {
         Regime::Medium => "medium",
         Regime::Large => "large",
     }
-}
-
-fn load_camera(path: Option<&Path>) -> Result<FisheyeCamera, String> {
-    let calibration = match path {
-        None => return Ok(FisheyeCamera::default()),
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| format!("cannot read camera file {}: {e}", p.display()))?;
-            let is_toml = p.extension().is_some_and(|e| e == "toml");
-            if is_toml {
-                toml::from_str::<FisheyeCalibration>(&text)
-                    .map_err(|e| format!("camera file {}: {e}", p.display()))?
-            } else {
-                FisheyeCalibration::from_opencv_yaml(&text)
-                    .map_err(|e| format!("camera file {}: {e}", p.display()))?
-            }
-        }
-    };
-    calibration
-        .to_camera()
-        .map_err(|e| format!("camera calibration: {e}"))
 }
 
 fn load_gray(path: &Path, camera: &FisheyeCamera) -> Result<GrayImage, String> {

@@ -102,12 +102,24 @@ fn print_tables(report: &EstimationReport) {
 }
 
 /// `alight eval vision`.
-pub fn vision(frames: u64, seed: u64, json: bool, misses: Option<&Path>) -> ExitCode {
+pub fn vision(
+    frames: u64,
+    seed: u64,
+    json: bool,
+    misses: Option<&Path>,
+    camera: Option<&Path>,
+) -> ExitCode {
     if frames == 0 {
         eprintln!("error: --frames must be ≥ 1");
         return ExitCode::from(2);
     }
-    let camera = alight_vision::FisheyeCamera::default();
+    let camera = match crate::camera_file::load_camera(camera) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
     let mut writer = match misses {
         Some(dir) => match MissWriter::create(dir, camera.width(), camera.height()) {
             Ok(w) => Some(w),
@@ -118,11 +130,12 @@ pub fn vision(frames: u64, seed: u64, json: bool, misses: Option<&Path>) -> Exit
         },
         None => None,
     };
-    let result = alight_sim::eval_vision::evaluate_vision_with(frames, seed, |rec, image| {
-        if let Some(w) = writer.as_mut() {
-            w.frame(rec, image);
-        }
-    });
+    let result =
+        alight_sim::eval_vision::evaluate_vision_on(frames, seed, &camera, |rec, image| {
+            if let Some(w) = writer.as_mut() {
+                w.frame(rec, image);
+            }
+        });
     if let (Some(w), Some(dir)) = (writer, misses) {
         match w.finish() {
             Ok(n) => eprintln!("{n} missed or wrong frames written to {}", dir.display()),

@@ -8,6 +8,7 @@
 //!
 //! Exit codes: 0 success, 2 bad input (a malformed scenario, an unknown key, a value out of range).
 
+mod camera_file;
 mod campaign;
 mod detect;
 mod eval;
@@ -85,6 +86,10 @@ enum EvalCommand {
         /// Write every missed or wrong frame (PNG) and a `misses.csv` with its diagnosis here.
         #[arg(long, value_name = "DIR")]
         misses: Option<std::path::PathBuf>,
+        /// Camera calibration: TOML (`K`, `D`, `image_width`, `image_height`), OpenCV YAML, or
+        /// `mbzirc` for the built-in MBZIRC 2017 calibration (default: the equidistant camera).
+        #[arg(long, value_name = "FILE")]
+        camera: Option<std::path::PathBuf>,
     },
     /// The car estimator variants (lkf, ukf, ukf+curvature, ukf+curvature+snap): estimate and
     /// prediction errors, following the car at 4 m and 8 m.
@@ -153,8 +158,9 @@ fn main() -> ExitCode {
                     seed,
                     json,
                     misses,
+                    camera,
                 },
-        } => eval::vision(frames, seed, json, misses.as_deref()),
+        } => eval::vision(frames, seed, json, misses.as_deref(), camera.as_deref()),
         Command::Eval {
             what:
                 EvalCommand::Estimation {

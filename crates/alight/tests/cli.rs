@@ -169,3 +169,33 @@ fn eval_vision_json_and_misses_directory() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot create"));
 }
+
+#[test]
+fn eval_vision_through_another_camera() {
+    // The built-in MBZIRC calibration: rendered, detected and localized through its distortion.
+    let out = alight(&[
+        "eval", "vision", "--frames", "30", "--seed", "4", "--json", "--camera", "mbzirc",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["frames"], 30);
+    let recall = v["recall_full_view"]
+        .as_f64()
+        .expect("some full views in 30 frames");
+    assert!(recall > 0.8, "{v}");
+    // A camera file that cannot be read is a clear error naming it.
+    let out = alight(&[
+        "eval",
+        "vision",
+        "--frames",
+        "1",
+        "--camera",
+        "/nonexistent/camera.toml",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/camera.toml"));
+}
