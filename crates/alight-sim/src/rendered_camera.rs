@@ -33,6 +33,10 @@ pub struct VisionConfig {
     pub render: RenderConfig,
     /// The detector.
     pub detector: DetectorConfig,
+    /// Render each frame on rayon's pool (`Renderer::set_parallel`; the images are the same).
+    /// `alight sim --camera rendered` turns it on for its one trial; campaigns, which run a trial
+    /// per core, leave it off.
+    pub parallel_render: bool,
 }
 
 /// Most detections waiting for their latency.
@@ -64,7 +68,8 @@ impl RenderedCamera {
             .to_camera()
             .map_err(|e| RenderError::Config(e.to_string()))?;
         let mount = standin.mount;
-        let renderer = Renderer::new(&vision.render, &camera, &mount, track, seed)?;
+        let mut renderer = Renderer::new(&vision.render, &camera, &mount, track, seed)?;
+        renderer.set_parallel(vision.parallel_render);
         let mut detector = Detector::new(&vision.detector, camera.width(), camera.height())
             .map_err(|e| RenderError::Config(e.to_string()))?;
         detector

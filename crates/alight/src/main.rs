@@ -199,6 +199,8 @@ fn sim(
         }
     };
     set_camera(&mut scenario, camera);
+    // One trial: its frames may use both cores (the same images).
+    scenario.vision.parallel_render = true;
     if scenario.task == alight_sim::Task::Mission {
         return mission::sim_mission(&scenario, seed, json, out);
     }
