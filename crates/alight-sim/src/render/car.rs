@@ -15,9 +15,31 @@ struct Slab {
     /// Entry distance along the ray (≤ 0: the camera is inside the box).
     tn: f32,
     /// The entry face: 2k for the low side of axis k (u, v, z), 2k + 1 for the high side.
-    face: usize,
+    face: u32,
     /// The ray in the car's frame.
     dl: [f32; 3],
+}
+
+/// Roof hits of a batch, one lane each: the ray's world direction (x, y, z), its hit parameter
+/// and angular size, and the camera-relative direction in the car's frame (u, v).
+#[derive(Default)]
+struct RoofLanes {
+    dx: [f32; BATCH],
+    dy: [f32; BATCH],
+    dz: [f32; BATCH],
+    lu: [f32; BATCH],
+    lv: [f32; BATCH],
+    tn: [f32; BATCH],
+    alpha: [f32; BATCH],
+}
+
+impl RoofLanes {
+    #[inline(always)]
+    fn set(&mut self, i: usize, d: [f32; 3], dl: [f32; 2], tn: f32, alpha: f32) {
+        (self.dx[i], self.dy[i], self.dz[i]) = (d[0], d[1], d[2]);
+        (self.lu[i], self.lv[i]) = (dl[0], dl[1]);
+        (self.tn[i], self.alpha[i]) = (tn, alpha);
+    }
 }
 
 /// Whether the ray `d` misses the car's bounding sphere.
@@ -40,7 +62,7 @@ fn slab(car: &CarFrame, d: [f32; 3], miss: bool) -> Slab {
     ];
     let lo = [-car.hl, -car.hw, 0.0];
     let hi = [car.hl, car.hw, car.top];
-    let (mut tn, mut tf, mut face) = (f32::NEG_INFINITY, f32::INFINITY, 0usize);
+    let (mut tn, mut tf, mut face) = (f32::NEG_INFINITY, f32::INFINITY, 0u32);
     for k in 0..3 {
         let flat = dl[k].abs() < 1e-12;
         miss |= flat & (car.lo[k] < lo[k] || car.lo[k] > hi[k]);
@@ -53,9 +75,9 @@ fn slab(car: &CarFrame, d: [f32; 3], miss: bool) -> Slab {
             (t1, t2)
         };
         let (tmin, tmax, fk) = if t1 < t2 {
-            (t1, t2, 2 * k)
+            (t1, t2, 2 * k as u32)
         } else {
-            (t2, t1, 2 * k + 1)
+            (t2, t1, 2 * k as u32 + 1)
         };
         if tmin > tn {
             tn = tmin;
@@ -87,9 +109,9 @@ impl Scene {
             return Some(self.inside_car());
         }
         if s.face == 5 {
-            return Some((self.roof(f, car, d, s.dl, s.tn, alpha, false), ID_ROOF));
+            return Some((self.roof(f, car, d, s.dl, s.tn, alpha), ID_ROOF));
         }
-        Some((self.side(f, car, s.face), ID_SIDE + s.face as u8))
+        Some((self.side(f, car, s.face as usize), ID_SIDE + s.face as u8))
     }
 
     /// The car along a batch of up to [`BATCH`] rays (camera-frame `[x, y, z, alpha]`, all inside
@@ -112,13 +134,20 @@ impl Scene {
             }
             return n;
         };
-        let (x, y, z, alpha) = (&x[..n], &y[..n], &z[..n], &alpha[..n]);
-        // The bounding sphere first, for all (cheap, vectorises): most rays of a tile that may
-        // see the car miss it, and need no slab test.
-        let (mut d, mut near) = ([[0.0f32; 3]; BATCH], [false; BATCH]);
-        for k in 0..n {
-            d[k] = f.rotate([x[k], y[k], z[k]]);
-            near[k] = !misses_sphere(car, d[k]);
+        // Structure of arrays over all BATCH lanes (those past `n` are zero rays, computed and
+        // ignored), so that the passes below vectorise.
+        let mut ray = [[0.0f32; BATCH]; 3];
+        for (c, src) in ray.iter_mut().zip([x, y, z]) {
+            c[..n].copy_from_slice(&src[..n]);
+        }
+        let alpha = &alpha[..n];
+        // The bounding sphere first, for all (cheap): most rays of a tile that may see the car
+        // miss it, and need no slab test.
+        let (mut d, mut near) = ([[0.0f32; BATCH]; 3], [false; BATCH]);
+        for k in 0..BATCH {
+            let dk = f.rotate([ray[0][k], ray[1][k], ray[2][k]]);
+            (d[0][k], d[1][k], d[2][k]) = (dk[0], dk[1], dk[2]);
+            near[k] = !misses_sphere(car, dk);
         }
         if !near[..n].iter().any(|&v| v) {
             for (k, m) in miss[..n].iter_mut().enumerate() {
@@ -126,13 +155,12 @@ impl Scene {
             }
             return n;
         }
-        // The slab test for all (structure of arrays, so that it vectorises; the rays far from
-        // the car are misses whatever it finds).
-        let (mut hit, mut tn, mut face) = ([false; BATCH], [0.0f32; BATCH], [0usize; BATCH]);
-        let mut dl = [[0.0f32; 3]; BATCH];
-        for k in 0..n {
-            let s = slab(car, d[k], !near[k]);
-            (hit[k], tn[k], face[k], dl[k]) = (s.hit, s.tn, s.face, s.dl);
+        // The slab test for all (the rays far from the car are misses whatever it finds).
+        let (mut hit, mut tn, mut face) = ([false; BATCH], [0.0f32; BATCH], [0u32; BATCH]);
+        let (mut lu, mut lv) = ([0.0f32; BATCH], [0.0f32; BATCH]);
+        for k in 0..BATCH {
+            let s = slab(car, [d[0][k], d[1][k], d[2][k]], !near[k]);
+            (hit[k], tn[k], face[k], lu[k], lv[k]) = (s.hit, s.tn, s.face, s.dl[0], s.dl[1]);
         }
         let (mut misses, mut roofs) = (0, 0);
         let mut roof = [0usize; BATCH];
@@ -146,27 +174,60 @@ impl Scene {
                 roof[roofs] = k;
                 roofs += 1;
             } else {
-                (rad[k], ids[k]) = (self.side(f, car, face[k]), ID_SIDE + face[k] as u8);
+                let fk = face[k] as usize;
+                (rad[k], ids[k]) = (self.side(f, car, fk), ID_SIDE + fk as u8);
             }
         }
-        // The roof hits, gathered so that the pattern and the shadow vectorise.
-        let (mut rd, mut rl, mut rt, mut ra) = (
-            [[0.0f32; 3]; BATCH],
-            [[0.0f32; 3]; BATCH],
-            [0.0f32; BATCH],
-            [0.0f32; BATCH],
-        );
-        for (i, &k) in roof[..roofs].iter().enumerate() {
-            (rd[i], rl[i], rt[i], ra[i]) = (d[k], dl[k], tn[k], alpha[k]);
-        }
-        let mut shaded = [0.0f32; BATCH];
-        for i in 0..roofs {
-            shaded[i] = self.roof(f, car, rd[i], rl[i], rt[i], ra[i], true);
-        }
-        for (&k, &r) in roof[..roofs].iter().zip(&shaded) {
-            (rad[k], ids[k]) = (r, ID_ROOF);
+        // The roof hits, gathered into lanes (structure of arrays, fixed length) so that the
+        // pattern, the shadow and the light vectorise: the same expressions as `roof`, in the
+        // same order, so the same values; lanes past `roofs` are computed and ignored.
+        if roofs > 0 {
+            let mut lanes = RoofLanes::default();
+            for (i, &k) in roof[..roofs].iter().enumerate() {
+                let dk = [d[0][k], d[1][k], d[2][k]];
+                lanes.set(i, dk, [lu[k], lv[k]], tn[k], alpha[k]);
+            }
+            let shaded = self.roof_lanes(f, car, &lanes, roofs);
+            for (&k, &r) in roof[..roofs].iter().zip(&shaded) {
+                (rad[k], ids[k]) = (r, ID_ROOF);
+            }
         }
         misses
+    }
+
+    /// [`Scene::roof`] (batch form) of the first `n` lanes, in lane order.
+    #[inline(always)]
+    fn roof_lanes(&self, f: &Frame, car: &CarFrame, l: &RoofLanes, n: usize) -> [f32; BATCH] {
+        let (mut u, mut v, mut w) = ([0.0f32; BATCH], [0.0f32; BATCH], [0.0f32; BATCH]);
+        let (mut x, mut y) = ([0.0f32; BATCH], [0.0f32; BATCH]);
+        for i in 0..BATCH {
+            let tn = l.tn[i];
+            (u[i], v[i]) = (car.lo[0] + tn * l.lu[i], car.lo[1] + tn * l.lv[i]);
+            w[i] = tn * l.alpha[i] * (0.5 + 0.5 / l.dz[i].abs().max(1e-3));
+            (x[i], y[i]) = (f.o[0] + tn * l.dx[i], f.o[1] + tn * l.dy[i]);
+        }
+        let mut a = [0.0f32; BATCH];
+        for i in 0..BATCH {
+            a[i] = self
+                .pattern
+                .albedo_blend(u[i], v[i], w[i], self.roof_albedo);
+        }
+        let mut shade = [0.0f32; BATCH];
+        if let Some(s) = &car.roof_shadow {
+            for i in 0..BATCH {
+                shade[i] = s.occlusion_blend(x[i], y[i], w[i]);
+            }
+        }
+        if !car.arena_roof.is_empty() {
+            for i in 0..n.min(BATCH) {
+                shade[i] = car.arena_roof.shade(u8::MAX, x[i], y[i], w[i], shade[i]);
+            }
+        }
+        let mut out = [0.0f32; BATCH];
+        for i in 0..BATCH {
+            out[i] = a[i] * (self.ambient + f.direct_z * (1.0 - shade[i]));
+        }
+        out
     }
 
     /// Radiance and class seen from inside the box.
@@ -186,23 +247,14 @@ impl Scene {
         dl: [f32; 3],
         tn: f32,
         alpha: f32,
-        batch: bool,
     ) -> f32 {
         let (u, v) = (car.lo[0] + tn * dl[0], car.lo[1] + tn * dl[1]);
         let w = tn * alpha * (0.5 + 0.5 / d[2].abs().max(1e-3));
         let (x, y) = (f.o[0] + tn * d[0], f.o[1] + tn * d[1]);
         // One ray at a time, the early exits outside the square and beyond the shadow's reach
-        // pay; in a batch, the branch-free forms vectorise. The values are the same.
-        let (a, shade) = if batch {
-            let a = self.pattern.albedo_blend(u, v, w, self.roof_albedo);
-            (
-                a,
-                car.roof_shadow.map_or(0.0, |s| s.occlusion_blend(x, y, w)),
-            )
-        } else {
-            let a = self.pattern.albedo(u, v, w, self.roof_albedo);
-            (a, car.roof_shadow.map_or(0.0, |s| s.occlusion(x, y, w)))
-        };
+        // pay (`roof_lanes` is the batch form, branch-free, the same values).
+        let a = self.pattern.albedo(u, v, w, self.roof_albedo);
+        let shade = car.roof_shadow.map_or(0.0, |s| s.occlusion(x, y, w));
         let shade = if car.arena_roof.is_empty() {
             shade
         } else {
