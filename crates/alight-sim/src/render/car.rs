@@ -46,7 +46,8 @@ impl RoofLanes {
 #[inline(always)]
 fn misses_sphere(car: &CarFrame, d: [f32; 3]) -> bool {
     let tc = d[0] * car.sc[0] + d[1] * car.sc[1] + d[2] * car.sc[2];
-    car.sc2 - tc * tc > car.sr2 || (tc < 0.0 && car.sc2 > car.sr2)
+    // Non-short-circuit `|` and `&`: no branches, so a batch of them vectorises.
+    (car.sc2 - tc * tc > car.sr2) | ((tc < 0.0) & (car.sc2 > car.sr2))
 }
 
 /// The ray `d` against the car's box, without branches on the ray (so that a batch of them
@@ -65,7 +66,7 @@ fn slab(car: &CarFrame, d: [f32; 3], miss: bool) -> Slab {
     let (mut tn, mut tf, mut face) = (f32::NEG_INFINITY, f32::INFINITY, 0u32);
     for k in 0..3 {
         let flat = dl[k].abs() < 1e-12;
-        miss |= flat & (car.lo[k] < lo[k] || car.lo[k] > hi[k]);
+        miss |= flat & ((car.lo[k] < lo[k]) | (car.lo[k] > hi[k]));
         let inv = 1.0 / dl[k];
         let (t1, t2) = ((lo[k] - car.lo[k]) * inv, (hi[k] - car.lo[k]) * inv);
         // A flat axis leaves the interval as it is.
@@ -86,7 +87,7 @@ fn slab(car: &CarFrame, d: [f32; 3], miss: bool) -> Slab {
         tf = tf.min(tmax);
     }
     Slab {
-        hit: !miss && tn <= tf && tf > 0.0,
+        hit: !miss & (tn <= tf) & (tf > 0.0),
         tn,
         face,
         dl,
