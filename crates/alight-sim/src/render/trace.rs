@@ -6,7 +6,7 @@
 
 use super::frame::Frame;
 use super::rays::Rays;
-use super::scene::{Scene, ID_GROUND, ID_OUTSIDE};
+use super::scene::{GroundParts, Scene, ID_GROUND, ID_OUTSIDE};
 use super::texture::BATCH;
 use super::tiles::{Tile, TileWork, Tiles};
 
@@ -107,14 +107,23 @@ fn trace_span(
             ids.fill(ID_GROUND);
         }
         TileWork::Ground(parts) => {
-            for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate() {
-                if alpha[k] <= 0.0 {
-                    (*r, *id) = (0.0, ID_OUTSIDE);
-                    continue;
+            // Some rays outside the image circle (black): the others gathered and shaded in one
+            // batch, as in a tile inside the circle.
+            for (c, r) in rad.chunks_mut(BATCH).enumerate() {
+                let span = c * BATCH..c * BATCH + r.len();
+                let ids = &mut ids[span.clone()];
+                let rays = [x, y, z, alpha].map(|a| &a[span.clone()]);
+                let mut inside = [0usize; BATCH];
+                let mut n = 0;
+                for (k, (r, id)) in r.iter_mut().zip(ids.iter_mut()).enumerate() {
+                    if rays[3][k] <= 0.0 {
+                        (*r, *id) = (0.0, ID_OUTSIDE);
+                    } else {
+                        inside[n] = k;
+                        n += 1;
+                    }
                 }
-                let d = f.rotate([x[k], y[k], z[k]]);
-                *r = scene.ground(f, d, alpha[k], parts);
-                *id = ID_GROUND;
+                shade_ground_gathered(scene, f, parts, rays, &inside[..n], r, ids);
             }
         }
         TileWork::CarOrGround(parts) => {
@@ -130,18 +139,7 @@ fn trace_span(
                 } else {
                     car_one_by_one(scene, f, rays, r, ids, &mut miss)
                 };
-                let mut batch = [[0.0f32; BATCH]; 4];
-                for (i, &k) in miss[..n].iter().enumerate() {
-                    for (b, a) in batch.iter_mut().zip(rays) {
-                        b[i] = a[k];
-                    }
-                }
-                let mut ground = [0.0f32; BATCH];
-                let rays = [0, 1, 2, 3].map(|a| &batch[a][..n]);
-                scene.ground_batch(f, parts, rays, &mut ground[..n]);
-                for (&k, &g) in miss[..n].iter().zip(&ground[..n]) {
-                    (r[k], ids[k]) = (g, ID_GROUND);
-                }
+                shade_ground_gathered(scene, f, parts, rays, &miss[..n], r, ids);
             }
         }
         TileWork::Full => {
@@ -154,6 +152,32 @@ fn trace_span(
                 (*r, *id) = scene.trace(f, d, alpha[k]);
             }
         }
+    }
+}
+
+/// The rays `which` of a batch (`rays`, up to [`BATCH`]) shaded as ground in one batch, into
+/// `rad` and `ids` at their places.
+fn shade_ground_gathered(
+    scene: &Scene,
+    f: &Frame,
+    parts: GroundParts,
+    rays: [&[f32]; 4],
+    which: &[usize],
+    rad: &mut [f32],
+    ids: &mut [u8],
+) {
+    let n = which.len().min(BATCH);
+    let mut batch = [[0.0f32; BATCH]; 4];
+    for (i, &k) in which[..n].iter().enumerate() {
+        for (b, a) in batch.iter_mut().zip(rays) {
+            b[i] = a[k];
+        }
+    }
+    let mut ground = [0.0f32; BATCH];
+    let rays = [0, 1, 2, 3].map(|a| &batch[a][..n]);
+    scene.ground_batch(f, parts, rays, &mut ground[..n]);
+    for (&k, &g) in which[..n].iter().zip(&ground[..n]) {
+        (rad[k], ids[k]) = (g, ID_GROUND);
     }
 }
 
