@@ -122,6 +122,42 @@ impl Scene {
         (self.sky(f, d), ID_SKY)
     }
 
+    /// [`Scene::trace`]'s radiance for up to [`BATCH`] camera-frame rays (`[x, y, z, alpha]`,
+    /// all inside the image circle; `out.len()` of them) at once: the car in one batch, the rays
+    /// that miss it and point down in one ground batch (all parts), the rest sky. The same
+    /// values as one by one.
+    pub fn trace_batch(&self, f: &Frame, rays: [&[f32]; 4], out: &mut [f32]) {
+        let n = out.len().min(BATCH);
+        let out = &mut out[..n];
+        let rays = rays.map(|r| &r[..n]);
+        let mut ids = [0u8; BATCH];
+        let mut miss = [0usize; BATCH];
+        let misses = self.car_batch(f, rays, out, &mut ids[..n], &mut miss);
+        let mut down = [0usize; BATCH];
+        let mut n_down = 0;
+        for &k in &miss[..misses] {
+            let d = f.rotate([rays[0][k], rays[1][k], rays[2][k]]);
+            if d[2] < -1e-6 && f.o[2] > 0.0 {
+                down[n_down] = k;
+                n_down += 1;
+            } else {
+                out[k] = self.sky(f, d);
+            }
+        }
+        let mut batch = [[0.0f32; BATCH]; 4];
+        for (i, &k) in down[..n_down].iter().enumerate() {
+            for (b, a) in batch.iter_mut().zip(rays) {
+                b[i] = a[k];
+            }
+        }
+        let mut ground = [0.0f32; BATCH];
+        let gathered = [0, 1, 2, 3].map(|a| &batch[a][..n_down]);
+        self.ground_batch(f, GroundParts::ALL, gathered, &mut ground[..n_down]);
+        for (&k, &g) in down[..n_down].iter().zip(&ground) {
+            out[k] = g;
+        }
+    }
+
     /// Radiance of the ground along `d` (which must point down from a camera above the ground:
     /// d.z < 0 < o.z), shading only the `parts` given.
     #[inline(always)]

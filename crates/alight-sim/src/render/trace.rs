@@ -235,11 +235,7 @@ fn supersample_row(
             any |= class_edge(centre[k], [left[k], right[k], up[k], down[k]]);
         }
         if any {
-            for (i, r) in rad.iter_mut().enumerate().take(i1).skip(i0) {
-                if let Some(v) = supersample_pixel(scene, f, rays, ids, w, j * w + i) {
-                    *r = v;
-                }
-            }
+            supersample_span(scene, f, rays, ids, w, j, i0..i1, rad);
         }
         i0 = i1;
     }
@@ -256,43 +252,76 @@ fn class_edge(id: u8, neighbours: [u8; 4]) -> bool {
     edge & (id != ID_OUTSIDE)
 }
 
-/// The 2 × 2-sample radiance of pixel `idx` (not on the image border) if it is on a class edge
-/// and its neighbours are all inside the image circle.
-#[inline]
-fn supersample_pixel(
+/// Re-render with 2 × 2 samples the pixels `span` of row `j` (not on the image border) that are
+/// on a class edge and whose neighbours are all inside the image circle: their sub-sample rays
+/// (interpolated from the neighbours' rays) traced [`BATCH`] at a time.
+#[allow(clippy::too_many_arguments)] // The private body of Tracer::supersample_row.
+fn supersample_span(
     scene: &Scene,
     f: &Frame,
     rays: &Rays,
     ids: &[u8],
     w: usize,
-    idx: usize,
-) -> Option<f32> {
-    let neighbours = [ids[idx - 1], ids[idx + 1], ids[idx - w], ids[idx + w]];
-    if !class_edge(ids[idx], neighbours) {
-        return None;
-    }
-    let (l, rr, u, dn) = (
-        rays.get(idx - 1),
-        rays.get(idx + 1),
-        rays.get(idx - w),
-        rays.get(idx + w),
-    );
-    if l[3] <= 0.0 || rr[3] <= 0.0 || u[3] <= 0.0 || dn[3] <= 0.0 {
-        return None;
-    }
-    let c = rays.get(idx);
-    let mut sum = 0.0;
-    for (su, sv) in [
-        (-0.25f32, -0.25f32),
-        (0.25, -0.25),
-        (-0.25, 0.25),
-        (0.25, 0.25),
-    ] {
-        let mut p = [0.0f32; 3];
-        for k in 0..3 {
-            p[k] = c[k] + 0.5 * su * (rr[k] - l[k]) + 0.5 * sv * (dn[k] - u[k]);
+    j: usize,
+    span: std::ops::Range<usize>,
+    rad: &mut [f32],
+) {
+    const PIXELS: usize = BATCH / 4;
+    let mut lanes = [[0.0f32; BATCH]; 4];
+    let mut pixels = [0usize; PIXELS];
+    let mut n = 0;
+    let flush = |lanes: &[[f32; BATCH]; 4], pixels: &[usize], rad: &mut [f32]| {
+        let m = 4 * pixels.len();
+        let mut out = [0.0f32; BATCH];
+        scene.trace_batch(f, [0, 1, 2, 3].map(|a| &lanes[a][..m]), &mut out[..m]);
+        for (q, &i) in pixels.iter().enumerate() {
+            // The same sum, in the same order, as sample by sample.
+            let mut sum = 0.0;
+            for v in &out[4 * q..4 * q + 4] {
+                sum += v;
+            }
+            rad[i] = 0.25 * sum;
         }
-        sum += scene.trace(f, f.rotate(p), 0.5 * c[3]).0;
+    };
+    for i in span {
+        let idx = j * w + i;
+        let neighbours = [ids[idx - 1], ids[idx + 1], ids[idx - w], ids[idx + w]];
+        if !class_edge(ids[idx], neighbours) {
+            continue;
+        }
+        let (l, rr, u, dn) = (
+            rays.get(idx - 1),
+            rays.get(idx + 1),
+            rays.get(idx - w),
+            rays.get(idx + w),
+        );
+        if l[3] <= 0.0 || rr[3] <= 0.0 || u[3] <= 0.0 || dn[3] <= 0.0 {
+            continue;
+        }
+        let c = rays.get(idx);
+        for (s, (su, sv)) in [
+            (-0.25f32, -0.25f32),
+            (0.25, -0.25),
+            (-0.25, 0.25),
+            (0.25, 0.25),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let lane = 4 * n + s;
+            for k in 0..3 {
+                lanes[k][lane] = c[k] + 0.5 * su * (rr[k] - l[k]) + 0.5 * sv * (dn[k] - u[k]);
+            }
+            lanes[3][lane] = 0.5 * c[3];
+        }
+        pixels[n] = i;
+        n += 1;
+        if n == PIXELS {
+            flush(&lanes, &pixels, rad);
+            n = 0;
+        }
     }
-    Some(0.25 * sum)
+    if n > 0 {
+        flush(&lanes, &pixels[..n], rad);
+    }
 }
