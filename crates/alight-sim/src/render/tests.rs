@@ -768,3 +768,69 @@ fn arena_configuration_parses_and_rejects_bad_values() {
         Err(RenderError::Config(_))
     ));
 }
+
+#[test]
+fn batched_traces_equal_single_traces() {
+    use super::texture::BATCH;
+    // Scene::trace_batch (the silhouette supersampling) against Scene::trace ray by ray, over
+    // the whole image circle from poses that see the car's roof, its sides, the ground and sky.
+    let track = Track::mbzirc2017();
+    let config = RenderConfig {
+        arena: ArenaConfig::mbzirc_gantry(),
+        ..RenderConfig::default()
+    };
+    let r = Renderer::new(
+        &config,
+        &FisheyeCamera::mbzirc(),
+        &CameraMount::default(),
+        Some(&track),
+        5,
+    )
+    .expect("valid");
+    let p = track.point(3.0);
+    let car = CarState {
+        p_w: Vec3::new(p.x, p.y, 1.5),
+        heading: p.heading,
+        ..car_at(0.0, 0.0, 0.0)
+    };
+    let sun = r.sun_direction(Time::ZERO);
+    let mut compared = 0;
+    for (height, roll) in [(0.8, 0.0), (2.0, 0.3), (6.0, 1.2)] {
+        let uav = UavState {
+            q_wb: Quat::from_euler_angles(roll, -0.1, p.heading + 0.4),
+            ..UavState::at_rest(Vec3::new(p.x + 0.4, p.y - 0.3, 1.5 + height))
+        };
+        let f = Frame::new(&r.config, &r.mount, &uav, Some(&car), &sun);
+        let inside: Vec<usize> = (0..r.width * r.height)
+            .filter(|&i| r.rays.get(i)[3] > 0.0)
+            .step_by(7)
+            .collect();
+        for chunk in inside.chunks(BATCH) {
+            let mut lanes = [[0.0f32; BATCH]; 4];
+            for (q, &i) in chunk.iter().enumerate() {
+                let ray = r.rays.get(i);
+                for a in 0..4 {
+                    lanes[a][q] = ray[a];
+                }
+            }
+            let m = chunk.len();
+            let mut out = [0.0f32; BATCH];
+            r.scene
+                .trace_batch(&f, [0, 1, 2, 3].map(|a| &lanes[a][..m]), &mut out[..m]);
+            for (q, &i) in chunk.iter().enumerate() {
+                let ray = r.rays.get(i);
+                let single = r
+                    .scene
+                    .trace(&f, f.rotate([ray[0], ray[1], ray[2]]), ray[3])
+                    .0;
+                assert_eq!(
+                    out[q].to_bits(),
+                    single.to_bits(),
+                    "pixel {i}, height {height}"
+                );
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared > 100_000, "{compared}");
+}
