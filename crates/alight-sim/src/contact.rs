@@ -130,9 +130,30 @@ pub enum Contact {
         relative_speed_mps: f64,
     },
     /// The legs reached the roof from above outside the limits.
-    FellOff,
+    FellOff(FallCause),
     /// The UAV hit the ground, or the car's body from the side.
     Crashed,
+}
+
+/// What a touchdown outside the limits was like, and which limits it broke.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FallCause {
+    /// Horizontal distance of the UAV's centre from the pad centre, m.
+    pub error_m: f64,
+    /// Horizontal speed relative to the pad, m/s.
+    pub horizontal_speed_mps: f64,
+    /// Descent speed relative to the pad, m/s.
+    pub descent_speed_mps: f64,
+    /// Tilt of the UAV's body z axis from the vertical, degrees.
+    pub tilt_deg: f64,
+    /// The centre beyond the pad's edge.
+    pub off_pad: bool,
+    /// Faster than `max_horizontal_speed_mps` across the roof.
+    pub too_fast_across: bool,
+    /// Faster than `max_vertical_speed_mps` down.
+    pub too_fast_down: bool,
+    /// Tilted more than `max_tilt_deg`.
+    pub too_tilted: bool,
 }
 
 /// Check the contact between the legs and the roof or the ground after a physics step.
@@ -160,18 +181,25 @@ pub fn check_contact(
             .clamp(-1.0, 1.0)
             .acos()
             .to_degrees();
-        let holds = along.abs() <= half
-            && left.abs() <= half
-            && -relative.z <= config.max_vertical_speed_mps
-            && relative.xy().norm() <= config.max_horizontal_speed_mps
-            && tilt <= config.max_tilt_deg;
+        let cause = FallCause {
+            error_m: along.hypot(left),
+            horizontal_speed_mps: relative.xy().norm(),
+            descent_speed_mps: -relative.z,
+            tilt_deg: tilt,
+            off_pad: along.abs() > half || left.abs() > half,
+            too_fast_across: relative.xy().norm() > config.max_horizontal_speed_mps,
+            too_fast_down: -relative.z > config.max_vertical_speed_mps,
+            too_tilted: tilt > config.max_tilt_deg,
+        };
+        let holds =
+            !(cause.off_pad || cause.too_fast_across || cause.too_fast_down || cause.too_tilted);
         return Some(if holds {
             Contact::Landed {
                 error_m: along.hypot(left),
                 relative_speed_mps: relative.norm(),
             }
         } else {
-            Contact::FellOff
+            Contact::FellOff(cause)
         });
     }
     if airborne && leg_z <= 0.0 {
@@ -221,16 +249,43 @@ mod tests {
         // On the roof but off the pad: falls off. Too fast sideways: falls off.
         let mut off_pad = uav;
         off_pad.p_w.x = 11.5;
-        assert_eq!(
-            check_contact(&ct, &off_pad, 1.52, &c, &v_car, true),
-            Some(Contact::FellOff)
-        );
+        match check_contact(&ct, &off_pad, 1.52, &c, &v_car, true) {
+            Some(Contact::FellOff(cause)) => {
+                assert!(
+                    cause.off_pad && !cause.too_fast_across && !cause.too_tilted,
+                    "{cause:?}"
+                );
+                assert!((cause.error_m - 1.5033).abs() < 1e-3, "{cause:?}");
+            }
+            other => panic!("{other:?}"),
+        }
         let mut sliding = uav;
         sliding.v_w.y = 2.0;
-        assert_eq!(
-            check_contact(&ct, &sliding, 1.52, &c, &v_car, true),
-            Some(Contact::FellOff)
-        );
+        match check_contact(&ct, &sliding, 1.52, &c, &v_car, true) {
+            Some(Contact::FellOff(cause)) => {
+                assert!(cause.too_fast_across && !cause.off_pad, "{cause:?}");
+                assert!(
+                    (cause.horizontal_speed_mps - 2.0025).abs() < 1e-3,
+                    "{cause:?}"
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+        let mut tilted = uav;
+        tilted.q_wb = alight_msgs::Quat::from_euler_angles(0.7, 0.0, 0.0);
+        match check_contact(&ct, &tilted, 1.52, &c, &v_car, true) {
+            Some(Contact::FellOff(cause)) => {
+                assert!(
+                    cause.too_tilted && !cause.off_pad && !cause.too_fast_down,
+                    "{cause:?}"
+                );
+                assert!(
+                    (cause.tilt_deg - 0.7f64.to_degrees()).abs() < 1e-6,
+                    "{cause:?}"
+                );
+            }
+            other => panic!("{other:?}"),
+        }
         // From the side (already below the roof): a crash. The ground: a crash once airborne.
         assert_eq!(
             check_contact(&ct, &uav, 1.4, &c, &v_car, true),

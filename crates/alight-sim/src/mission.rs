@@ -9,7 +9,7 @@
 use crate::airframe::Airframe;
 use crate::camera_standin::CameraStandIn;
 use crate::car::CarTrajectory;
-use crate::contact::{check_contact, rangefinder, Contact};
+use crate::contact::{check_contact, rangefinder, Contact, FallCause};
 use crate::log::{LogRow, TrialLog};
 use crate::oracle::oracle_landing_time;
 use crate::rendered_camera::{CameraSource, RenderedCamera};
@@ -52,6 +52,7 @@ struct Ending {
     outcome: Outcome,
     at: Time,
     touchdown: Option<(f64, f64)>,
+    fall: Option<FallCause>,
 }
 
 /// A running mission trial.
@@ -241,18 +242,19 @@ impl MissionTrial {
                 self.airborne,
             );
             if let Some(contact) = contact {
-                let (outcome, touchdown) = match contact {
+                let (outcome, touchdown, fall) = match contact {
                     Contact::Landed {
                         error_m,
                         relative_speed_mps,
-                    } => (Outcome::Landed, Some((error_m, relative_speed_mps))),
-                    Contact::FellOff => (Outcome::FellOff, None),
-                    Contact::Crashed => (Outcome::Crashed, None),
+                    } => (Outcome::Landed, Some((error_m, relative_speed_mps)), None),
+                    Contact::FellOff(cause) => (Outcome::FellOff, None, Some(cause)),
+                    Contact::Crashed => (Outcome::Crashed, None, None),
                 };
                 self.ending = Some(Ending {
                     outcome,
                     at: physics_t,
                     touchdown,
+                    fall,
                 });
                 break;
             }
@@ -290,10 +292,12 @@ impl MissionTrial {
             outcome,
             at,
             touchdown,
+            fall,
         } = self.ending.unwrap_or(Ending {
             outcome: Outcome::Timeout,
             at: self.t,
             touchdown: None,
+            fall: None,
         });
         let landed = outcome == Outcome::Landed;
         let bounds = self.scenario.mpc.axis_bounds();
@@ -320,6 +324,7 @@ impl MissionTrial {
             landing_time_s: landed.then(|| at.as_secs_f64()),
             touchdown_error_m: touchdown.map(|t| t.0),
             touchdown_relative_speed_mps: touchdown.map(|t| t.1),
+            fall,
             oracle_landing_time_s: oracle,
             phases,
             sim_time_s: at.as_secs_f64(),

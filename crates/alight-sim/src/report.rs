@@ -54,6 +54,9 @@ pub struct MissionReport {
     pub touchdown_error_m: Option<f64>,
     /// Speed of the UAV relative to the pad at touchdown, m/s.
     pub touchdown_relative_speed_mps: Option<f64>,
+    /// When it fell off: the touchdown and the limits it broke (`null` otherwise).
+    #[serde(default)]
+    pub fall: Option<crate::contact::FallCause>,
     /// Lower bound on the landing time from the same start with perfect knowledge of the car's
     /// future and the same limits, s.
     pub oracle_landing_time_s: Option<f64>,

@@ -67,6 +67,26 @@ fn print_summary(r: &MissionReport) {
         "  touchdown rel. speed   {}",
         fmt(r.touchdown_relative_speed_mps, "m/s")
     );
+    if let Some(f) = &r.fall {
+        let broke: Vec<&str> = [
+            (f.off_pad, "off the pad"),
+            (f.too_fast_across, "too fast across"),
+            (f.too_fast_down, "too fast down"),
+            (f.too_tilted, "too tilted"),
+        ]
+        .iter()
+        .filter(|(b, _)| *b)
+        .map(|(_, s)| *s)
+        .collect();
+        println!(
+            "  fell off               {} (error {:.2} m, across {:.2} m/s, down {:.2} m/s, tilt {:.1}°)",
+            broke.join(", "),
+            f.error_m,
+            f.horizontal_speed_mps,
+            f.descent_speed_mps,
+            f.tilt_deg
+        );
+    }
     println!(
         "  simulated {:.1} s in {:.3} s wall ({:.0}× real time)",
         r.sim_time_s,

@@ -268,6 +268,7 @@ pub(crate) mod testing {
             landing_time_s: landed.then_some(landing),
             touchdown_error_m: landed.then(|| 0.4 * u(5)),
             touchdown_relative_speed_mps: landed.then(|| 0.5 * u(6)),
+            fall: None,
             oracle_landing_time_s: ((h >> 8) & 3 != 0).then(|| landing * (0.3 + 0.5 * u(7))),
             phases,
             sim_time_s: if landed { landing } else { 900.0 },
