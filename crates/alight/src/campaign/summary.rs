@@ -45,6 +45,19 @@ impl Outcomes {
     }
 }
 
+/// The limits the fell-off trials broke (a trial may count under several).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct FallCauses {
+    /// The UAV's centre beyond the pad's edge.
+    pub off_pad: usize,
+    /// Too fast across the roof.
+    pub too_fast_across: usize,
+    /// Too fast down.
+    pub too_fast_down: usize,
+    /// Too tilted.
+    pub too_tilted: usize,
+}
+
 /// Landing-time statistics over landed trials, s.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct LandingTimeStats {
@@ -94,6 +107,9 @@ pub struct Summary {
     pub success_rate: Option<f64>,
     /// Counts by outcome.
     pub outcomes: Outcomes,
+    /// What the fell-off trials broke.
+    #[serde(default)]
+    pub fall_causes: FallCauses,
     /// Time to land from the start of the trial, over landed trials, s.
     pub landing_time_s: LandingTimeStats,
     /// Touchdown distance from the pad centre, over landed trials, m.
@@ -160,8 +176,15 @@ impl Summary {
         let mut reports: Vec<&MissionReport> = reports.iter().collect();
         reports.sort_by_key(|r| r.seed);
         let mut outcomes = Outcomes::default();
+        let mut fall_causes = FallCauses::default();
         for r in &reports {
             outcomes.count(r.outcome);
+            if let Some(f) = &r.fall {
+                fall_causes.off_pad += usize::from(f.off_pad);
+                fall_causes.too_fast_across += usize::from(f.too_fast_across);
+                fall_causes.too_fast_down += usize::from(f.too_fast_down);
+                fall_causes.too_tilted += usize::from(f.too_tilted);
+            }
         }
         let landed: Vec<&MissionReport> = reports
             .iter()
@@ -199,6 +222,7 @@ impl Summary {
             success_rate: (!reports.is_empty())
                 .then(|| outcomes.landed as f64 / reports.len() as f64),
             outcomes,
+            fall_causes,
             landing_time_s: LandingTimeStats {
                 min: landing.first().copied(),
                 median: percentile(&landing, 0.5),
@@ -259,6 +283,14 @@ impl Summary {
                 "—".to_string()
             };
             let _ = writeln!(s, "  {:<10} {n:>7} {share:>7}", o.name());
+        }
+        if self.outcomes.fell_off > 0 {
+            let c = &self.fall_causes;
+            let _ = writeln!(
+                s,
+                "  fell off: {} off the pad, {} too fast across, {} too fast down, {} too tilted",
+                c.off_pad, c.too_fast_across, c.too_fast_down, c.too_tilted
+            );
         }
         if self.errors > 0 {
             let _ = writeln!(
@@ -392,9 +424,31 @@ mod tests {
             report(2, Outcome::Crashed, None, Some(5.0)),
             report(3, Outcome::Landed, Some(30.0), None),
             report(5, Outcome::Timeout, None, None),
-            report(6, Outcome::FellOff, None, None),
+            MissionReport {
+                fall: Some(alight_sim::contact::FallCause {
+                    error_m: 0.2,
+                    horizontal_speed_mps: 0.3,
+                    descent_speed_mps: 0.8,
+                    tilt_deg: 31.0,
+                    off_pad: false,
+                    too_fast_across: false,
+                    too_fast_down: false,
+                    too_tilted: true,
+                }),
+                ..report(6, Outcome::FellOff, None, None)
+            },
         ];
         let s = Summary::compute(Some("s"), &reports, &[9, 7]);
+        assert_eq!(
+            s.fall_causes,
+            FallCauses {
+                too_tilted: 1,
+                ..FallCauses::default()
+            }
+        );
+        assert!(s
+            .to_text()
+            .contains("0 off the pad, 0 too fast across, 0 too fast down, 1 too tilted"));
         assert_eq!(s.trials, 6);
         assert_eq!(s.success_rate, Some(0.5));
         assert_eq!(
