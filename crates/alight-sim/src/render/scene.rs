@@ -144,16 +144,30 @@ impl Scene {
                 out[k] = self.sky(f, d);
             }
         }
+        self.ground_gathered(f, GroundParts::ALL, rays, &down[..n_down], out);
+    }
+
+    /// [`Scene::ground_batch`] of the rays `which` of a batch (`rays`, up to [`BATCH`]): gathered,
+    /// shaded in one batch, their radiance written to `out` at their places.
+    pub fn ground_gathered(
+        &self,
+        f: &Frame,
+        parts: GroundParts,
+        rays: [&[f32]; 4],
+        which: &[usize],
+        out: &mut [f32],
+    ) {
+        let n = which.len().min(BATCH);
         let mut batch = [[0.0f32; BATCH]; 4];
-        for (i, &k) in down[..n_down].iter().enumerate() {
+        for (i, &k) in which[..n].iter().enumerate() {
             for (b, a) in batch.iter_mut().zip(rays) {
                 b[i] = a[k];
             }
         }
         let mut ground = [0.0f32; BATCH];
-        let gathered = [0, 1, 2, 3].map(|a| &batch[a][..n_down]);
-        self.ground_batch(f, GroundParts::ALL, gathered, &mut ground[..n_down]);
-        for (&k, &g) in down[..n_down].iter().zip(&ground) {
+        let gathered = [0, 1, 2, 3].map(|a| &batch[a][..n]);
+        self.ground_batch(f, parts, gathered, &mut ground[..n]);
+        for (&k, &g) in which[..n].iter().zip(&ground) {
             out[k] = g;
         }
     }

@@ -155,8 +155,8 @@ fn trace_span(
     }
 }
 
-/// The rays `which` of a batch (`rays`, up to [`BATCH`]) shaded as ground in one batch, into
-/// `rad` and `ids` at their places.
+/// The rays `which` of a batch shaded as ground in one batch ([`Scene::ground_gathered`]),
+/// their radiance and class written at their places.
 fn shade_ground_gathered(
     scene: &Scene,
     f: &Frame,
@@ -166,18 +166,9 @@ fn shade_ground_gathered(
     rad: &mut [f32],
     ids: &mut [u8],
 ) {
-    let n = which.len().min(BATCH);
-    let mut batch = [[0.0f32; BATCH]; 4];
-    for (i, &k) in which[..n].iter().enumerate() {
-        for (b, a) in batch.iter_mut().zip(rays) {
-            b[i] = a[k];
-        }
-    }
-    let mut ground = [0.0f32; BATCH];
-    let rays = [0, 1, 2, 3].map(|a| &batch[a][..n]);
-    scene.ground_batch(f, parts, rays, &mut ground[..n]);
-    for (&k, &g) in which[..n].iter().zip(&ground[..n]) {
-        (rad[k], ids[k]) = (g, ID_GROUND);
+    scene.ground_gathered(f, parts, rays, which, rad);
+    for &k in which {
+        ids[k] = ID_GROUND;
     }
 }
 
