@@ -149,6 +149,7 @@ impl Scene {
 
     /// [`Scene::ground_batch`] of the rays `which` of a batch (`rays`, up to [`BATCH`]): gathered,
     /// shaded in one batch, their radiance written to `out` at their places.
+    #[inline]
     pub fn ground_gathered(
         &self,
         f: &Frame,
