@@ -1,5 +1,5 @@
 //! Elliptical arcs in contours that are not ellipses as a whole (candidate source 3 of
-//! [`super::candidates`]), and arcs pooled across contours.
+//! [`super::candidates`]), and pairs of partial arcs joined across two contours.
 //!
 //! A ring's edge joined to a shadow, the square's border or the cross is one contour with a long
 //! elliptical run. Seeds (the whole contour's fit, and windows of a half, a quarter and an eighth
@@ -26,7 +26,7 @@ const RUN_BREAK_POINTS: usize = 3;
 const MIN_RUN_FRACTION: f64 = 0.35;
 /// Seeds refined per contour, best first.
 const TOP_SEEDS: usize = 3;
-/// Smallest coverage of any accepted arc and of a partial arc worth pooling, degrees.
+/// Smallest coverage of any accepted arc and of a partial arc worth joining, degrees.
 const MIN_COVERAGE_DEG: f64 = 100.0;
 /// A joined pair of partial arcs may leave no longer gap inside the image, degrees: the halves of
 /// a ring split by a shadow's edge leave only the edge's width uncovered.
@@ -42,7 +42,7 @@ const ONE_GAP_FRACTION: f64 = 0.6;
 pub(crate) enum ArcFit {
     /// Covers enough: a candidate (with the longest uncovered run inside the image, degrees).
     Full(Ellipse, f64),
-    /// Covers too little, but [`MIN_COVERAGE_DEG`] in one unbroken run: worth pooling.
+    /// Covers too little, but [`MIN_COVERAGE_DEG`] in one unbroken run: worth joining.
     Partial(Ellipse),
 }
 
@@ -363,6 +363,12 @@ mod tests {
             .collect()
     }
 
+    /// [`arc_fit`] of `points` without a whole-contour seed, default configuration.
+    fn fit(points: &[Point<i32>], expected_ring_px: f64, s: &mut ArcScratch) -> Option<ArcFit> {
+        let cfg = DetectorConfig::default();
+        arc_fit(contour(points), None, Some(expected_ring_px), &cfg, W, H, s)
+    }
+
     fn assert_circle(e: &Ellipse, r: f64) {
         assert!(
             (e.centre[0] - 100.0).abs() < 0.7 && (e.centre[1] - 100.0).abs() < 0.7,
@@ -378,16 +384,7 @@ mod tests {
     fn a_small_whole_ring_is_a_full_arc() {
         // 11 px radius: about two contour points per coverage bin.
         let points = arc(11.0, 0.0, 359.0);
-        let cfg = DetectorConfig::default();
-        let fit = arc_fit(
-            contour(&points),
-            None,
-            Some(22.0),
-            &cfg,
-            W,
-            H,
-            &mut ArcScratch::default(),
-        );
+        let fit = fit(&points, 22.0, &mut ArcScratch::default());
         let Some(ArcFit::Full(e, _)) = fit else {
             panic!("{fit:?}")
         };
@@ -411,8 +408,7 @@ mod tests {
         lower.extend(segment([125.0, 125.0], [125.0, 102.0]));
         let cfg = DetectorConfig::default();
         let mut s = ArcScratch::default();
-        let halves =
-            [&upper, &lower].map(|p| arc_fit(contour(p), None, Some(28.0), &cfg, W, H, &mut s));
+        let halves = [&upper, &lower].map(|p| fit(p, 28.0, &mut s));
         let [Some(ArcFit::Partial(a)), Some(ArcFit::Partial(_))] = halves else {
             panic!("{halves:?}")
         };
@@ -428,15 +424,7 @@ mod tests {
         points.extend(segment([130.0, 130.0], [70.0, 130.0]));
         points.extend(segment([70.0, 130.0], [70.0, 70.0]));
         let cfg = DetectorConfig::default();
-        let fit = arc_fit(
-            contour(&points),
-            None,
-            Some(50.0),
-            &cfg,
-            W,
-            H,
-            &mut ArcScratch::default(),
-        );
+        let fit = fit(&points, 50.0, &mut ArcScratch::default());
         assert!(!matches!(fit, Some(ArcFit::Full(..))), "{fit:?}");
         // Nor do two such squares' partial arcs join.
         if let Some(ArcFit::Partial(e)) = fit {

@@ -65,20 +65,7 @@ pub(crate) struct Verifier<'a> {
 impl Verifier<'_> {
     /// Bilinear grey level at `p`, `None` outside the image.
     fn sample(&self, p: [f64; 2]) -> Option<f64> {
-        let (x, y) = (p[0], p[1]);
-        if !(x >= 0.0 && y >= 0.0) {
-            return None;
-        }
-        let (x0, y0) = (x as usize, y as usize);
-        if x0 + 1 >= self.width || y0 + 1 >= self.height {
-            return None;
-        }
-        let (fx, fy) = (x - x0 as f64, y - y0 as f64);
-        let i = y0 * self.width + x0;
-        let g = |k: usize| f64::from(self.gray[k]);
-        let top = g(i) + fx * (g(i + 1) - g(i));
-        let bottom = g(i + self.width) + fx * (g(i + self.width + 1) - g(i + self.width));
-        Some(top + fy * (bottom - top))
+        bilinear(self.gray, self.width, self.height, p)
     }
 
     /// Contrast of `outer` as the ring's outer edge: (min(inside, outside) − band) / max(inside,
@@ -134,6 +121,24 @@ impl Verifier<'_> {
 fn median(v: &mut [f64]) -> f64 {
     v.sort_unstable_by(f64::total_cmp);
     v[v.len() / 2]
+}
+
+/// Bilinear grey level of `gray` (`w` × `h`) at `p`, `None` outside the image.
+pub(crate) fn bilinear(gray: &[u8], w: usize, h: usize, p: [f64; 2]) -> Option<f64> {
+    let (x, y) = (p[0], p[1]);
+    if !(x >= 0.0 && y >= 0.0) {
+        return None;
+    }
+    let (x0, y0) = (x as usize, y as usize);
+    if x0 + 1 >= w || y0 + 1 >= h {
+        return None;
+    }
+    let (fx, fy) = (x - x0 as f64, y - y0 as f64);
+    let i = y0 * w + x0;
+    let g = |k: usize| f64::from(gray[k]);
+    let top = g(i) + fx * (g(i + 1) - g(i));
+    let bottom = g(i + w) + fx * (g(i + w + 1) - g(i + w));
+    Some(top + fy * (bottom - top))
 }
 
 /// Whether two ellipses describe the same ring.

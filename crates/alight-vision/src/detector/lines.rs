@@ -91,19 +91,20 @@ pub fn hough_lines(
     let n_rho = ((2.0 * r_max / res).ceil() as usize + 3).min(1 << 16);
     acc.clear();
     acc.resize(N_THETA * n_rho, 0);
-    // The bin of `p` at each θ, the same expression for adding and for taking out.
-    let bins = |p: &[f64; 2], f: &mut dyn FnMut(usize)| {
+    // The bins of `p`, one per θ, the same expression for adding and for taking out.
+    let vote = |acc: &mut [u32], p: &[f64; 2], add: bool| {
         let (x, y) = (p[0] - o[0], p[1] - o[1]);
         for (ti, c) in cs.iter().enumerate() {
             let rho = x * c[0] + y * c[1];
             let ri = ((rho + r_max) / res + 1.0) as usize;
             if ri < n_rho {
-                f(ti * n_rho + ri);
+                let a = &mut acc[ti * n_rho + ri];
+                *a = if add { *a + 1 } else { *a - 1 };
             }
         }
     };
     for p in points.iter() {
-        bins(p, &mut |i| acc[i] += 1);
+        vote(acc, p, true);
     }
     for _ in 0..max_lines {
         if points.len() < min_votes.max(2) {
@@ -147,7 +148,7 @@ pub fn hough_lines(
         points.retain(|q| {
             let keep = line.signed_distance(*q).abs() > 1.5 * band;
             if !keep {
-                bins(q, &mut |i| acc[i] -= 1);
+                vote(acc, q, false);
             }
             keep
         });

@@ -15,6 +15,7 @@
 //! lines through the centre (opposite dips 180° ± 15° apart, the lines ≥ `min_cross_angle_deg`
 //! apart), with the centre dark.
 
+use super::candidates::bilinear as sample;
 use super::ellipse::Ellipse;
 use super::DetectorConfig;
 
@@ -30,24 +31,6 @@ const MIN_RELATIVE_DEPTH: f64 = 0.25;
 const MAX_FIFTH: f64 = 0.5;
 /// Opposite dips are 180° apart within this, degrees.
 const OPPOSITE_TOLERANCE_DEG: f64 = 15.0;
-
-/// Bilinear grey level at `p`, `None` outside the image.
-fn sample(gray: &[u8], w: usize, h: usize, p: [f64; 2]) -> Option<f64> {
-    let (x, y) = (p[0], p[1]);
-    if !(x >= 0.0 && y >= 0.0) {
-        return None;
-    }
-    let (x0, y0) = (x as usize, y as usize);
-    if x0 + 1 >= w || y0 + 1 >= h {
-        return None;
-    }
-    let (fx, fy) = (x - x0 as f64, y - y0 as f64);
-    let i = y0 * w + x0;
-    let g = |k: usize| f64::from(gray[k]);
-    let top = g(i) + fx * (g(i + 1) - g(i));
-    let bottom = g(i + w) + fx * (g(i + w + 1) - g(i + w));
-    Some(top + fy * (bottom - top))
-}
 
 /// Centre and confidence if the ring `outer` holds four dark spokes of a cross.
 pub(crate) fn confirm_spokes(
