@@ -50,17 +50,23 @@ fn misses_sphere(car: &CarFrame, d: [f32; 3]) -> bool {
     (car.sc2 - tc * tc > car.sr2) | ((tc < 0.0) & (car.sc2 > car.sr2))
 }
 
+/// The world direction `d` in the car's frame (u forward, v left, z up).
+#[inline(always)]
+fn to_car_frame(car: &CarFrame, d: [f32; 3]) -> [f32; 3] {
+    [
+        d[0] * car.cos + d[1] * car.sin,
+        -d[0] * car.sin + d[1] * car.cos,
+        d[2],
+    ]
+}
+
 /// The ray `d` against the car's box, without branches on the ray (so that a batch of them
 /// vectorises): the three slabs, an axis the ray runs parallel to (|d| < 10⁻¹²) constraining
 /// only the camera's position; `miss` (the bounding-sphere test) forces a miss.
 #[inline(always)]
 fn slab(car: &CarFrame, d: [f32; 3], miss: bool) -> Slab {
     let mut miss = miss;
-    let dl = [
-        d[0] * car.cos + d[1] * car.sin,
-        -d[0] * car.sin + d[1] * car.cos,
-        d[2],
-    ];
+    let dl = to_car_frame(car, d);
     let lo = [-car.hl, -car.hw, 0.0];
     let hi = [car.hl, car.hw, car.top];
     let (mut tn, mut tf, mut face) = (f32::NEG_INFINITY, f32::INFINITY, 0u32);
@@ -194,6 +200,28 @@ impl Scene {
             }
         }
         misses
+    }
+
+    /// The roof along a batch of up to [`BATCH`] camera-frame rays (`[x, y, z, alpha]`,
+    /// `rad.len()` of them) that all enter the car's box through it (a tile of
+    /// [`super::tiles::TileWork::Roof`]): their radiance, the same values as [`Scene::car`]'s,
+    /// without the box test. Writes nothing without a car.
+    #[inline]
+    pub fn roof_batch(&self, f: &Frame, [x, y, z, alpha]: [&[f32]; 4], rad: &mut [f32]) {
+        let n = rad.len().min(BATCH);
+        let Some(car) = &f.car else {
+            return;
+        };
+        let mut lanes = RoofLanes::default();
+        for k in 0..n {
+            let d = f.rotate([x[k], y[k], z[k]]);
+            let dl = to_car_frame(car, d);
+            // The entry through the roof: the slab test's expression for its top.
+            let tn = (car.top - car.lo[2]) * (1.0 / dl[2]);
+            lanes.set(k, d, [dl[0], dl[1]], tn, alpha[k]);
+        }
+        let shaded = self.roof_lanes(f, car, &lanes, n);
+        rad[..n].copy_from_slice(&shaded[..n]);
     }
 
     /// [`Scene::roof`] (batch form) of the first `n` lanes, in lane order.

@@ -476,7 +476,7 @@ fn tile_culling_changes_no_pixel() {
         });
     }
     assert_eq!(config.arena.structures.len(), MAX_ARENA_STRUCTURES);
-    let mut checked = 0;
+    let (mut checked, mut roof_tiles) = (0, 0);
     for (k, sun_deg) in [60.0, 15.0, 85.0].iter().enumerate() {
         let mut config = config.clone();
         config.lighting.sun_elevation_deg = *sun_deg;
@@ -510,9 +510,12 @@ fn tile_culling_changes_no_pixel() {
             let b = image(&mut full, t, &uav, Some(&car));
             assert!(a == b, "pose {n}, sun {sun_deg}°");
             checked += 1;
+            roof_tiles += culled.work.iter().filter(|w| **w == TileWork::Roof).count();
         }
     }
     assert_eq!(checked, 24);
+    // The poses low above the roof have tiles that see only the roof.
+    assert!(roof_tiles > 50, "{roof_tiles}");
 }
 
 #[test]

@@ -3,11 +3,15 @@
 //! construction). Per frame, that cone tells what the tile can possibly see: whether any ray can
 //! hit the car's bounding sphere or miss the ground, and, when all of them hit the ground, a disc
 //! that contains their ground points, which is tested against the road's blocks, the distractors'
-//! bins and the shadows' reach. A tile that can only see the ground (or the car, else the ground)
-//! runs the ground shading without the parts that cannot touch it; the result is the same as the
-//! full per-pixel trace.
+//! bins and the shadows' reach. With the camera above the roof, a second disc on the roof's plane
+//! tells more of the car ([`CarReach`]): a ray meets the box only on its way between the two
+//! planes, so a tile whose discs' bounding rectangle (in the car's frame) misses the box's
+//! footprint cannot see the car, and one whose roof disc lies inside the roof sees nothing else.
+//! A tile that can only see the ground (or the car, else the ground) runs the ground shading
+//! without the parts that cannot touch it, one that sees only the roof shades it without the
+//! box test; the result is the same as the full per-pixel trace.
 
-use super::frame::Frame;
+use super::frame::{CarFrame, Frame};
 use super::rays::Rays;
 use super::scene::{DistractorPart, GroundParts, Scene};
 
@@ -56,6 +60,8 @@ pub enum TileWork {
     Ground(GroundParts),
     /// Every ray hits the car or else the ground, with only these parts of the ground shading.
     CarOrGround(GroundParts),
+    /// Every ray (all inside the image circle) enters the car's box through the roof.
+    Roof,
     /// Anything: the full per-pixel trace.
     Full,
 }
@@ -200,10 +206,75 @@ impl Tile {
             car_shadow: f.car_shadow.is_some_and(|s| s.reaches(px, py, r)),
             arena_shadows: f.arena_shadows.reaching(px, py, r, w_max),
         };
-        if car {
-            TileWork::CarOrGround(parts)
-        } else {
-            TileWork::Ground(parts)
+        let reach = match &f.car {
+            Some(frame) if car => car_reach(frame, f, c, sin_t, max_dz, (px, py, r)),
+            _ => CarReach::Missed,
+        };
+        match reach {
+            CarReach::Missed => TileWork::Ground(parts),
+            CarReach::Roof if self.all_valid => TileWork::Roof,
+            _ => TileWork::CarOrGround(parts),
         }
+    }
+}
+
+/// What of the car a tile's rays can meet.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum CarReach {
+    /// Nothing.
+    Missed,
+    /// Only the roof: every ray enters the box through it.
+    Roof,
+    /// Anything.
+    Maybe,
+}
+
+/// Margin (m) of the box tests against rounding in the per-pixel slab test.
+const BOX_MARGIN: f32 = 1e-3;
+
+/// What of the car `car` the rays within the cone (centre `c`, world frame, sin of the half-angle
+/// `sin_t`, all pointing down, the highest with d.z = `max_dz`) can meet, given the disc
+/// `ground` = (x, y, radius) that holds their ground points. With the camera above the roof, a
+/// ray crosses the heights of the box (0 to the roof) between its roof-plane point and its ground
+/// point, inside the convex hull of the two discs; the box's footprint is a rectangle in the
+/// car's frame.
+#[inline]
+fn car_reach(
+    car: &CarFrame,
+    f: &Frame,
+    c: [f32; 3],
+    sin_t: f32,
+    max_dz: f32,
+    ground: (f32, f32, f32),
+) -> CarReach {
+    let h = f.o[2] - car.top;
+    if !(h > BOX_MARGIN) {
+        return CarReach::Maybe;
+    }
+    // The roof-plane disc, as the ground disc in `Tile::work` at height h.
+    let tc = h / -c[2];
+    let (tx, ty) = (f.o[0] + tc * c[0], f.o[1] + tc * c[1]);
+    let rt = h * sin_t / (-c[2] * -max_dz) * 1.001 + BOX_MARGIN;
+    let to_car = |x: f32, y: f32| {
+        let (dx, dy) = (x - f.o[0], y - f.o[1]);
+        (
+            car.lo[0] + dx * car.cos + dy * car.sin,
+            car.lo[1] - dx * car.sin + dy * car.cos,
+        )
+    };
+    let (ut, vt) = to_car(tx, ty);
+    let (gx, gy, rg) = ground;
+    let (ug, vg) = to_car(gx, gy);
+    let (hl, hw) = (car.hl + BOX_MARGIN, car.hw + BOX_MARGIN);
+    let outside = (ut - rt).min(ug - rg) > hl
+        || (ut + rt).max(ug + rg) < -hl
+        || (vt - rt).min(vg - rg) > hw
+        || (vt + rt).max(vg + rg) < -hw;
+    if outside {
+        CarReach::Missed
+    } else if ut.abs() + rt <= car.hl - BOX_MARGIN && vt.abs() + rt <= car.hw - BOX_MARGIN {
+        CarReach::Roof
+    } else {
+        CarReach::Maybe
     }
 }

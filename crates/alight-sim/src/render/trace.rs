@@ -6,7 +6,7 @@
 
 use super::frame::Frame;
 use super::rays::Rays;
-use super::scene::{GroundParts, Scene, ID_GROUND, ID_OUTSIDE};
+use super::scene::{GroundParts, Scene, ID_GROUND, ID_OUTSIDE, ID_ROOF};
 use super::texture::BATCH;
 use super::tiles::{Tile, TileWork, Tiles};
 
@@ -141,6 +141,13 @@ fn trace_span(
                 };
                 shade_ground_gathered(scene, f, parts, rays, &miss[..n], r, ids);
             }
+        }
+        TileWork::Roof => {
+            for (c, r) in rad.chunks_mut(BATCH).enumerate() {
+                let span = c * BATCH..c * BATCH + r.len();
+                scene.roof_batch(f, [x, y, z, alpha].map(|a| &a[span.clone()]), r);
+            }
+            ids.fill(ID_ROOF);
         }
         TileWork::Full => {
             for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate() {
