@@ -248,7 +248,7 @@ fn car_reach(
     ground: (f32, f32, f32),
 ) -> CarReach {
     let h = f.o[2] - car.top;
-    if !(h > BOX_MARGIN) {
+    if h <= BOX_MARGIN {
         return CarReach::Maybe;
     }
     // The roof-plane disc, as the ground disc in `Tile::work` at height h.
