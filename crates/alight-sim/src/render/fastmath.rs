@@ -15,12 +15,6 @@ pub fn small_int(v: f32) -> i32 {
     ((v + TWO_23).to_bits() - TWO_23.to_bits()) as i32
 }
 
-/// The integer nearest to `v` (ties to even), for v in [−2²², 2²²).
-#[inline(always)]
-pub fn round_int(v: f32) -> i32 {
-    (v + ROUND_MAGIC).to_bits() as i32 - ROUND_MAGIC.to_bits() as i32
-}
-
 /// ⌊v⌋ for v in [−2²², 2²²).
 #[inline(always)]
 pub fn floor_small(v: f32) -> f32 {
@@ -54,21 +48,6 @@ mod tests {
             }
         }
         assert_eq!(small_int(8_388_607.0), 8_388_607);
-        for v in [
-            -4_194_303.7,
-            -2.5,
-            -1.4,
-            -0.5,
-            0.0,
-            0.49,
-            0.5,
-            1.5,
-            2.51,
-            87_380.01,
-            4e6,
-        ] {
-            assert_eq!(round_int(v), v.round_ties_even() as i32, "{v}");
-        }
         for v in [
             -1e30,
             -3.5,

@@ -35,8 +35,11 @@ pub struct RoadField {
     y0: f32,
     blocks_x: usize,
     blocks_y: usize,
-    /// Block index per block cell, `u32::MAX` when empty.
+    /// Block index per block cell, `u32::MAX` when empty; rows `1 << row_bits` cells apart (a
+    /// power of two, so that a cell's index needs no multiplication).
     index: Vec<u32>,
+    /// log₂ of the index's row stride (≥ `blocks_x`).
+    row_bits: u32,
     /// BN × BN distances in millimetres per block.
     data: Vec<u16>,
     /// The non-empty blocks.
@@ -133,12 +136,21 @@ impl RoadField {
             blocks_y,
             |i, j| index[j * blocks_x + i] != u32::MAX,
         );
+        let row_bits = blocks_x.next_power_of_two().trailing_zeros();
+        let mut strided = vec![u32::MAX; blocks_y << row_bits];
+        for (row, cells) in strided
+            .chunks_mut(1 << row_bits)
+            .zip(index.chunks(blocks_x))
+        {
+            row[..blocks_x].copy_from_slice(cells);
+        }
         Some(RoadField {
             x0: x0 as f32,
             y0: y0 as f32,
             blocks_x,
             blocks_y,
-            index,
+            index: strided,
+            row_bits,
             data,
             occupancy,
             radius: r as f32,
@@ -168,7 +180,7 @@ impl RoadField {
         if bxi >= self.blocks_x || byi >= self.blocks_y {
             return None;
         }
-        let b = self.index[byi * self.blocks_x + bxi];
+        let b = self.index[(byi << self.row_bits) + bxi];
         if b == u32::MAX {
             return None;
         }
@@ -212,7 +224,7 @@ impl RoadField {
             (fx[k], fy[k]) = (gx - ixf, gy - iyf);
             let (ix, iy) = (small_int(ixf) as u32, small_int(iyf) as u32);
             let (bxi, byi) = (ix / B as u32, iy / B as u32);
-            cell[k] = byi * self.blocks_x as u32 + bxi;
+            cell[k] = (byi << self.row_bits) + bxi;
             node[k] = (iy - byi * B as u32) * BN as u32 + (ix - bxi * B as u32);
         }
         let mut d = [[0u16; 4]; BATCH];

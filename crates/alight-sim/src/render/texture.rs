@@ -4,7 +4,7 @@
 //! scale adds low-frequency variation and hides the tiling.
 
 use super::config::GroundKind;
-use super::fastmath::{round_int, small_int, ROUND_MAGIC};
+use super::fastmath::{small_int, ROUND_MAGIC};
 use super::noise::periodic_value_noise;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -73,20 +73,25 @@ fn recipe(kind: GroundKind) -> Recipe {
 /// Number of mip levels of a tile: `TILE >> l` texels a side for l in 0..LEVELS.
 const LEVELS: usize = TILE.trailing_zeros() as usize + 1;
 
-/// Offset of each level's first quad in [`GroundTexture::quads`].
+/// log₂ [`TILE`]: every level's rows are stored [`TILE`] quads apart.
+const ROW_BITS: u32 = TILE.trailing_zeros();
+
+/// Offset of each level's first quad in [`GroundTexture::quads`]: its rows follow the finer
+/// levels' rows, each row [`TILE`] quads long (a level narrower than the tile pads its rows), so
+/// a texel's index is `offset + (j << ROW_BITS) + i`, with no multiplication by the level's side
+/// (SSE2 has no lane-wise 32-bit multiply).
 const OFFSETS: [usize; LEVELS] = {
     let mut o = [0usize; LEVELS];
     let mut l = 1;
     while l < LEVELS {
-        let n = TILE >> (l - 1);
-        o[l] = o[l - 1] + n * n;
+        o[l] = o[l - 1] + (TILE >> (l - 1)) * TILE;
         l += 1;
     }
     o
 };
 
-/// Total number of quads over all levels.
-const QUADS: usize = OFFSETS[LEVELS - 1] + 1;
+/// Total number of quads over all levels, with the rows' padding.
+const QUADS: usize = OFFSETS[LEVELS - 1] + TILE;
 /// The quads' storage: the next power of two, so that a masked index needs no bounds check (the
 /// padding is never read; its pages are never touched).
 const STORE: usize = QUADS.next_power_of_two();
@@ -102,7 +107,7 @@ fn lerp2(q: [f32; 4], au: f32, av: f32) -> f32 {
 /// A ground material ready for lookups.
 #[derive(Debug, Clone)]
 pub struct GroundTexture {
-    /// Mip levels, finest first (level l has `TILE >> l` texels a side, starting at
+    /// Mip levels, finest first (level l has `TILE >> l` texels a side, its rows `TILE` apart from
     /// `OFFSETS[l]`), stored as bilinear quads: the entry of texel (i, j) holds texels (i, j),
     /// (i + 1, j), (i, j + 1), (i + 1, j + 1), wrapped, so a lookup is one 16-byte read.
     quads: Vec<[f32; 4]>,
@@ -159,24 +164,22 @@ impl GroundTexture {
             n = m;
         }
         let mean = levels[levels.len() - 1][0];
-        let mut quads = Vec::with_capacity(QUADS);
-        for level in &levels {
+        let mut quads = vec![[0.0f32; 4]; STORE];
+        for (level, &offset) in levels.iter().zip(&OFFSETS) {
             let n = (level.len() as f64).sqrt() as usize;
             for j in 0..n {
                 let j1 = (j + 1) % n;
                 for i in 0..n {
                     let i1 = (i + 1) % n;
-                    quads.push([
+                    quads[offset + j * TILE + i] = [
                         level[j * n + i],
                         level[j * n + i1],
                         level[j1 * n + i],
                         level[j1 * n + i1],
-                    ]);
+                    ];
                 }
             }
         }
-        debug_assert_eq!(quads.len(), QUADS);
-        quads.resize(STORE, [0.0; 4]);
         GroundTexture {
             quads,
             inv_texel: 1.0 / (r.texel_m * scale as f32),
@@ -199,13 +202,11 @@ impl GroundTexture {
     fn locate(tu: f32, tv: f32, fp: f32) -> (u32, f32, f32) {
         // Level from the float's exponent; `max` also maps NaN to level 0.
         let e = ((fp.max(1.0).to_bits() >> 23) as i32 - 127).min(LEVELS as i32 - 1);
-        // 2^−e, built from its exponent bits; the level's side; its first quad, Σ_{l<e} side_l²
-        // = (4/3) TILE² (1 − 4^−e), an integer that f32 gets within 0.01 of (a multiplication
-        // rather than a division by 3, which would not vectorise as cheaply).
+        // 2^−e, built from its exponent bits; the level's side; its first quad, after the
+        // Σ_{l<e} side_l = 2 (TILE − side) rows of the finer levels.
         let s = f32::from_bits(((127 - e) << 23) as u32);
         let side = small_int(TILE as f32 * s);
-        let third = (4 * TILE * TILE) as f32 / 3.0;
-        let offset = round_int(third - third * s * s);
+        let offset = (2 * (TILE as i32 - side)) << ROW_BITS;
         // Texel centres at integers: x = t · s − ½; the quad's corner is ⌊x⌋ and the weight
         // x − ⌊x⌋. ROUND_MAGIC rounds (x − ½) to the nearest integer, which is ⌊x⌋ (at exact
         // ties it may be ⌊x⌋ − 1 with weight 1: the same bilinear value).
@@ -216,7 +217,7 @@ impl GroundTexture {
         );
         let i0 = mu.to_bits() as i32 & (side - 1);
         let j0 = mv.to_bits() as i32 & (side - 1);
-        ((offset + j0 * side + i0) as u32, au, av)
+        ((offset + (j0 << ROW_BITS) + i0) as u32, au, av)
     }
 
     /// The quads as a fixed-size array (their storage has exactly [`STORE`] entries).
@@ -310,7 +311,7 @@ mod tests {
             // Texel (side − 1, 1), wrapped from the left.
             let side = TILE >> e;
             let (q, ..) = GroundTexture::locate(-0.25 * scale, 1.75 * scale, 1.5 * scale);
-            let row = if side > 1 { side } else { 0 };
+            let row = if side > 1 { TILE } else { 0 };
             assert_eq!(q as usize, offset + row + side - 1, "level {e}");
         }
         let t = GroundTexture::new(GroundKind::Sand, 1.0, &mut stream(4, Stream::Render));
