@@ -201,6 +201,16 @@ impl Renderer {
             ground,
             road,
             road_style: road_cfg.style,
+            road_paint: (
+                f32::from(u8::from(matches!(
+                    road_cfg.style,
+                    RoadStyle::Band | RoadStyle::BandAndLines
+                ))),
+                f32::from(u8::from(matches!(
+                    road_cfg.style,
+                    RoadStyle::EdgeLines | RoadStyle::BandAndLines
+                ))),
+            ),
             road_half_width: road_cfg.half_width_m as f32,
             road_half_line: 0.5 * road_cfg.line_width_m as f32,
             line_albedo: road_cfg.line_albedo as f32,

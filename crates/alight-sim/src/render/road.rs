@@ -25,6 +25,8 @@ const BN: usize = B + 1;
 const FAR: u16 = u16::MAX;
 /// Polyline step along the track, m (chord sagitta 0.5 mm on a 16 m radius).
 const STEP: f64 = 0.25;
+/// The block of the empty cells: far everywhere.
+const EMPTY: u32 = 0;
 /// At most this many blocks (≈ 2 kB each): 64 MB.
 const MAX_BLOCKS: usize = 32_768;
 
@@ -35,12 +37,13 @@ pub struct RoadField {
     y0: f32,
     blocks_x: usize,
     blocks_y: usize,
-    /// Block index per block cell, `u32::MAX` when empty; rows `1 << row_bits` cells apart (a
-    /// power of two, so that a cell's index needs no multiplication).
+    /// Block index per block cell, [`EMPTY`] (the all-far block) when empty; rows
+    /// `1 << row_bits` cells apart (a power of two, so that a cell's index needs no
+    /// multiplication).
     index: Vec<u32>,
     /// log₂ of the index's row stride (≥ `blocks_x`).
     row_bits: u32,
-    /// BN × BN distances in millimetres per block.
+    /// BN × BN distances in millimetres per block, block [`EMPTY`] all far.
     data: Vec<u16>,
     /// The non-empty blocks.
     occupancy: Occupancy,
@@ -118,16 +121,15 @@ impl RoadField {
                 }
             }
         }
-        let data = dist
-            .iter()
-            .map(|&d| {
-                if d as f64 <= r {
-                    (d * 1000.0).round() as u16
-                } else {
-                    FAR
-                }
-            })
-            .collect();
+        // Block 0 reads far everywhere: the empty cells point to it, so a read needs no test.
+        let mut data = vec![FAR; BN * BN];
+        data.extend(dist.iter().map(|&d| {
+            if d as f64 <= r {
+                (d * 1000.0).round() as u16
+            } else {
+                FAR
+            }
+        }));
         let occupancy = Occupancy::new(
             x0 as f32,
             y0 as f32,
@@ -137,12 +139,14 @@ impl RoadField {
             |i, j| index[j * blocks_x + i] != u32::MAX,
         );
         let row_bits = blocks_x.next_power_of_two().trailing_zeros();
-        let mut strided = vec![u32::MAX; blocks_y << row_bits];
+        let mut strided = vec![EMPTY; blocks_y << row_bits];
         for (row, cells) in strided
             .chunks_mut(1 << row_bits)
             .zip(index.chunks(blocks_x))
         {
-            row[..blocks_x].copy_from_slice(cells);
+            for (slot, &b) in row.iter_mut().zip(cells) {
+                *slot = if b == u32::MAX { EMPTY } else { b + 1 };
+            }
         }
         Some(RoadField {
             x0: x0 as f32,
@@ -181,7 +185,7 @@ impl RoadField {
             return None;
         }
         let b = self.index[(byi << self.row_bits) + bxi];
-        if b == u32::MAX {
+        if b == EMPTY {
             return None;
         }
         let (i, j) = (ix - bxi * B, iy - byi * B);
@@ -227,20 +231,12 @@ impl RoadField {
             cell[k] = (byi << self.row_bits) + bxi;
             node[k] = (iy - byi * B as u32) * BN as u32 + (ix - bxi * B as u32);
         }
-        let mut d = [[0u16; 4]; BATCH];
+        // Branch-free reads: a point outside the grid or in an empty cell reads the all-far
+        // block.
+        let mut d = [[FAR; 4]; BATCH];
         for k in 0..n {
-            d[k] = [FAR; 4];
-            if !inside[k] {
-                continue;
-            }
-            let b = self
-                .index
-                .get(cell[k] as usize)
-                .copied()
-                .unwrap_or(u32::MAX);
-            if b == u32::MAX {
-                continue;
-            }
+            let b = self.index.get(cell[k] as usize).copied().unwrap_or(EMPTY);
+            let b = if inside[k] { b } else { EMPTY };
             let base = b as usize * BN * BN + node[k] as usize;
             if let Some(q) = self.data.get(base..base + BN + 2) {
                 d[k] = [q[0], q[1], q[BN], q[BN + 1]];

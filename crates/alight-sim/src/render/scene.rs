@@ -82,6 +82,9 @@ pub struct Scene {
     pub road: Option<RoadField>,
     /// What is drawn of the road.
     pub road_style: RoadStyle,
+    /// Whether the band and whether the lines are drawn, as weights 1.0 or 0.0 (from
+    /// `road_style`).
+    pub road_paint: (f32, f32),
     /// Distance of the lines' centres from the centre line, m.
     pub road_half_width: f32,
     /// Half a line's width, m.
@@ -250,7 +253,12 @@ impl Scene {
         }
         let mut a = [0.0f32; BATCH];
         self.ground.albedo_batch(&x, &y, &w, &mut a[..n]);
-        match parts.road {
+        // The tile's bound on the road, narrowed to this batch's own points.
+        let road = match parts.road {
+            RoadPart::Lookup => self.road_part_of(&x[..n], &y[..n], &w[..n]),
+            part => part,
+        };
+        match road {
             RoadPart::Clear => {}
             RoadPart::Inside => {
                 for a in &mut a[..n] {
@@ -331,18 +339,32 @@ impl Scene {
     /// Reflectance `a` with the band and the lines painted at coverages `band` and `line`.
     #[inline(always)]
     fn paint_covered(&self, a: f32, band: f32, line: f32) -> f32 {
-        let mut a = a;
-        if matches!(self.road_style, RoadStyle::Band | RoadStyle::BandAndLines) {
-            let albedo = self.band_albedo * (a * self.inv_base).min(1.5);
-            a += (albedo - a) * band;
+        // The style as weights of 0 or 1 rather than branches, so that a batch vectorises: a
+        // weight of 1 leaves the coverage as it is, one of 0 adds (±)0 to the reflectance.
+        let (band_on, lines_on) = self.road_paint;
+        let albedo = self.band_albedo * (a * self.inv_base).min(1.5);
+        let a = a + (albedo - a) * (band * band_on);
+        a + (self.line_albedo - a) * (line * lines_on)
+    }
+
+    /// [`Scene::road_part`] of the ground points (`x`, `y`) with footprints `w` (the same
+    /// lengths): the disc around their bounding box.
+    #[inline]
+    fn road_part_of(&self, x: &[f32], y: &[f32], w: &[f32]) -> RoadPart {
+        let (mut x0, mut x1, mut y0, mut y1) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
+        let mut w_max = 0.0f32;
+        for ((&x, &y), &w) in x.iter().zip(y).zip(w) {
+            (x0, x1) = (x0.min(x), x1.max(x));
+            (y0, y1) = (y0.min(y), y1.max(y));
+            w_max = w_max.max(w);
         }
-        if matches!(
-            self.road_style,
-            RoadStyle::EdgeLines | RoadStyle::BandAndLines
-        ) {
-            a += (self.line_albedo - a) * line;
+        let (dx, dy) = (x1 - x0, y1 - y0);
+        let r = 0.5 * (dx * dx + dy * dy).sqrt() * 1.001 + 1e-3;
+        // NaN or empty: no bound.
+        if !r.is_finite() {
+            return RoadPart::Lookup;
         }
-        a
+        self.road_part(0.5 * (x0 + x1), 0.5 * (y0 + y1), r, w_max)
     }
 
     /// How the pixels whose ground points lie within `r` of (x, y), with footprints of at most
