@@ -89,7 +89,7 @@ use rays::Rays;
 use road::RoadField;
 use scene::Scene;
 use texture::GroundTexture;
-use tiles::{TileWork, Tiles, TILE};
+use tiles::{Tile, TileWork, Tiles, TILE};
 use trace::Tracer;
 
 /// Image rows per piece of work of the film pass.
@@ -346,6 +346,7 @@ impl Renderer {
         };
         let exposure_time = blur.exposure_time_s;
         let sun = self.sun_direction(t);
+        let mut last = None;
         for k in 0..samples {
             let tau = if samples > 1 {
                 exposure_time * ((k as f64 + 0.5) / samples as f64 - 0.5)
@@ -364,92 +365,125 @@ impl Renderer {
             });
             let frame = Frame::new(&self.config, &self.mount, &uav_k, car_k.as_ref(), &sun);
             self.trace_all(&frame);
+            if samples == 1 {
+                last = Some(frame);
+                break;
+            }
             if self.config.edge_supersampling {
                 self.supersample_edges(&frame);
             }
-            if samples > 1 {
-                let wgt = 1.0 / samples as f32;
-                if k == 0 {
-                    for (a, r) in self.accum.iter_mut().zip(&self.radiance) {
-                        *a = r * wgt;
-                    }
-                } else {
-                    for (a, r) in self.accum.iter_mut().zip(&self.radiance) {
-                        *a += r * wgt;
-                    }
+            let wgt = 1.0 / samples as f32;
+            if k == 0 {
+                for (a, r) in self.accum.iter_mut().zip(&self.radiance) {
+                    *a = r * wgt;
+                }
+            } else {
+                for (a, r) in self.accum.iter_mut().zip(&self.radiance) {
+                    *a += r * wgt;
                 }
             }
         }
         let gain = (255.0 * self.exposure(t)) as f32;
-        let src = if samples > 1 {
-            &self.accum
-        } else {
-            &self.radiance
-        };
         let key = mix64(self.seed ^ mix64(t.as_nanos() as u64 ^ 0x5851_f42d_4c95_7f2d));
-        let (film, vignette) = (&self.film, &self.rays.vignette);
-        let develop = |(c, out): (usize, &mut [u8])| {
-            let span = c * DEVELOP_ROWS * self.width..c * DEVELOP_ROWS * self.width + out.len();
-            film.develop(
-                &src[span.clone()],
-                &vignette[span.clone()],
-                gain,
-                key,
-                span.start,
-                out,
-            );
-        };
-        if self.parallel {
-            out.par_chunks_mut(DEVELOP_ROWS * self.width)
-                .enumerate()
-                .for_each(develop);
-        } else {
-            out.chunks_mut(DEVELOP_ROWS * self.width)
-                .enumerate()
-                .for_each(develop);
-        }
+        // One sample: its silhouette edges re-rendered band by band, each band then developed
+        // (one pass over the image). Motion blur: the sub-frames' edges were, the sum is
+        // developed.
+        let edges = last.filter(|_| self.config.edge_supersampling);
+        self.develop_bands(edges.as_ref(), samples > 1, gain, key, out);
         Ok(())
+    }
+
+    /// Develop the radiance (`blurred`: the motion-blur sum) into `out` in bands of
+    /// [`DEVELOP_ROWS`] rows, on rayon's pool when parallel; with `edges`, each band's silhouette
+    /// edges are first re-rendered in that frame ([`Tracer::supersample_row`], which reads only
+    /// the classes and the rays, so the bands stay independent).
+    fn develop_bands(
+        &mut self,
+        edges: Option<&Frame>,
+        blurred: bool,
+        gain: f32,
+        key: u64,
+        out: &mut [u8],
+    ) {
+        let (w, h, parallel) = (self.width, self.height, self.parallel);
+        let band_len = DEVELOP_ROWS * w;
+        let (rays, ids, film) = (&self.rays, &self.ids, &self.film);
+        let tracer = edges.map(|frame| Tracer {
+            scene: &self.scene,
+            frame,
+            width: w,
+        });
+        let src = if blurred {
+            &mut self.accum
+        } else {
+            &mut self.radiance
+        };
+        let band = |(c, (rad, out)): (usize, (&mut [f32], &mut [u8]))| {
+            let first = c * band_len;
+            if let Some(tracer) = &tracer {
+                for (r, row) in rad.chunks_mut(w).enumerate() {
+                    let j = c * DEVELOP_ROWS + r;
+                    if j > 0 && j + 1 < h {
+                        tracer.supersample_row(rays, ids, j, row);
+                    }
+                }
+            }
+            let vignette = &rays.vignette[first..first + rad.len()];
+            film.develop(rad, vignette, gain, key, first, out);
+        };
+        if parallel {
+            src.par_chunks_mut(band_len)
+                .zip(out.par_chunks_mut(band_len))
+                .enumerate()
+                .for_each(band);
+        } else {
+            src.chunks_mut(band_len)
+                .zip(out.chunks_mut(band_len))
+                .enumerate()
+                .for_each(band);
+        }
     }
 
     /// One sample per pixel centre, tile by tile: a tile that sees only the ground skips the car
     /// and sky tests and the parts of the ground shading that cannot reach it. Bands of tile rows
     /// are independent: on rayon's pool when parallel.
     fn trace_all(&mut self, f: &Frame) {
-        let (scene, w) = (&self.scene, self.width);
-        for (work, tile) in self.work.iter_mut().zip(&self.tiles.tiles) {
-            *work = if self.culling {
-                tile.work(f, scene)
-            } else {
-                TileWork::Full
-            };
-        }
+        let (scene, w, culling) = (&self.scene, self.width, self.culling);
         let (tiles, across, band_len) = (&self.tiles, self.tiles.across, TILE * w);
         let tracer = Tracer {
             scene,
             frame: f,
             width: w,
         };
-        let bands = tiles.tiles.chunks(across).zip(self.work.chunks(across));
-        let buffers = self
-            .radiance
-            .chunks_mut(band_len)
-            .zip(self.ids.chunks_mut(band_len));
+        // Each band decides its tiles' work, then traces them.
+        let band =
+            |((band, works), (rad, ids)): ((&[Tile], &mut [TileWork]), (&mut [f32], &mut [u8]))| {
+                for (work, tile) in works.iter_mut().zip(band) {
+                    *work = if culling {
+                        tile.work(f, scene)
+                    } else {
+                        TileWork::Full
+                    };
+                }
+                tracer.band(tiles, band, works, rad, ids);
+            };
         if self.parallel {
             let bands = tiles
                 .tiles
                 .par_chunks(across)
-                .zip(self.work.par_chunks(across));
+                .zip(self.work.par_chunks_mut(across));
             let buffers = self
                 .radiance
                 .par_chunks_mut(band_len)
                 .zip(self.ids.par_chunks_mut(band_len));
-            bands
-                .zip(buffers)
-                .for_each(|((band, works), (rad, ids))| tracer.band(tiles, band, works, rad, ids));
+            bands.zip(buffers).for_each(band);
         } else {
-            for ((band, works), (rad, ids)) in bands.zip(buffers) {
-                tracer.band(tiles, band, works, rad, ids);
-            }
+            let bands = tiles.tiles.chunks(across).zip(self.work.chunks_mut(across));
+            let buffers = self
+                .radiance
+                .chunks_mut(band_len)
+                .zip(self.ids.chunks_mut(band_len));
+            bands.zip(buffers).for_each(band);
         }
     }
 
