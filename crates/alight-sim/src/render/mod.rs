@@ -92,6 +92,13 @@ use texture::GroundTexture;
 use tiles::{Tile, TileWork, Tiles, TILE};
 use trace::Tracer;
 
+/// One band's piece of [`Renderer::trace_all`]: its tiles and their work, its radiance and class
+/// rows.
+type BandJob<'a> = (
+    (&'a [Tile], &'a mut [TileWork]),
+    (&'a mut [f32], &'a mut [u8]),
+);
+
 /// Image rows per piece of work of the film pass.
 const DEVELOP_ROWS: usize = 16;
 
@@ -456,17 +463,16 @@ impl Renderer {
             width: w,
         };
         // Each band decides its tiles' work, then traces them.
-        let band =
-            |((band, works), (rad, ids)): ((&[Tile], &mut [TileWork]), (&mut [f32], &mut [u8]))| {
-                for (work, tile) in works.iter_mut().zip(band) {
-                    *work = if culling {
-                        tile.work(f, scene)
-                    } else {
-                        TileWork::Full
-                    };
-                }
-                tracer.band(tiles, band, works, rad, ids);
-            };
+        let band = |((band, works), (rad, ids)): BandJob<'_>| {
+            for (work, tile) in works.iter_mut().zip(band) {
+                *work = if culling {
+                    tile.work(f, scene)
+                } else {
+                    TileWork::Full
+                };
+            }
+            tracer.band(tiles, band, works, rad, ids);
+        };
         if self.parallel {
             let bands = tiles
                 .tiles
