@@ -1,19 +1,17 @@
 //! Every pixel's camera-frame ray, computed once at construction: the unit direction of the pixel
-//! centre ([`FisheyeCamera::unproject`]), its angular size, and its vignetting factor, stored as
-//! separate arrays (structure of arrays) so the per-frame loops read them sequentially.
+//! centre ([`FisheyeCamera::unproject`]) with its angular size, one 16-byte entry per pixel (the
+//! edge supersampling reads a pixel's and its neighbours' rays, one cache line each), and its
+//! vignetting factor, an array of its own for the film pass. The tracing reads its own copy of
+//! the rays, in tile order (`super::tiles`).
 
 use alight_vision::FisheyeCamera;
 
 /// The rays of a `width` × `height` image, row-major.
 #[derive(Debug, Clone)]
 pub struct Rays {
-    /// Unit direction, camera frame.
-    pub x: Vec<f32>,
-    pub y: Vec<f32>,
-    pub z: Vec<f32>,
-    /// Angular size (rad): the mean chord to the right and lower neighbours; 0 marks a pixel
-    /// outside the valid image circle.
-    pub alpha: Vec<f32>,
+    /// Per pixel: the unit direction (camera frame) and the angular size (rad: the mean chord
+    /// to the right and lower neighbours; 0 marks a pixel outside the valid image circle).
+    rays: Vec<[f32; 4]>,
     /// Vignetting factor (0 outside the valid image circle).
     pub vignette: Vec<f32>,
 }
@@ -71,17 +69,18 @@ impl Rays {
             })
             .collect();
         Rays {
-            x: dirs.iter().map(|d| d[0]).collect(),
-            y: dirs.iter().map(|d| d[1]).collect(),
-            z: dirs.iter().map(|d| d[2]).collect(),
-            alpha,
+            rays: dirs
+                .iter()
+                .zip(&alpha)
+                .map(|(d, &a)| [d[0], d[1], d[2], a])
+                .collect(),
             vignette,
         }
     }
 
-    /// Direction and angular size of pixel `idx`.
+    /// Direction (x, y, z) and angular size of pixel `idx`.
     #[inline]
     pub fn get(&self, idx: usize) -> [f32; 4] {
-        [self.x[idx], self.y[idx], self.z[idx], self.alpha[idx]]
+        self.rays[idx]
     }
 }

@@ -97,11 +97,12 @@ impl Tiles {
                 let mut sum = [0.0f64; 3];
                 let (mut any, mut all) = (false, true);
                 for idx in pixels() {
-                    if rays.alpha[idx] > 0.0 {
+                    let [x, y, z, alpha] = rays.get(idx);
+                    if alpha > 0.0 {
                         any = true;
-                        sum[0] += rays.x[idx] as f64;
-                        sum[1] += rays.y[idx] as f64;
-                        sum[2] += rays.z[idx] as f64;
+                        sum[0] += x as f64;
+                        sum[1] += y as f64;
+                        sum[2] += z as f64;
                     } else {
                         all = false;
                     }
@@ -112,9 +113,10 @@ impl Tiles {
                     let c = sum.map(|v| v / norm);
                     let mut cos_min = 1.0f64;
                     let mut alpha_max = 0.0f32;
-                    for idx in pixels().filter(|&idx| rays.alpha[idx] > 0.0) {
-                        alpha_max = alpha_max.max(rays.alpha[idx]);
-                        let d = [rays.x[idx], rays.y[idx], rays.z[idx]].map(f64::from);
+                    for [x, y, z, alpha] in pixels().map(|idx| rays.get(idx)).filter(|r| r[3] > 0.0)
+                    {
+                        alpha_max = alpha_max.max(alpha);
+                        let d = [x, y, z].map(f64::from);
                         let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
                         cos_min = cos_min.min((c[0] * d[0] + c[1] * d[1] + c[2] * d[2]) / n);
                     }
