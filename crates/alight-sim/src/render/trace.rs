@@ -220,6 +220,7 @@ fn supersample_row(
     rad: &mut [f32],
 ) {
     let w = width;
+    let mut batch = EdgeBatch::new(scene, f);
     let mut i0 = 1;
     while i0 < w - 1 {
         let i1 = (i0 + EDGE_SPAN).min(w - 1);
@@ -233,10 +234,11 @@ fn supersample_row(
             any |= class_edge(centre[k], [left[k], right[k], up[k], down[k]]);
         }
         if any {
-            supersample_span(scene, f, rays, ids, w, j, i0..i1, rad);
+            supersample_span(&mut batch, rays, ids, w, j, i0..i1, rad);
         }
         i0 = i1;
     }
+    batch.flush(rad);
 }
 
 /// Whether a pixel of class `id` is on a silhouette edge: inside the image circle, with a
@@ -250,29 +252,59 @@ fn class_edge(id: u8, neighbours: [u8; 4]) -> bool {
     edge & (id != ID_OUTSIDE)
 }
 
-/// Re-render with 2 × 2 samples the pixels `span` of row `j` (not on the image border) that are
-/// on a class edge and whose neighbours are all inside the image circle: their sub-sample rays
-/// (interpolated from the neighbours' rays) traced [`BATCH`] at a time.
-#[allow(clippy::too_many_arguments)] // The private body of Tracer::supersample_row.
-fn supersample_span(
-    scene: &Scene,
-    f: &Frame,
-    rays: &Rays,
-    ids: &[u8],
-    w: usize,
-    j: usize,
-    span: std::ops::Range<usize>,
-    rad: &mut [f32],
-) {
-    const PIXELS: usize = BATCH / 4;
-    let mut lanes = [[0.0f32; BATCH]; 4];
-    let mut pixels = [0usize; PIXELS];
-    let mut n = 0;
-    let flush = |lanes: &[[f32; BATCH]; 4], pixels: &[usize], rad: &mut [f32]| {
-        let m = 4 * pixels.len();
+/// Pixels per batch of sub-samples: four rays each.
+const EDGE_PIXELS: usize = BATCH / 4;
+
+/// The edge pixels of one row waiting for their sub-samples to be traced, [`EDGE_PIXELS`] at a
+/// time (the batch carries over from span to span, so that it is traced full).
+struct EdgeBatch<'a> {
+    scene: &'a Scene,
+    frame: &'a Frame,
+    /// The sub-sample rays, `[x, y, z, alpha]`, four per pixel.
+    lanes: [[f32; BATCH]; 4],
+    /// Their pixels' columns.
+    pixels: [usize; EDGE_PIXELS],
+    /// How many are waiting.
+    n: usize,
+}
+
+impl<'a> EdgeBatch<'a> {
+    fn new(scene: &'a Scene, frame: &'a Frame) -> Self {
+        EdgeBatch {
+            scene,
+            frame,
+            lanes: [[0.0; BATCH]; 4],
+            pixels: [0; EDGE_PIXELS],
+            n: 0,
+        }
+    }
+
+    /// Queue pixel column `i` with its sub-sample rays; trace the batch into `rad` (the row's
+    /// radiance) when full.
+    fn push(&mut self, i: usize, subsamples: [[f32; 4]; 4], rad: &mut [f32]) {
+        for (s, ray) in subsamples.iter().enumerate() {
+            for (lane, &v) in self.lanes.iter_mut().zip(ray) {
+                lane[4 * self.n + s] = v;
+            }
+        }
+        self.pixels[self.n] = i;
+        self.n += 1;
+        if self.n == EDGE_PIXELS {
+            self.flush(rad);
+        }
+    }
+
+    /// Trace the waiting pixels' sub-samples and write their means to `rad`.
+    fn flush(&mut self, rad: &mut [f32]) {
+        let m = 4 * self.n;
+        if m == 0 {
+            return;
+        }
         let mut out = [0.0f32; BATCH];
-        scene.trace_batch(f, [0, 1, 2, 3].map(|a| &lanes[a][..m]), &mut out[..m]);
-        for (q, &i) in pixels.iter().enumerate() {
+        let lanes = &self.lanes;
+        let rays = [0, 1, 2, 3].map(|a| &lanes[a][..m]);
+        self.scene.trace_batch(self.frame, rays, &mut out[..m]);
+        for (q, &i) in self.pixels[..self.n].iter().enumerate() {
             // The same sum, in the same order, as sample by sample.
             let mut sum = 0.0;
             for v in &out[4 * q..4 * q + 4] {
@@ -280,7 +312,22 @@ fn supersample_span(
             }
             rad[i] = 0.25 * sum;
         }
-    };
+        self.n = 0;
+    }
+}
+
+/// Queue the pixels `span` of row `j` (not on the image border) that are on a class edge and
+/// whose neighbours are all inside the image circle into `batch`: their sub-sample rays,
+/// interpolated from the neighbours' rays.
+fn supersample_span(
+    batch: &mut EdgeBatch,
+    rays: &Rays,
+    ids: &[u8],
+    w: usize,
+    j: usize,
+    span: std::ops::Range<usize>,
+    rad: &mut [f32],
+) {
     for i in span {
         let idx = j * w + i;
         let neighbours = [ids[idx - 1], ids[idx + 1], ids[idx - w], ids[idx + w]];
@@ -297,29 +344,20 @@ fn supersample_span(
             continue;
         }
         let c = rays.get(idx);
-        for (s, (su, sv)) in [
-            (-0.25f32, -0.25f32),
-            (0.25, -0.25),
-            (-0.25, 0.25),
-            (0.25, 0.25),
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            let lane = 4 * n + s;
+        let subsample = |su: f32, sv: f32| {
+            let mut ray = [0.0f32; 4];
             for k in 0..3 {
-                lanes[k][lane] = c[k] + 0.5 * su * (rr[k] - l[k]) + 0.5 * sv * (dn[k] - u[k]);
+                ray[k] = c[k] + 0.5 * su * (rr[k] - l[k]) + 0.5 * sv * (dn[k] - u[k]);
             }
-            lanes[3][lane] = 0.5 * c[3];
-        }
-        pixels[n] = i;
-        n += 1;
-        if n == PIXELS {
-            flush(&lanes, &pixels, rad);
-            n = 0;
-        }
-    }
-    if n > 0 {
-        flush(&lanes, &pixels[..n], rad);
+            ray[3] = 0.5 * c[3];
+            ray
+        };
+        let subsamples = [
+            subsample(-0.25, -0.25),
+            subsample(0.25, -0.25),
+            subsample(-0.25, 0.25),
+            subsample(0.25, 0.25),
+        ];
+        batch.push(i, subsamples, rad);
     }
 }
