@@ -205,7 +205,11 @@ impl Scene {
     /// The roof along a batch of up to [`BATCH`] camera-frame rays (`[x, y, z, alpha]`,
     /// `rad.len()` of them) that all enter the car's box through it (a tile of
     /// [`super::tiles::TileWork::Roof`]): their radiance, the same values as [`Scene::car`]'s,
-    /// without the box test. Writes nothing without a car.
+    /// without the box test. (That also skips the bounding-sphere test, which a ray entering
+    /// through the roof passes: the sphere runs through the roof's corners, slightly enlarged,
+    /// and on a roof-only tile every ray enters ≥ 1 mm inside the roof's edges, a margin in the
+    /// squared distance far above f32 rounding at the heights where such tiles occur.) Writes
+    /// nothing without a car.
     #[inline]
     pub fn roof_batch(&self, f: &Frame, [x, y, z, alpha]: [&[f32]; 4], rad: &mut [f32]) {
         let n = rad.len().min(BATCH);

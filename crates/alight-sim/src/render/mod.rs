@@ -29,9 +29,10 @@
 //!
 //! Speed (modules `tiles`, `trace`): the image is traced in 16 × 16 pixel tiles whose ray
 //! cones are known from construction. Per frame, a cone tells conservatively whether the tile
-//! can see the car or the sky and bounds its ground footprint, which is tested against the
-//! road's distance field, the distractors' bins and the shadows' reach; a tile then shades only
-//! what can touch it (the same values as the full trace, tested), in batches of 16 rays whose
+//! can see the car (its bounding sphere, then its box, from the cone's discs on the roof's and
+//! the ground's planes), only the car's roof, or the sky, and bounds its ground footprint, which
+//! is tested against the road's distance field, the distractors' bins and the shadows' reach; a
+//! tile then shades only what can touch it (the same values as the full trace, tested), in batches of 16 rays whose
 //! arithmetic vectorises around the table reads (structure of arrays, conversion-free
 //! float-to-integer maths, `fastmath`). Bands of tiles are independent, so
 //! [`Renderer::set_parallel`] can run them on rayon's pool with bit-identical images.

@@ -1,6 +1,6 @@
 //! Every pixel's camera-frame ray, computed once at construction: the unit direction of the pixel
 //! centre ([`FisheyeCamera::unproject`]) with its angular size, one 16-byte entry per pixel (the
-//! edge supersampling reads a pixel's and its neighbours' rays, one cache line each), and its
+//! edge supersampling reads a pixel's and its four neighbours' rays: three or four cache lines), and its
 //! vignetting factor, an array of its own for the film pass. The tracing reads its own copy of
 //! the rays, in tile order (`super::tiles`).
 

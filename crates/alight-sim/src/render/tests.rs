@@ -502,7 +502,7 @@ fn tile_culling_changes_no_pixel() {
                 ..UavState::at_rest(Vec3::new(
                     p.x + 0.5 * a - 3.0,
                     p.y + 0.4 * a - 2.0,
-                    [1.6, 2.5, 4.0, 8.0, 12.0, 30.0][n % 6],
+                    [1.6, 2.5, 4.0, 8.0, 12.0, 30.0, 1.2, 1.9][n],
                 ))
             };
             let t = Time::from_millis(10 * n as i64);
@@ -514,7 +514,8 @@ fn tile_culling_changes_no_pixel() {
         }
     }
     assert_eq!(checked, 24);
-    // The poses low above the roof have tiles that see only the roof.
+    // The poses low above the roof have tiles that see only the roof (one pose, 1.2 m up, is
+    // below the roof's height).
     assert!(roof_tiles > 50, "{roof_tiles}");
 }
 

@@ -184,12 +184,18 @@ impl Tile {
         if max_dz >= -1e-5 {
             return TileWork::Full;
         }
-        // Ground points: within o_z sin θ / (cos γ_c · cos γ_max) of the centre ray's (law of
-        // sines in the triangle camera, centre point, other point; γ the nadir angles).
+        // Ground points: within `disc_radius` of the centre ray's.
         let oz = f.o[2];
         let tc = oz / -c[2];
         let (px, py) = (f.o[0] + tc * c[0], f.o[1] + tc * c[1]);
-        let r = oz * sin_t / (-c[2] * -max_dz) * 1.001 + 1e-3;
+        let r = disc_radius(oz, c, sin_t, max_dz);
+        let reach = match &f.car {
+            Some(frame) if car => car_reach(frame, f, c, sin_t, max_dz, (px, py, r)),
+            _ => CarReach::Missed,
+        };
+        if reach == CarReach::Roof && self.all_valid {
+            return TileWork::Roof;
+        }
         // Footprints: t · α · (½ − ½ / d_z) with t = o_z / −d_z and −d_z ≥ −max_dz.
         let w_max = oz / -max_dz * cone.alpha_max * (0.5 + 0.5 / -max_dz) * 1.01;
         let (xmin, xmax, ymin, ymax) = (px - r, px + r, py - r, py + r);
@@ -208,16 +214,20 @@ impl Tile {
             car_shadow: f.car_shadow.is_some_and(|s| s.reaches(px, py, r)),
             arena_shadows: f.arena_shadows.reaching(px, py, r, w_max),
         };
-        let reach = match &f.car {
-            Some(frame) if car => car_reach(frame, f, c, sin_t, max_dz, (px, py, r)),
-            _ => CarReach::Missed,
-        };
         match reach {
             CarReach::Missed => TileWork::Ground(parts),
-            CarReach::Roof if self.all_valid => TileWork::Roof,
             _ => TileWork::CarOrGround(parts),
         }
     }
+}
+
+/// Radius of a disc that holds the points, on a plane `h` below the camera, of the rays within
+/// the cone of centre `c` (world frame, pointing down) and sin of the half-angle `sin_t`, the
+/// highest of them with d.z = `max_dz`: h sin θ / (cos γ_c · cos γ_max) (law of sines in the
+/// triangle camera, centre point, other point; γ the nadir angles), with a margin.
+#[inline]
+fn disc_radius(h: f32, c: [f32; 3], sin_t: f32, max_dz: f32) -> f32 {
+    h * sin_t / (-c[2] * -max_dz) * 1.001 + BOX_MARGIN
 }
 
 /// What of the car a tile's rays can meet.
@@ -256,7 +266,7 @@ fn car_reach(
     // The roof-plane disc, as the ground disc in `Tile::work` at height h.
     let tc = h / -c[2];
     let (tx, ty) = (f.o[0] + tc * c[0], f.o[1] + tc * c[1]);
-    let rt = h * sin_t / (-c[2] * -max_dz) * 1.001 + BOX_MARGIN;
+    let rt = disc_radius(h, c, sin_t, max_dz);
     let to_car = |x: f32, y: f32| {
         let (dx, dy) = (x - f.o[0], y - f.o[1]);
         (
