@@ -87,7 +87,8 @@ pub struct DetectorConfig {
     pub medium_min_line_fraction: f64,
     /// Smallest angle between the two bars (image), degrees.
     pub min_cross_angle_deg: f64,
-    /// The crossing must lie within this fraction of the semi-minor axis of the ellipse centre.
+    /// The crossing must lie within this fraction of the semi-minor axis of the ellipse centre
+    /// (of the mean semi-axis when the ellipse reaches beyond the image border).
     pub centre_tolerance: f64,
     /// Large regime: two borders are parallel within this angle, degrees.
     pub parallel_tolerance_deg: f64,

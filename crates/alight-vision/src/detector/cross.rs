@@ -43,6 +43,25 @@ fn roi_of(e: &Ellipse, pad: f64, w: usize, h: usize) -> Option<[usize; 4]> {
     (r[2] > r[0] + 2 && r[3] > r[1] + 2).then_some(r)
 }
 
+/// How far (pixels) the cross's crossing may lie from the centre of the ring's ellipse `outer`
+/// in a `w` × `h` image: `centre_tolerance` times the semi-minor axis, or times the mean of the
+/// semi-axes when the ellipse reaches beyond the image border. A ring cut by the border is fitted
+/// to part of its outline, and its centre is less sure (a rendered frame with the pattern's
+/// centre 12 px beyond the border: the fitted centre 21 px from it, the crossing found 18 px from
+/// the fitted centre, the semi-minor axis's tolerance 16 px; the semi-major axis's, 29 px, let in
+/// crossings too far from the pattern's centre on other frames).
+fn crossing_tolerance(outer: &Ellipse, w: usize, h: usize, cfg: &DetectorConfig) -> f64 {
+    let b = outer.bounding_box();
+    let clipped = b[0] < 0.0 || b[1] < 0.0 || b[2] > w as f64 || b[3] > h as f64;
+    let [major, minor] = outer.semi_axes;
+    cfg.centre_tolerance
+        * if clipped {
+            0.5 * (major + minor)
+        } else {
+            minor
+        }
+}
+
 /// Small regime: 3 × 3 closing of the binary image in the ring's box, then the background
 /// components inside the ring (normalised radius < `small_mask_radius`): exactly four large ones
 /// of similar area. A strongly foreshortened ring (minor axis under
@@ -256,7 +275,7 @@ pub(crate) fn confirm_medium(
     // lines of their own, so the strongest pair among the four strongest lines that crosses at
     // the ellipse centre at a cross-like angle is taken instead.
     hough_lines(&mut s.points, &mut s.acc, 1.0, min_votes, 4, &mut s.lines);
-    let tol = cfg.centre_tolerance * outer.semi_axes[1];
+    let tol = crossing_tolerance(outer, w, h, cfg);
     let mut best: Option<(usize, [f64; 2], f64)> = None;
     for i in 0..s.lines.len() {
         for j in i + 1..s.lines.len() {
@@ -419,7 +438,7 @@ pub(crate) fn confirm_large(
     let (x, _sep, _) = two_parallel_pairs(&s.lines, cfg, false)?;
     let x = view.to_image(lens.camera, x)?;
     let off = (x[0] - outer.centre[0]).hypot(x[1] - outer.centre[1]);
-    let tol = cfg.centre_tolerance * outer.semi_axes[1];
+    let tol = crossing_tolerance(outer, w, h, cfg);
     (off <= tol).then(|| Confirmed {
         centre: x,
         confidence: (1.0 - off / tol.max(1e-9)).clamp(0.05, 1.0),
