@@ -8,6 +8,26 @@ use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
 use alight_sim::render::{RenderConfig, Renderer};
 use alight_vision::{CameraMount, Detector, DetectorConfig, FisheyeCamera};
 
+/// The pad `off_deg` off the nadir seen from `height` above it, at azimuth `az_k` of `of`, its
+/// heading turned with it (a level UAV yawed 0.3 rad, the pad 1.5 m up).
+fn pose(height: f64, off_deg: f64, az_k: u32, of: u32) -> (UavState, CarState) {
+    let pad_z = 1.5;
+    let az = std::f64::consts::TAU * az_k as f64 / of as f64;
+    let uav = UavState {
+        q_wb: Quat::from_axis_angle(&Vec3::z_axis(), 0.3),
+        ..UavState::at_rest(Vec3::new(0.0, 0.0, pad_z + height))
+    };
+    let d = height * off_deg.to_radians().tan();
+    let car = CarState {
+        p_w: Vec3::new(d * az.cos(), d * az.sin(), pad_z),
+        heading: 0.7 * az_k as f64,
+        curvature: 0.0,
+        speed: 0.0,
+        accel: 0.0,
+    };
+    (uav, car)
+}
+
 #[test]
 fn patterns_squeezed_at_the_image_border_are_found() {
     let camera = FisheyeCamera::default();
@@ -17,26 +37,13 @@ fn patterns_squeezed_at_the_image_border_are_found() {
     let (w, h) = (camera.width(), camera.height());
     let mut detector = Detector::new(&DetectorConfig::default(), w, h).expect("valid");
     let mut image = vec![0u8; (w * h) as usize];
-    let pad_z = 1.5;
     let (mut tried, mut found) = (0u32, 0u32);
     let mut k = 0u64;
     for height in [1.4, 1.6, 1.8] {
         for off_deg in [56.0f64, 60.0, 64.0, 68.0] {
             for az_k in 0..12 {
                 k += 1;
-                let az = std::f64::consts::TAU * az_k as f64 / 12.0;
-                let uav = UavState {
-                    q_wb: Quat::from_axis_angle(&Vec3::z_axis(), 0.3),
-                    ..UavState::at_rest(Vec3::new(0.0, 0.0, pad_z + height))
-                };
-                let d = height * off_deg.to_radians().tan();
-                let car = CarState {
-                    p_w: Vec3::new(d * az.cos(), d * az.sin(), pad_z),
-                    heading: 0.7 * az_k as f64,
-                    curvature: 0.0,
-                    speed: 0.0,
-                    accel: 0.0,
-                };
+                let (uav, car) = pose(height, off_deg, az_k, 12);
                 let Some(truth) = renderer.pattern_truth(&uav, &car) else {
                     continue;
                 };
@@ -79,26 +86,13 @@ fn border_cut_rings(detector_config: &DetectorConfig) -> (u32, u32, u32) {
     let (w, h) = (camera.width(), camera.height());
     let mut detector = Detector::new(detector_config, w, h).expect("valid");
     let mut image = vec![0u8; (w * h) as usize];
-    let pad_z = 1.5;
     let (mut tried, mut found, mut wrong) = (0u32, 0u32, 0u32);
     let mut k = 0u64;
     for height in [1.0, 1.2, 1.4] {
         for off_deg in [50.0f64, 53.0, 56.0, 59.0, 62.0] {
             for az_k in 0..24 {
                 k += 1;
-                let az = std::f64::consts::TAU * az_k as f64 / 24.0;
-                let uav = UavState {
-                    q_wb: Quat::from_axis_angle(&Vec3::z_axis(), 0.3),
-                    ..UavState::at_rest(Vec3::new(0.0, 0.0, pad_z + height))
-                };
-                let d = height * off_deg.to_radians().tan();
-                let car = CarState {
-                    p_w: Vec3::new(d * az.cos(), d * az.sin(), pad_z),
-                    heading: 0.7 * az_k as f64,
-                    curvature: 0.0,
-                    speed: 0.0,
-                    accel: 0.0,
-                };
+                let (uav, car) = pose(height, off_deg, az_k, 24);
                 let Some(truth) = renderer.pattern_truth(&uav, &car) else {
                     continue;
                 };
