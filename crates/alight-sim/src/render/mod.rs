@@ -413,7 +413,7 @@ impl Renderer {
         key: u64,
         out: &mut [u8],
     ) {
-        let (w, h, parallel) = (self.width, self.height, self.parallel);
+        let (w, parallel) = (self.width, self.parallel);
         let band_len = DEVELOP_ROWS * w;
         let (rays, ids, film) = (&self.rays, &self.ids, &self.film);
         let tracer = edges.map(|frame| Tracer {
@@ -430,10 +430,7 @@ impl Renderer {
             let first = c * band_len;
             if let Some(tracer) = &tracer {
                 for (r, row) in rad.chunks_mut(w).enumerate() {
-                    let j = c * DEVELOP_ROWS + r;
-                    if j > 0 && j + 1 < h {
-                        tracer.supersample_row(rays, ids, j, row);
-                    }
+                    tracer.supersample_row(rays, ids, c * DEVELOP_ROWS + r, row);
                 }
             }
             let vignette = &rays.vignette[first..first + rad.len()];
@@ -497,17 +494,13 @@ impl Renderer {
     /// Re-render with 2 × 2 samples the pixels whose class differs from a 4-neighbour's, row by
     /// row (on rayon's pool when parallel).
     fn supersample_edges(&mut self, f: &Frame) {
-        let (rays, ids, w, h) = (&self.rays, &self.ids, self.width, self.height);
+        let (rays, ids, w) = (&self.rays, &self.ids, self.width);
         let tracer = Tracer {
             scene: &self.scene,
             frame: f,
             width: w,
         };
-        let row = |(j, rad): (usize, &mut [f32])| {
-            if j > 0 && j + 1 < h {
-                tracer.supersample_row(rays, ids, j, rad);
-            }
-        };
+        let row = |(j, rad): (usize, &mut [f32])| tracer.supersample_row(rays, ids, j, rad);
         if self.parallel {
             self.radiance.par_chunks_mut(w).enumerate().for_each(row);
         } else {

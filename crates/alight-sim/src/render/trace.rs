@@ -40,8 +40,13 @@ impl Tracer<'_> {
         );
     }
 
-    /// Re-render the silhouette-edge pixels of row `j` (see [`supersample_row`]).
+    /// Re-render the silhouette-edge pixels of row `j` (see [`supersample_row`]); `ids` holds
+    /// the whole image's classes. The first and last rows are left as they are (their
+    /// neighbours are not all in the image).
     pub fn supersample_row(&self, rays: &Rays, ids: &[u8], j: usize, rad: &mut [f32]) {
+        if j == 0 || j + 1 >= ids.len() / self.width {
+            return;
+        }
         supersample_row(self.scene, self.frame, rays, ids, self.width, j, rad);
     }
 }
