@@ -7,13 +7,14 @@ use alight_msgs::{Reference, Vec3};
 
 #[path = "../../../tests-support/counting_alloc.rs"]
 mod counting_alloc;
-use counting_alloc::{allocations, Counting};
+use counting_alloc::{allocations, check_counter_sees_allocations, Counting};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
 #[test]
 fn updates_do_not_allocate() {
+    check_counter_sees_allocations();
     for solver in [MpcSolverKind::Exact, MpcSolverKind::Sequential] {
         let mut t = MpcTracker::new(&MpcConfig {
             solver,

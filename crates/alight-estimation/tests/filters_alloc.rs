@@ -4,24 +4,9 @@
 
 use alight_estimation::filters::{wrap_angle, Lkf, SpdFactor, Ukf, UkfModel, UkfParams};
 use nalgebra::{Matrix2, SMatrix, SVector, Vector2};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-struct Counting;
-
-thread_local! {
-    static COUNT: Cell<u64> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+#[path = "../../../tests-support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::{allocations, check_counter_sees_allocations, Counting};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -54,6 +39,7 @@ impl UkfModel<6, 2> for Car {
 
 #[test]
 fn filters_do_not_allocate() {
+    check_counter_sees_allocations();
     let x0 = V6::new(0.0, 0.0, 3.1, 0.05, 5.0, 0.1);
     let p0 = M6::identity();
     let q = M6::identity() * 1e-3;
@@ -65,7 +51,7 @@ fn filters_do_not_allocate() {
     indefinite[(5, 5)] = -1e-3;
     let singular = M6::from_diagonal(&V6::new(1.0, 1.0, 0.0, 0.0, 1.0, 1.0));
 
-    let before = COUNT.with(|c| c.get());
+    let before = allocations();
     let mut acc = 0.0;
     for k in 0..200 {
         let z = Vector2::new(0.1 * k as f64, -0.05 * k as f64);
@@ -81,7 +67,7 @@ fn filters_do_not_allocate() {
         }
         let _ = ukf.correct(&Car, &Vector2::new(f64::NAN, 0.0), &r);
     }
-    let after = COUNT.with(|c| c.get());
+    let after = allocations();
     assert!(acc.is_finite());
     assert_eq!(after - before, 0, "allocations in the filter loop");
 }

@@ -7,7 +7,7 @@ use alight_sim::{Scenario, Trial};
 
 #[path = "../../../tests-support/counting_alloc.rs"]
 mod counting_alloc;
-use counting_alloc::{allocations, Counting};
+use counting_alloc::{allocations, check_counter_sees_allocations, Counting};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -37,9 +37,9 @@ fn allocations_in_mission(steps: usize) -> usize {
     allocations() - before
 }
 
-// One test function: the counter is global, and tests in one binary run on parallel threads.
 #[test]
 fn control_loop_does_not_allocate() {
+    check_counter_sees_allocations();
     let n = allocations_in_mission(3000);
     assert_eq!(
         n, 0,

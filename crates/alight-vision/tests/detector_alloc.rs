@@ -7,7 +7,7 @@ use alight_vision::{Detector, DetectorConfig, FisheyeCamera};
 
 #[path = "../../../tests-support/counting_alloc.rs"]
 mod counting_alloc;
-use counting_alloc::{allocations, Counting};
+use counting_alloc::{allocations, check_counter_sees_allocations, Counting};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -47,6 +47,7 @@ fn frame(cam: &FisheyeCamera, z: Option<f64>) -> Vec<u8> {
 
 #[test]
 fn detect_does_not_allocate_after_warm_up() {
+    check_counter_sees_allocations();
     let cam = FisheyeCamera::default();
     let mut det = Detector::new(&DetectorConfig::default(), cam.width(), cam.height()).unwrap();
     det.prepare(&cam).unwrap();

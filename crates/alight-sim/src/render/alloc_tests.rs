@@ -2,44 +2,16 @@
 //! counts the allocations made on the calling thread while frames are rendered.
 
 use super::*;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-thread_local! {
-    /// Allocations made on this thread.
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-struct Counting;
-
-#[allow(unsafe_code)]
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|n| n.set(n.get() + 1));
-        // SAFETY: the caller's contract is passed on unchanged.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: as above.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.with(|n| n.set(n.get() + 1));
-        // SAFETY: as above.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+#[path = "../../../../tests-support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::{allocations, check_counter_sees_allocations, Counting};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-fn allocations() -> usize {
-    ALLOCATIONS.with(Cell::get)
-}
-
 #[test]
 fn rendering_allocates_nothing() {
+    check_counter_sees_allocations();
     let track = Track::mbzirc2017();
     let mut config = RenderConfig::default();
     config.distractors.random_count = 50;
