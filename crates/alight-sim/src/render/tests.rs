@@ -838,3 +838,84 @@ fn batched_traces_equal_single_traces() {
     }
     assert!(compared > 100_000, "{compared}");
 }
+
+/// FNV-1a of an image.
+fn image_hash(img: &[u8]) -> u64 {
+    img.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// The images are a pure function of their inputs on every build: the hashes of five frames
+/// (road, car and pattern from 8 m and 2 m, the gantry's shadows with distractors, sand with
+/// motion blur, the MBZIRC camera) as recorded in the x86-64 baseline build and in a build for
+/// this machine's CPU (`.cargo/config.toml`: AVX-512), which agree. When the renderer changes its
+/// images on purpose, record the new hashes (the failure message prints them).
+#[test]
+fn images_match_their_recorded_hashes() {
+    let track = Track::mbzirc2017();
+    let p = track.point(8.0);
+    let car = CarState {
+        p_w: Vec3::new(p.x, p.y, 1.5),
+        heading: p.heading,
+        curvature: 0.0,
+        speed: 4.17,
+        accel: 0.0,
+    };
+    let uav_at = |height: f64| UavState {
+        q_wb: Quat::from_euler_angles(0.05, -0.08, p.heading + 0.2),
+        v_w: Vec3::new(3.0, 3.0, 0.0),
+        omega_b: Vec3::new(0.2, -0.1, 0.3),
+        ..UavState::at_rest(Vec3::new(p.x + 0.3, p.y - 0.2, 1.5 + height))
+    };
+    let mut gantry = RenderConfig::default();
+    gantry.arena = ArenaConfig::mbzirc_gantry();
+    gantry.distractors.random_count = 60;
+    let mut blurred = RenderConfig::default();
+    blurred.ground = GroundKind::Sand;
+    blurred.motion_blur.exposure_time_s = 0.01;
+    blurred.motion_blur.samples = 3;
+    let cases = [
+        (RenderConfig::default(), 8.0),
+        (RenderConfig::default(), 2.0),
+        (gantry, 5.0),
+        (blurred, 3.0),
+    ];
+    let mut hashes = vec![];
+    for (config, height) in &cases {
+        let mut r = Renderer::new(
+            config,
+            &FisheyeCamera::mbzirc(),
+            &CameraMount::default(),
+            Some(&track),
+            11,
+        )
+        .expect("valid");
+        hashes.push(image_hash(&image(
+            &mut r,
+            Time::from_millis(1234),
+            &uav_at(*height),
+            Some(&car),
+        )));
+    }
+    // Seen from 0.6 m above the roof, tilted.
+    let mut r = renderer(&RenderConfig::default(), 5);
+    let low = UavState {
+        q_wb: Quat::from_euler_angles(0.3, 0.1, 0.5),
+        ..UavState::at_rest(Vec3::new(0.1, -0.2, 2.1))
+    };
+    hashes.push(image_hash(&image(
+        &mut r,
+        Time::from_millis(40),
+        &low,
+        Some(&car_at(0.0, 0.0, 0.3)),
+    )));
+    let recorded: [u64; 5] = [
+        0x7f95_d724_8027_3b10,
+        0xfaf1_1e6b_dd3d_f8bf,
+        0x19f8_db57_1103_41fe,
+        0x16b9_5f50_72c5_6b52,
+        0x4d7e_92b1_82d8_64b4,
+    ];
+    assert_eq!(hashes, recorded, "hashes {hashes:x?}");
+}
