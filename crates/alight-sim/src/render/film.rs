@@ -46,21 +46,51 @@ impl Film {
             .zip(radiance.chunks(CHUNK))
             .zip(vignette.chunks(CHUNK));
         for (c, ((out, rad), vig)) in chunks.enumerate() {
-            let n = out.len().min(rad.len()).min(vig.len());
-            let (mut value, mut level) = ([0.0f32; CHUNK], [0u8; CHUNK]);
-            for k in 0..n {
-                value[k] = rad[k] * vig[k] * gain;
-                level[k] = to_u8(value[k]);
+            let first = first + c * CHUNK;
+            match (
+                <&mut [u8; CHUNK]>::try_from(&mut *out),
+                <&[f32; CHUNK]>::try_from(rad),
+                <&[f32; CHUNK]>::try_from(vig),
+            ) {
+                (Ok(out), Ok(rad), Ok(vig)) => self.develop_chunk(rad, vig, gain, key, first, out),
+                _ => {
+                    // A short last chunk: padded (the padding's values are dropped).
+                    let n = out.len().min(rad.len()).min(vig.len());
+                    let (mut r, mut v, mut o) = ([0.0f32; CHUNK], [0.0f32; CHUNK], [0u8; CHUNK]);
+                    r[..n].copy_from_slice(&rad[..n]);
+                    v[..n].copy_from_slice(&vig[..n]);
+                    self.develop_chunk(&r, &v, gain, key, first, &mut o);
+                    out[..n].copy_from_slice(&o[..n]);
+                }
             }
-            let mut noise = [0.0f32; CHUNK];
-            for k in 0..n {
-                let h = pixel_hash(key, first + c * CHUNK + k);
-                noise[k] = self.sigma[level[k] as usize] * self.gauss.get(h);
-            }
-            for k in 0..n {
-                // Round half up and clamp.
-                out[k] = to_u8(value[k] + noise[k] + 0.5);
-            }
+        }
+    }
+
+    /// [`Film::develop`] of one full chunk (pixel indices from `first`): fixed trip counts, so
+    /// the passes vectorise without scalar remainders.
+    #[inline(always)]
+    fn develop_chunk(
+        &self,
+        rad: &[f32; CHUNK],
+        vig: &[f32; CHUNK],
+        gain: f32,
+        key: u64,
+        first: usize,
+        out: &mut [u8; CHUNK],
+    ) {
+        let (mut value, mut level) = ([0.0f32; CHUNK], [0u8; CHUNK]);
+        for k in 0..CHUNK {
+            value[k] = rad[k] * vig[k] * gain;
+            level[k] = to_u8(value[k]);
+        }
+        let mut noise = [0.0f32; CHUNK];
+        for k in 0..CHUNK {
+            let h = pixel_hash(key, first + k);
+            noise[k] = self.sigma[level[k] as usize] * self.gauss.get(h);
+        }
+        for k in 0..CHUNK {
+            // Round half up and clamp.
+            out[k] = to_u8(value[k] + noise[k] + 0.5);
         }
     }
 }
