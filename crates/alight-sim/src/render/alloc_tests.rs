@@ -29,13 +29,7 @@ fn rendering_allocates_nothing() {
     )
     .expect("valid");
     let p = track.point(8.0);
-    let car = CarState {
-        p_w: Vec3::new(p.x, p.y, 1.5),
-        heading: p.heading,
-        curvature: 0.0,
-        speed: 4.0,
-        accel: 0.0,
-    };
+    let car = super::tests::car_on_track(&track, 8.0);
     let mut out = vec![0u8; r.width() * r.height()];
     let before = allocations();
     for (k, height) in [8.0, 2.0, 0.5, 20.0].iter().enumerate() {

@@ -516,6 +516,14 @@ impl Renderer {
         if o_w.z.partial_cmp(&car.p_w.z) != Some(std::cmp::Ordering::Greater) {
             return 0.0;
         }
+        self.fraction_of_square(car, |p| {
+            self.mount.world_to_pixel(&self.camera, uav, p).is_some()
+        })
+    }
+
+    /// The fraction of a 16 × 16 grid of points on the pattern's white square (world points, at
+    /// the pad's height) for which `test` holds.
+    fn fraction_of_square(&self, car: &CarState, mut test: impl FnMut(&Vec3) -> bool) -> f64 {
         let (s, c) = car.heading.sin_cos();
         let half = 0.5 * self.config.pattern.square_m;
         const N: usize = 16;
@@ -524,8 +532,7 @@ impl Renderer {
             for b in 0..N {
                 let u = half * (2.0 * (a as f64 + 0.5) / N as f64 - 1.0);
                 let v = half * (2.0 * (b as f64 + 0.5) / N as f64 - 1.0);
-                let p = car.p_w + Vec3::new(u * c - v * s, u * s + v * c, 0.0);
-                if self.mount.world_to_pixel(&self.camera, uav, &p).is_some() {
+                if test(&(car.p_w + Vec3::new(u * c - v * s, u * s + v * c, 0.0))) {
                     inside += 1;
                 }
             }
@@ -543,21 +550,9 @@ impl Renderer {
         if shadows.is_empty() {
             return 0.0;
         }
-        let (s, c) = car.heading.sin_cos();
-        let half = 0.5 * self.config.pattern.square_m;
-        const N: usize = 16;
-        let mut inside = 0usize;
-        for a in 0..N {
-            for b in 0..N {
-                let u = half * (2.0 * (a as f64 + 0.5) / N as f64 - 1.0);
-                let v = half * (2.0 * (b as f64 + 0.5) / N as f64 - 1.0);
-                let (x, y) = (car.p_w.x + u * c - v * s, car.p_w.y + u * s + v * c);
-                if shadows.shade(u8::MAX, x as f32, y as f32, 0.0, 0.0) > 0.5 {
-                    inside += 1;
-                }
-            }
-        }
-        inside as f64 / (N * N) as f64
+        self.fraction_of_square(car, |p| {
+            shadows.shade(u8::MAX, p.x as f32, p.y as f32, 0.0, 0.0) > 0.5
+        })
     }
 
     /// The true pattern centre pixel, ring size and in-view fraction; `None` when no part of the

@@ -13,6 +13,15 @@ fn car_at(x: f64, y: f64, heading: f64) -> CarState {
     }
 }
 
+/// The car on `track`, `s_m` along it, at 4 m/s.
+pub(super) fn car_on_track(track: &Track, s_m: f64) -> CarState {
+    let p = track.point(s_m);
+    CarState {
+        heading: p.heading,
+        ..car_at(p.x, p.y, 0.0)
+    }
+}
+
 fn renderer(config: &RenderConfig, seed: u64) -> Renderer {
     Renderer::new(
         config,
@@ -310,11 +319,7 @@ fn the_road_is_painted_along_the_track() {
     // On the first straight (it runs 16.5 m from the origin).
     let p = track.point(8.0);
     let uav = UavState::at_rest(Vec3::new(p.x, p.y, 6.0));
-    let car = CarState {
-        p_w: Vec3::new(p.x, p.y, 1.5),
-        heading: p.heading,
-        ..car_at(0.0, 0.0, 0.0)
-    };
+    let car = car_on_track(&track, 8.0);
     let img = image(&mut r, Time::ZERO, &uav, Some(&car));
     let mount = CameraMount::default();
     let at = |off: f64, along: f64| {
@@ -540,11 +545,7 @@ fn parallel_rendering_gives_the_same_image() {
     let mut parallel = serial.clone();
     parallel.set_parallel(true);
     let p = track.point(8.0);
-    let car = CarState {
-        p_w: Vec3::new(p.x, p.y, 1.5),
-        heading: p.heading,
-        ..car_at(0.0, 0.0, 0.0)
-    };
+    let car = car_on_track(&track, 8.0);
     for (k, height) in [8.0, 2.0, 0.4].iter().enumerate() {
         let uav = UavState {
             q_wb: Quat::from_euler_angles(0.2, -0.1, 0.5 * k as f64),
@@ -792,11 +793,7 @@ fn batched_traces_equal_single_traces() {
     )
     .expect("valid");
     let p = track.point(3.0);
-    let car = CarState {
-        p_w: Vec3::new(p.x, p.y, 1.5),
-        heading: p.heading,
-        ..car_at(0.0, 0.0, 0.0)
-    };
+    let car = car_on_track(&track, 3.0);
     let sun = r.sun_direction(Time::ZERO);
     let mut compared = 0;
     for (height, roll) in [(0.8, 0.0), (2.0, 0.3), (6.0, 1.2)] {
@@ -855,26 +852,29 @@ fn image_hash(img: &[u8]) -> u64 {
 fn images_match_their_recorded_hashes() {
     let track = Track::mbzirc2017();
     let p = track.point(8.0);
-    let car = CarState {
-        p_w: Vec3::new(p.x, p.y, 1.5),
-        heading: p.heading,
-        curvature: 0.0,
-        speed: 4.17,
-        accel: 0.0,
-    };
+    let car = car_on_track(&track, 8.0);
     let uav_at = |height: f64| UavState {
         q_wb: Quat::from_euler_angles(0.05, -0.08, p.heading + 0.2),
         v_w: Vec3::new(3.0, 3.0, 0.0),
         omega_b: Vec3::new(0.2, -0.1, 0.3),
         ..UavState::at_rest(Vec3::new(p.x + 0.3, p.y - 0.2, 1.5 + height))
     };
-    let mut gantry = RenderConfig::default();
-    gantry.arena = ArenaConfig::mbzirc_gantry();
-    gantry.distractors.random_count = 60;
-    let mut blurred = RenderConfig::default();
-    blurred.ground = GroundKind::Sand;
-    blurred.motion_blur.exposure_time_s = 0.01;
-    blurred.motion_blur.samples = 3;
+    let gantry = RenderConfig {
+        arena: ArenaConfig::mbzirc_gantry(),
+        distractors: DistractorConfig {
+            random_count: 60,
+            ..DistractorConfig::default()
+        },
+        ..RenderConfig::default()
+    };
+    let blurred = RenderConfig {
+        ground: GroundKind::Sand,
+        motion_blur: MotionBlurConfig {
+            samples: 3,
+            exposure_time_s: 0.01,
+        },
+        ..RenderConfig::default()
+    };
     let cases = [
         (RenderConfig::default(), 8.0),
         (RenderConfig::default(), 2.0),
@@ -914,7 +914,7 @@ fn images_match_their_recorded_hashes() {
         0x7f95_d724_8027_3b10,
         0xfaf1_1e6b_dd3d_f8bf,
         0x19f8_db57_1103_41fe,
-        0x16b9_5f50_72c5_6b52,
+        0xd421_bcba_c943_313b,
         0x4d7e_92b1_82d8_64b4,
     ];
     assert_eq!(hashes, recorded, "hashes {hashes:x?}");
