@@ -341,14 +341,17 @@ pub fn evaluate_vision_with<F: FnMut(&FrameRecord, &[u8])>(
     seed: u64,
     on_frame: F,
 ) -> Result<VisionReport, RenderError> {
-    evaluate_vision_on(frames, seed, &FisheyeCamera::default(), on_frame)
+    evaluate_vision_on(frames, seed, &FisheyeCamera::default(), false, on_frame)
 }
 
-/// [`evaluate_vision_with`] through `camera` (rendered with it, detected and localized with it).
+/// [`evaluate_vision_with`] through `camera` (rendered with it, detected and localized with it);
+/// with `parallel_render`, each frame is rendered on rayon's pool ([`Renderer::set_parallel`]:
+/// the same images, so the same report but for the render times).
 pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
     frames: u64,
     seed: u64,
     camera: &FisheyeCamera,
+    parallel_render: bool,
     mut on_frame: F,
 ) -> Result<VisionReport, RenderError> {
     let camera = *camera;
@@ -386,6 +389,9 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
             None,
             seed + (j / 2) as u64,
         )?);
+    }
+    for r in &mut renderers {
+        r.set_parallel(parallel_render);
     }
     let mut detector = Detector::new(&DetectorConfig::default(), camera.width(), camera.height())
         .map_err(|e| RenderError::Config(e.to_string()))?;

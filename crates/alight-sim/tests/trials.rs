@@ -110,3 +110,33 @@ fn eval_vision_detects_and_localizes_rendered_patterns() {
     assert!(r.localization_error_rel.median.unwrap() < 0.02, "{r:?}");
     assert_eq!(r.by_height.len(), 7);
 }
+
+#[test]
+fn eval_vision_with_parallel_rendering_sees_the_same_frames() {
+    use alight_sim::eval_vision::{evaluate_vision_on, TimeQuantiles};
+    let camera = alight_vision::FisheyeCamera::default();
+    let run = |parallel: bool| {
+        let mut frames = Vec::new();
+        let mut report = evaluate_vision_on(30, 5, &camera, parallel, |rec, image| {
+            let sum = image
+                .iter()
+                .enumerate()
+                .fold(0u64, |h, (i, &b)| h.wrapping_mul(31).wrapping_add(b as u64 ^ i as u64));
+            frames.push(format!("{rec:?} {sum}"));
+        })
+        .unwrap();
+        // Only the timings may differ.
+        for t in [&mut report.render_time_ms, &mut report.detect_time_ms] {
+            *t = TimeQuantiles {
+                median: None,
+                p99: None,
+            };
+        }
+        (format!("{report:?}"), frames)
+    };
+    let (serial, serial_frames) = run(false);
+    let (parallel, parallel_frames) = run(true);
+    assert_eq!(serial_frames.len(), 30);
+    assert_eq!(serial_frames, parallel_frames);
+    assert_eq!(serial, parallel);
+}

@@ -108,6 +108,7 @@ pub fn vision(
     json: bool,
     misses: Option<&Path>,
     camera: Option<&Path>,
+    parallel_render: bool,
 ) -> ExitCode {
     if frames == 0 {
         eprintln!("error: --frames must be ≥ 1");
@@ -130,12 +131,17 @@ pub fn vision(
         },
         None => None,
     };
-    let result =
-        alight_sim::eval_vision::evaluate_vision_on(frames, seed, &camera, |rec, image| {
+    let result = alight_sim::eval_vision::evaluate_vision_on(
+        frames,
+        seed,
+        &camera,
+        parallel_render,
+        |rec, image| {
             if let Some(w) = writer.as_mut() {
                 w.frame(rec, image);
             }
-        });
+        },
+    );
     if let (Some(w), Some(dir)) = (writer, misses) {
         match w.finish() {
             Ok(n) => eprintln!("{n} missed or wrong frames written to {}", dir.display()),

@@ -90,6 +90,10 @@ enum EvalCommand {
         /// `mbzirc` for the built-in MBZIRC 2017 calibration (default: the equidistant camera).
         #[arg(long, value_name = "FILE")]
         camera: Option<std::path::PathBuf>,
+        /// Render each frame on all cores, as `alight sim` does (the same images and detections;
+        /// only `render_time_ms` changes).
+        #[arg(long)]
+        parallel_render: bool,
     },
     /// The car estimator variants (lkf, ukf, ukf+curvature, ukf+curvature+snap): estimate and
     /// prediction errors, following the car at 4 m and 8 m.
@@ -159,8 +163,16 @@ fn main() -> ExitCode {
                     json,
                     misses,
                     camera,
+                    parallel_render,
                 },
-        } => eval::vision(frames, seed, json, misses.as_deref(), camera.as_deref()),
+        } => eval::vision(
+            frames,
+            seed,
+            json,
+            misses.as_deref(),
+            camera.as_deref(),
+            parallel_render,
+        ),
         Command::Eval {
             what:
                 EvalCommand::Estimation {
