@@ -118,10 +118,9 @@ fn eval_vision_with_parallel_rendering_sees_the_same_frames() {
     let run = |parallel: bool| {
         let mut frames = Vec::new();
         let mut report = evaluate_vision_on(30, 5, &camera, parallel, |rec, image| {
-            let sum = image
-                .iter()
-                .enumerate()
-                .fold(0u64, |h, (i, &b)| h.wrapping_mul(31).wrapping_add(b as u64 ^ i as u64));
+            let sum = image.iter().enumerate().fold(0u64, |h, (i, &b)| {
+                h.wrapping_mul(31).wrapping_add(b as u64 ^ i as u64)
+            });
             frames.push(format!("{rec:?} {sum}"));
         })
         .unwrap();
