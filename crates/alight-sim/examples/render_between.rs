@@ -1,5 +1,5 @@
-//! Renderer frame time with and without other work between frames (docs/renderer.md, "Running
-//! the detector between frames"): one frame like those of `alight eval vision` (equidistant
+//! Renderer frame time with and without other work between frames (docs/renderer.md, "Work
+//! between frames slows the renderer"): one frame like those of `alight eval vision` (equidistant
 //! camera, no road, the car 0.3 m off the axis) rendered N times, with between frames either
 //! nothing (the caches stay warm, as in the bench), the landing-pattern detector on the frame, or
 //! a read of one byte of every 64-byte line of M MB.
@@ -84,14 +84,13 @@ fn run(o: Options) -> Result<(), String> {
     };
     let mut image = vec![0u8; renderer.width() * renderer.height()];
     let (mut render_s, mut found, mut checksum) = (0.0, 0usize, 0u64);
-    let mut between = o.between;
     for k in 0..o.frames {
         let start = Instant::now();
         renderer
             .render(Time::from_millis(k as i64), &uav, Some(&car), &mut image)
             .map_err(|e| e.to_string())?;
         render_s += start.elapsed().as_secs_f64();
-        match &mut between {
+        match &o.between {
             Between::Nothing => {}
             Between::Detector => {
                 found += usize::from(detector.detect(&image, Some(o.height), &camera).is_some());
