@@ -94,3 +94,46 @@ impl Film {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::{stream, Stream};
+
+    #[test]
+    fn any_split_develops_the_same() {
+        let film = Film::new(&NoiseConfig::default(), &mut stream(9, Stream::Render));
+        let n = 3 * CHUNK + 17;
+        let radiance: Vec<f32> = (0..n).map(|k| (k % 29) as f32 * 0.04).collect();
+        let vignette: Vec<f32> = (0..n).map(|k| 1.0 - (k % 7) as f32 * 0.03).collect();
+        let (gain, key) = (230.0, 0x1234_5678_9abc_def0);
+        let mut whole = vec![0u8; n];
+        film.develop(&radiance, &vignette, gain, key, 500, &mut whole);
+        // Full chunks and short ones (the padded path), from offsets off the chunk grid.
+        let mut pieces = vec![0u8; n];
+        for (a, b) in [(0, 37), (37, 37 + CHUNK), (37 + CHUNK, n - 5), (n - 5, n)] {
+            film.develop(
+                &radiance[a..b],
+                &vignette[a..b],
+                gain,
+                key,
+                500 + a,
+                &mut pieces[a..b],
+            );
+        }
+        assert_eq!(whole, pieces);
+        // The noise is there: not every value is the noiseless one.
+        let noiseless = radiance
+            .iter()
+            .zip(&vignette)
+            .map(|(r, v)| to_u8(r * v * gain + 0.5));
+        assert!(
+            whole
+                .iter()
+                .zip(noiseless)
+                .filter(|(a, b)| **a != *b)
+                .count()
+                > n / 2
+        );
+    }
+}
