@@ -4,8 +4,9 @@
 //! nothing (the caches stay warm, as in the bench), the landing-pattern detector on the frame, or
 //! a read of one byte of every 64-byte line of M MB.
 //!
-//! `cargo run --release -p alight-sim --example render_between -- [--height H] [--frames N]
-//! [--parallel] [--between none|detector|sweep:M]`
+//! `cargo run --release -p alight-sim --example render_between -- [--height H] [--tilt DEG]
+//! [--frames N] [--parallel] [--between none|detector|sweep:M]` (`--tilt`: the UAV rolled by DEG
+//! degrees, so that the camera sees toward the horizon as in the eval's tilted frames).
 use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
 use alight_sim::render::{RenderConfig, Renderer};
 use alight_vision::{CameraMount, Detector, DetectorConfig, FisheyeCamera};
@@ -20,6 +21,7 @@ enum Between {
 
 struct Options {
     height: f64,
+    tilt_deg: f64,
     frames: usize,
     parallel: bool,
     between: Between,
@@ -28,6 +30,7 @@ struct Options {
 fn parse() -> Result<Options, String> {
     let mut o = Options {
         height: 8.0,
+        tilt_deg: 0.0,
         frames: 300,
         parallel: false,
         between: Between::Nothing,
@@ -37,6 +40,7 @@ fn parse() -> Result<Options, String> {
         let mut value = || args.next().ok_or(format!("{a} needs a value"));
         match a.as_str() {
             "--height" => o.height = value()?.parse().map_err(|e| format!("--height: {e}"))?,
+            "--tilt" => o.tilt_deg = value()?.parse().map_err(|e| format!("--tilt: {e}"))?,
             "--frames" => o.frames = value()?.parse().map_err(|e| format!("--frames: {e}"))?,
             "--parallel" => o.parallel = true,
             "--between" => {
@@ -53,8 +57,8 @@ fn parse() -> Result<Options, String> {
             _ => return Err(format!("unknown argument {a:?}")),
         }
     }
-    if o.frames == 0 || o.height.is_nan() || o.height <= 0.0 {
-        return Err("--frames must be ≥ 1 and --height > 0".into());
+    if o.frames == 0 || o.height.is_nan() || o.height <= 0.0 || !o.tilt_deg.is_finite() {
+        return Err("--frames must be ≥ 1, --height > 0 and --tilt finite".into());
     }
     Ok(o)
 }
@@ -74,7 +78,8 @@ fn run(o: Options) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     detector.prepare(&camera).map_err(|e| e.to_string())?;
     let mut uav = UavState::at_rest(Vec3::new(0.0, 0.0, 1.5 + o.height));
-    uav.q_wb = Quat::from_axis_angle(&Vec3::z_axis(), 0.7);
+    uav.q_wb = Quat::from_axis_angle(&Vec3::z_axis(), 0.7)
+        * Quat::from_axis_angle(&Vec3::x_axis(), o.tilt_deg.to_radians());
     let car = CarState {
         p_w: Vec3::new(0.24, 0.18, 1.5),
         heading: 1.0,

@@ -289,22 +289,21 @@ impl Scene {
         if parts.uav_shadow {
             if let Some(s) = &f.ground_shadow {
                 for k in 0..n {
-                    shade[k] = s.occlusion(x[k], y[k], w[k]);
+                    shade[k] = s.occlusion_blend(x[k], y[k], w[k]);
                 }
             }
         }
         if parts.car_shadow {
             if let Some(s) = &f.car_shadow {
                 for k in 0..n {
-                    shade[k] = (shade[k] + s.occlusion(x[k], y[k], w[k])).min(1.0);
+                    shade[k] = (shade[k] + s.occlusion_blend(x[k], y[k], w[k])).min(1.0);
                 }
             }
         }
         if parts.arena_shadows != 0 {
-            let arena = &f.arena_shadows;
-            for k in 0..n {
-                shade[k] = arena.shade(parts.arena_shadows, x[k], y[k], w[k], shade[k]);
-            }
+            let mask = parts.arena_shadows;
+            f.arena_shadows
+                .shade_batch(mask, &x, &y, &w, &mut shade[..n]);
         }
         for (k, r) in out.iter_mut().enumerate() {
             *r = self.light(f, a[k], shade[k], t[k]);

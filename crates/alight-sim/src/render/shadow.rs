@@ -191,10 +191,26 @@ impl ArenaShadows {
         let mut shade = shade;
         for (i, h) in self.hulls().enumerate() {
             if mask & (1 << i) != 0 {
-                shade = (shade + h.occlusion(x, y, w)).min(1.0);
+                shade = (shade + h.occlusion_blend(x, y, w)).min(1.0);
             }
         }
         shade
+    }
+
+    /// [`ArenaShadows::shade`] of a batch of points (`x`, `y`, `w` at least as long as
+    /// `shade`), shadow by shadow so that the points' loop vectorises: the same sums in the same
+    /// order.
+    #[inline(always)]
+    pub fn shade_batch(&self, mask: u8, x: &[f32], y: &[f32], w: &[f32], shade: &mut [f32]) {
+        let n = shade.len();
+        let (x, y, w) = (&x[..n], &y[..n], &w[..n]);
+        for (i, h) in self.hulls().enumerate() {
+            if mask & (1 << i) != 0 {
+                for k in 0..n {
+                    shade[k] = (shade[k] + h.occlusion_blend(x[k], y[k], w[k])).min(1.0);
+                }
+            }
+        }
     }
 }
 
@@ -285,6 +301,11 @@ impl ShadowHull {
             cx += a.0 / m as f64;
             cy += a.1 / m as f64;
         }
+        // The unused entries repeat the first edge (the largest of the edges is unchanged), so
+        // that `occlusion_blend` can take all eight without a variable trip count.
+        for i in m..8 {
+            edges[i] = edges[0];
+        }
         let reach = hull[..m]
             .iter()
             .map(|p| (p.0 - cx).hypot(p.1 - cy))
@@ -338,5 +359,22 @@ impl ShadowHull {
             sdf = sdf.max(nx * x + ny * y - c);
         }
         coverage(sdf, w.max(self.penumbra))
+    }
+
+    /// [`ShadowHull::occlusion`] without the early exit beyond the reach and over all eight
+    /// edges (the padding repeats the first): the same value, so a batch of them vectorises.
+    #[inline(always)]
+    pub fn occlusion_blend(&self, x: f32, y: f32, w: f32) -> f32 {
+        let (dx, dy) = (x - self.cx, y - self.cy);
+        let mut sdf = f32::NEG_INFINITY;
+        for &(nx, ny, c) in &self.edges {
+            sdf = sdf.max(nx * x + ny * y - c);
+        }
+        let covered = coverage(sdf, w.max(self.penumbra));
+        if dx * dx + dy * dy > self.reach2 {
+            0.0
+        } else {
+            covered
+        }
     }
 }

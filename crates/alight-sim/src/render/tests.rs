@@ -911,11 +911,11 @@ fn images_match_their_recorded_hashes() {
         Some(&car_at(0.0, 0.0, 0.3)),
     )));
     let recorded: [u64; 5] = [
-        0x7f95_d724_8027_3b10,
-        0xfaf1_1e6b_dd3d_f8bf,
-        0x19f8_db57_1103_41fe,
-        0xd421_bcba_c943_313b,
-        0x4d7e_92b1_82d8_64b4,
+        0x5d3b_fabb_93c5_5dfb,
+        0x5c36_8b20_dcf2_ac67,
+        0x3b76_48ef_bec9_62b4,
+        0xb15f_fc91_2f14_fb76,
+        0x6cfe_b261_02b7_3faf,
     ];
     assert_eq!(hashes, recorded, "hashes {hashes:x?}");
 }

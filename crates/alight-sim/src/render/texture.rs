@@ -96,6 +96,12 @@ const QUADS: usize = OFFSETS[LEVELS - 1] + TILE;
 /// padding is never read; its pages are never touched).
 const STORE: usize = QUADS.next_power_of_two();
 
+/// The corners of a packed quad (corner `c` in byte `c`), as floats in 0..=255.
+#[inline(always)]
+fn unpack(q: u32) -> [f32; 4] {
+    [0, 8, 16, 24].map(|shift| ((q >> shift) & 0xff) as f32)
+}
+
 /// The bilinear blend of the quad `q` (corners (0, 0), (1, 0), (0, 1), (1, 1)) at (au, av).
 #[inline(always)]
 fn lerp2(q: [f32; 4], au: f32, av: f32) -> f32 {
@@ -109,8 +115,13 @@ fn lerp2(q: [f32; 4], au: f32, av: f32) -> f32 {
 pub struct GroundTexture {
     /// Mip levels, finest first (level l has `TILE >> l` texels a side, its rows `TILE` apart from
     /// `OFFSETS[l]`), stored as bilinear quads: the entry of texel (i, j) holds texels (i, j),
-    /// (i + 1, j), (i, j + 1), (i + 1, j + 1), wrapped, so a lookup is one 16-byte read.
-    quads: Vec<[f32; 4]>,
+    /// (i + 1, j), (i, j + 1), (i + 1, j + 1), wrapped, one byte each (reflectance
+    /// `low + step · byte`), so a lookup is one 4-byte read, and a batch's lookups one gather.
+    quads: Vec<u32>,
+    /// Reflectance of byte 0.
+    low: f32,
+    /// Reflectance step per byte value.
+    step: f32,
     /// Reciprocal texel size of level 0, 1/m.
     inv_texel: f32,
     /// Mean reflectance of the tile.
@@ -164,24 +175,31 @@ impl GroundTexture {
             n = m;
         }
         let mean = levels[levels.len() - 1][0];
-        let mut quads = vec![[0.0f32; 4]; STORE];
+        // 8 bits over the finest level's range (the coarser levels are averages, inside it):
+        // steps of at most 1/255 of the reflectance, well below the sensor noise.
+        let (low, high) = levels[0]
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        let step = ((high - low) / 255.0).max(1e-6);
+        let byte = |v: f32| ((v - low) / step).round().clamp(0.0, 255.0) as u32;
+        let mut quads = vec![0u32; STORE];
         for (level, &offset) in levels.iter().zip(&OFFSETS) {
             let n = (level.len() as f64).sqrt() as usize;
             for j in 0..n {
                 let j1 = (j + 1) % n;
                 for i in 0..n {
                     let i1 = (i + 1) % n;
-                    quads[offset + j * TILE + i] = [
-                        level[j * n + i],
-                        level[j * n + i1],
-                        level[j1 * n + i],
-                        level[j1 * n + i1],
-                    ];
+                    quads[offset + j * TILE + i] = byte(level[j * n + i])
+                        | byte(level[j * n + i1]) << 8
+                        | byte(level[j1 * n + i]) << 16
+                        | byte(level[j1 * n + i1]) << 24;
                 }
             }
         }
         GroundTexture {
             quads,
+            low,
+            step,
             inv_texel: 1.0 / (r.texel_m * scale as f32),
             base: mean,
             coarse: r.coarse,
@@ -222,7 +240,7 @@ impl GroundTexture {
 
     /// The quads as a fixed-size array (their storage has exactly [`STORE`] entries).
     #[inline(always)]
-    fn store(&self) -> Option<&[[f32; 4]; STORE]> {
+    fn store(&self) -> Option<&[u32; STORE]> {
         self.quads[..].try_into().ok()
     }
 
@@ -230,7 +248,7 @@ impl GroundTexture {
     #[inline(always)]
     fn blend(&self, q: u32, au: f32, av: f32) -> f32 {
         let q = self.quads.get(q as usize).copied().unwrap_or_default();
-        lerp2(q, au, av)
+        self.low + self.step * lerp2(unpack(q), au, av)
     }
 
     /// The fine and the coarse lookups' positions for ground point (x, y) and footprint
@@ -285,13 +303,15 @@ impl GroundTexture {
             }
             return;
         };
-        let (mut tf, mut tc) = ([[0.0f32; 4]; BATCH], [[0.0f32; 4]; BATCH]);
+        let (mut tf, mut tc) = ([0u32; BATCH], [0u32; BATCH]);
         for k in 0..n {
             tf[k] = store[qf[k] as usize & (STORE - 1)];
             tc[k] = store[qc[k] as usize & (STORE - 1)];
         }
         for (k, o) in out.iter_mut().enumerate() {
-            *o = self.combine(lerp2(tf[k], uf[k], vf[k]), lerp2(tc[k], uc[k], vc[k]));
+            let fine = self.low + self.step * lerp2(unpack(tf[k]), uf[k], vf[k]);
+            let coarse = self.low + self.step * lerp2(unpack(tc[k]), uc[k], vc[k]);
+            *o = self.combine(fine, coarse);
         }
     }
 }
@@ -351,11 +371,19 @@ mod tests {
         ] {
             let t = GroundTexture::new(kind, 1.0, &mut stream(3, Stream::Render));
             let mut sum = 0.0;
+            let mut values = vec![];
             for i in 0..1000 {
                 let a = t.albedo(i as f32 * 0.37 - 100.0, i as f32 * 0.11 - 50.0, 0.01);
                 assert!((0.0..=1.0).contains(&a));
                 sum += a;
+                values.push(a.to_bits());
             }
+            // The 8-bit quads keep the texture's detail: steps of at most 1/255, and the
+            // bilinear blends between them take many values.
+            assert!(t.step <= 1.0 / 255.0 + 1e-7, "{kind:?} step {}", t.step);
+            values.sort_unstable();
+            values.dedup();
+            assert!(values.len() > 500, "{kind:?}: {} values", values.len());
             assert!(
                 (sum / 1000.0 - t.base()).abs() < 0.08,
                 "{kind:?} {}",
