@@ -43,8 +43,10 @@ pub struct RoadField {
     index: Vec<u32>,
     /// log₂ of the index's row stride (≥ `blocks_x`).
     row_bits: u32,
-    /// BN × BN distances in millimetres per block, block [`EMPTY`] all far.
-    data: Vec<u16>,
+    /// BN × BN distances in millimetres per block, block [`EMPTY`] all far, stored as pairs:
+    /// entry `i` holds node `i`'s distance in its low 16 bits and node `i + 1`'s in its high
+    /// bits, so that a bilinear read is two 4-byte reads, and a batch's reads two gathers.
+    pairs: Vec<u32>,
     /// The non-empty blocks.
     occupancy: Occupancy,
     /// The stamped radius, m: beyond it the field reads as far.
@@ -130,6 +132,11 @@ impl RoadField {
                 FAR
             }
         }));
+        let pairs = data
+            .iter()
+            .zip(data.iter().skip(1).chain([&FAR]))
+            .map(|(&lo, &hi)| u32::from(lo) | u32::from(hi) << 16)
+            .collect();
         let occupancy = Occupancy::new(
             x0 as f32,
             y0 as f32,
@@ -155,7 +162,7 @@ impl RoadField {
             blocks_y,
             index: strided,
             row_bits,
-            data,
+            pairs,
             occupancy,
             radius: r as f32,
         })
@@ -190,8 +197,7 @@ impl RoadField {
         }
         let (i, j) = (ix - bxi * B, iy - byi * B);
         let base = b as usize * BN * BN + j * BN + i;
-        let (d00, d10) = (self.data[base], self.data[base + 1]);
-        let (d01, d11) = (self.data[base + BN], self.data[base + BN + 1]);
+        let ([d00, d10], [d01, d11]) = (split(self.pairs[base]), split(self.pairs[base + BN]));
         if d00 == FAR || d10 == FAR || d01 == FAR || d11 == FAR {
             return None;
         }
@@ -232,24 +238,41 @@ impl RoadField {
             node[k] = (iy - byi * B as u32) * BN as u32 + (ix - bxi * B as u32);
         }
         // Branch-free reads: a point outside the grid or in an empty cell reads the all-far
-        // block.
-        let mut d = [[FAR; 4]; BATCH];
+        // block. The indices are valid by construction; clamping them to the tables (which
+        // never changes one) lets the reads go without bounds checks, as gathers.
+        let (Some(last_cell), Some(last_pair)) = (
+            self.index.len().checked_sub(1),
+            self.pairs.len().checked_sub(1),
+        ) else {
+            ok.fill(false);
+            dist.fill(0.0);
+            return;
+        };
+        let mut base = [0u32; BATCH];
         for k in 0..n {
-            let b = self.index.get(cell[k] as usize).copied().unwrap_or(EMPTY);
+            let b = self.index[(cell[k] as usize).min(last_cell)];
             let b = if inside[k] { b } else { EMPTY };
-            let base = b as usize * BN * BN + node[k] as usize;
-            if let Some(q) = self.data.get(base..base + BN + 2) {
-                d[k] = [q[0], q[1], q[BN], q[BN + 1]];
-            }
+            base[k] = b * (BN * BN) as u32 + node[k];
+        }
+        let (mut top_pair, mut bottom_pair) = ([0u32; BATCH], [0u32; BATCH]);
+        for k in 0..n {
+            top_pair[k] = self.pairs[(base[k] as usize).min(last_pair)];
+            bottom_pair[k] = self.pairs[(base[k] as usize + BN).min(last_pair)];
         }
         for k in 0..n {
-            let [d00, d10, d01, d11] = d[k];
+            let ([d00, d10], [d01, d11]) = (split(top_pair[k]), split(bottom_pair[k]));
             ok[k] = d00 != FAR && d10 != FAR && d01 != FAR && d11 != FAR;
             let top = d00 as f32 + fx[k] * (d10 as f32 - d00 as f32);
             let bottom = d01 as f32 + fx[k] * (d11 as f32 - d01 as f32);
             dist[k] = (top + fy[k] * (bottom - top)) * 1e-3;
         }
     }
+}
+
+/// The two node distances of a pair entry: (low, high).
+#[inline(always)]
+fn split(pair: u32) -> [u16; 2] {
+    [(pair & 0xffff) as u16, (pair >> 16) as u16]
 }
 
 #[cfg(test)]

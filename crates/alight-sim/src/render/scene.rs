@@ -253,12 +253,7 @@ impl Scene {
         }
         let mut a = [0.0f32; BATCH];
         self.ground.albedo_batch(&x, &y, &w, &mut a[..n]);
-        // The tile's bound on the road, narrowed to this batch's own points.
-        let road = match parts.road {
-            RoadPart::Lookup => self.road_part_of(&x[..n], &y[..n], &w[..n]),
-            part => part,
-        };
-        match road {
+        match parts.road {
             RoadPart::Clear => {}
             RoadPart::Inside => {
                 for a in &mut a[..n] {
@@ -344,26 +339,6 @@ impl Scene {
         let albedo = self.band_albedo * (a * self.inv_base).min(1.5);
         let a = a + (albedo - a) * (band * band_on);
         a + (self.line_albedo - a) * (line * lines_on)
-    }
-
-    /// [`Scene::road_part`] of the ground points (`x`, `y`) with footprints `w` (the same
-    /// lengths): the disc around their bounding box.
-    #[inline]
-    fn road_part_of(&self, x: &[f32], y: &[f32], w: &[f32]) -> RoadPart {
-        let (mut x0, mut x1, mut y0, mut y1) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
-        let mut w_max = 0.0f32;
-        for ((&x, &y), &w) in x.iter().zip(y).zip(w) {
-            (x0, x1) = (x0.min(x), x1.max(x));
-            (y0, y1) = (y0.min(y), y1.max(y));
-            w_max = w_max.max(w);
-        }
-        let (dx, dy) = (x1 - x0, y1 - y0);
-        let r = 0.5 * (dx * dx + dy * dy).sqrt() * 1.001 + 1e-3;
-        // NaN or empty: no bound.
-        if !r.is_finite() {
-            return RoadPart::Lookup;
-        }
-        self.road_part(0.5 * (x0 + x1), 0.5 * (y0 + y1), r, w_max)
     }
 
     /// How the pixels whose ground points lie within `r` of (x, y), with footprints of at most
