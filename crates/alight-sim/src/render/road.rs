@@ -5,7 +5,6 @@
 
 use super::fastmath::{floor_small, small_int};
 use super::occupancy::Occupancy;
-use super::texture::BATCH;
 use alight_msgs::road::Track;
 
 /// Bound on |field − distance to the polyline| anywhere the field is read: the bilinear blend
@@ -207,11 +206,17 @@ impl RoadField {
         Some((top + fy * (bottom - top)) * 1e-3)
     }
 
-    /// [`RoadField::distance`] for up to [`BATCH`] points (`dist.len()` of them): `ok[k]` tells
+    /// [`RoadField::distance`] for up to `N` points (`dist.len()` of them): `ok[k]` tells
     /// whether `dist[k]` holds a distance. The same values, computed in passes that vectorise
     /// (grid positions, far tests, interpolation) around the block and node reads.
-    pub fn distance_batch(&self, x: &[f32], y: &[f32], dist: &mut [f32], ok: &mut [bool]) {
-        let n = dist.len().min(ok.len()).min(BATCH);
+    pub fn distance_batch<const N: usize>(
+        &self,
+        x: &[f32],
+        y: &[f32],
+        dist: &mut [f32],
+        ok: &mut [bool],
+    ) {
+        let n = dist.len().min(ok.len()).min(N);
         let (x, y, dist, ok) = (&x[..n], &y[..n], &mut dist[..n], &mut ok[..n]);
         let (nx, ny) = ((self.blocks_x * B) as f32, (self.blocks_y * B) as f32);
         if !(nx < (1 << 22) as f32 && ny < (1 << 22) as f32) {
@@ -222,8 +227,8 @@ impl RoadField {
             }
             return;
         }
-        let (mut inside, mut cell, mut node) = ([false; BATCH], [0u32; BATCH], [0u32; BATCH]);
-        let (mut fx, mut fy) = ([0.0f32; BATCH], [0.0f32; BATCH]);
+        let (mut inside, mut cell, mut node) = ([false; N], [0u32; N], [0u32; N]);
+        let (mut fx, mut fy) = ([0.0f32; N], [0.0f32; N]);
         for k in 0..n {
             let gx = (x[k] - self.x0) * (1.0 / H);
             let gy = (y[k] - self.y0) * (1.0 / H);
@@ -248,13 +253,13 @@ impl RoadField {
             dist.fill(0.0);
             return;
         };
-        let mut base = [0u32; BATCH];
+        let mut base = [0u32; N];
         for k in 0..n {
             let b = self.index[(cell[k] as usize).min(last_cell)];
             let b = if inside[k] { b } else { EMPTY };
             base[k] = b * (BN * BN) as u32 + node[k];
         }
-        let (mut top_pair, mut bottom_pair) = ([0u32; BATCH], [0u32; BATCH]);
+        let (mut top_pair, mut bottom_pair) = ([0u32; N], [0u32; N]);
         for k in 0..n {
             top_pair[k] = self.pairs[(base[k] as usize).min(last_pair)];
             bottom_pair[k] = self.pairs[(base[k] as usize + BN).min(last_pair)];
@@ -277,6 +282,7 @@ fn split(pair: u32) -> [u16; 2] {
 
 #[cfg(test)]
 mod tests {
+    use super::super::texture::BATCH;
     use super::*;
 
     #[test]
@@ -321,7 +327,7 @@ mod tests {
         let (mut some, mut none) = (0, 0);
         for (xs, ys) in x.chunks(BATCH).zip(y.chunks(BATCH)) {
             let (mut dist, mut ok) = ([0.0; BATCH], [false; BATCH]);
-            field.distance_batch(xs, ys, &mut dist[..xs.len()], &mut ok[..xs.len()]);
+            field.distance_batch::<BATCH>(xs, ys, &mut dist[..xs.len()], &mut ok[..xs.len()]);
             for k in 0..xs.len() {
                 let expected = field.distance(xs[k], ys[k]);
                 assert_eq!(expected, ok[k].then_some(dist[k]), "{} {}", xs[k], ys[k]);

@@ -147,13 +147,13 @@ impl Scene {
                 out[k] = self.sky(f, d);
             }
         }
-        self.ground_gathered(f, GroundParts::ALL, rays, &down[..n_down], out);
+        self.ground_gathered::<BATCH>(f, GroundParts::ALL, rays, &down[..n_down], out);
     }
 
-    /// [`Scene::ground_batch`] of the rays `which` of a batch (`rays`, up to [`BATCH`]): gathered,
+    /// [`Scene::ground_batch`] of the rays `which` of a batch (`rays`, up to `N`): gathered,
     /// shaded in one batch, their radiance written to `out` at their places.
     #[inline]
-    pub fn ground_gathered(
+    pub fn ground_gathered<const N: usize>(
         &self,
         f: &Frame,
         parts: GroundParts,
@@ -161,16 +161,16 @@ impl Scene {
         which: &[usize],
         out: &mut [f32],
     ) {
-        let n = which.len().min(BATCH);
-        let mut batch = [[0.0f32; BATCH]; 4];
+        let n = which.len().min(N);
+        let mut batch = [[0.0f32; N]; 4];
         for (i, &k) in which[..n].iter().enumerate() {
             for (b, a) in batch.iter_mut().zip(rays) {
                 b[i] = a[k];
             }
         }
-        let mut ground = [0.0f32; BATCH];
+        let mut ground = [0.0f32; N];
         let gathered = [0, 1, 2, 3].map(|a| &batch[a][..n]);
-        self.ground_batch(f, parts, gathered, &mut ground[..n]);
+        self.ground_batch::<N>(f, parts, gathered, &mut ground[..n]);
         for (&k, &g) in which[..n].iter().zip(&ground) {
             out[k] = g;
         }
@@ -229,19 +229,24 @@ impl Scene {
         rad
     }
 
-    /// [`Scene::ground`] for up to [`BATCH`] rays at once (`out.len()` of them), given by their
+    /// [`Scene::ground`] for up to `N` rays at once (`out.len()` of them), given by their
     /// camera-frame directions `x`, `y`, `z` and angular sizes `alpha`, all of which must point
     /// down from a camera above the ground. The same values, computed in passes that vectorise
     /// (ray–plane intersections, texture positions, lighting) with the parts that need lookups
     /// per point (road, distractors, shadows) run only when `parts` asks for them.
     #[inline]
-    pub fn ground_batch(&self, f: &Frame, parts: GroundParts, rays: [&[f32]; 4], out: &mut [f32]) {
-        let n = out.len().min(BATCH);
+    pub fn ground_batch<const N: usize>(
+        &self,
+        f: &Frame,
+        parts: GroundParts,
+        rays: [&[f32]; 4],
+        out: &mut [f32],
+    ) {
+        let n = out.len().min(N);
         let out = &mut out[..n];
         let [rx, ry, rz, alpha] = rays.map(|r| &r[..n]);
         let o = f.o;
-        let (mut t, mut x, mut y, mut w) =
-            ([0.0f32; BATCH], [0.0; BATCH], [0.0; BATCH], [0.0; BATCH]);
+        let (mut t, mut x, mut y, mut w) = ([0.0f32; N], [0.0; N], [0.0; N], [0.0; N]);
         for k in 0..n {
             let d = f.rotate([rx[k], ry[k], rz[k]]);
             // One division: the same expressions as in [`Scene::ground`].
@@ -251,8 +256,8 @@ impl Scene {
             y[k] = o[1] + t[k] * d[1];
             w[k] = t[k] * alpha[k] * (0.5 - 0.5 * inv);
         }
-        let mut a = [0.0f32; BATCH];
-        self.ground.albedo_batch(&x, &y, &w, &mut a[..n]);
+        let mut a = [0.0f32; N];
+        self.ground.albedo_batch::<N>(&x, &y, &w, &mut a[..n]);
         match parts.road {
             RoadPart::Clear => {}
             RoadPart::Inside => {
@@ -262,8 +267,8 @@ impl Scene {
             }
             RoadPart::Lookup => {
                 if let Some(road) = &self.road {
-                    let (mut dist, mut ok) = ([0.0f32; BATCH], [false; BATCH]);
-                    road.distance_batch(&x, &y, &mut dist[..n], &mut ok[..n]);
+                    let (mut dist, mut ok) = ([0.0f32; N], [false; N]);
+                    road.distance_batch::<N>(&x, &y, &mut dist[..n], &mut ok[..n]);
                     for k in 0..n {
                         let painted = self.paint_road(a[k], dist[k], w[k]);
                         a[k] = if ok[k] { painted } else { a[k] };
@@ -280,7 +285,7 @@ impl Scene {
                 }
             }
         }
-        let mut shade = [0.0f32; BATCH];
+        let mut shade = [0.0f32; N];
         if parts.uav_shadow {
             if let Some(s) = &f.ground_shadow {
                 for k in 0..n {

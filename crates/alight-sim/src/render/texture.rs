@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 
 /// Texels along a side of the finest tile level (a power of two).
 const TILE: usize = 256;
-/// Most points [`GroundTexture::albedo_batch`] takes at once.
+/// Rays per batch of the tracing passes: a tile's row.
 pub const BATCH: usize = 16;
 /// Scale of the second, low-frequency lookup relative to the tile.
 const COARSE_SCALE: f32 = 17.37;
@@ -277,16 +277,22 @@ impl GroundTexture {
         self.combine(self.blend(qf, uf, vf), self.blend(qc, uc, vc))
     }
 
-    /// [`GroundTexture::albedo`] for up to [`BATCH`] points at once (`out.len()` of them; the
+    /// [`GroundTexture::albedo`] for up to `N` points at once (`out.len()` of them; the
     /// inputs at least as long): the same values, computed in passes that vectorise (positions,
     /// blends, combination) around the texel reads.
     #[inline]
-    pub fn albedo_batch(&self, x: &[f32], y: &[f32], footprint_m: &[f32], out: &mut [f32]) {
-        let n = out.len().min(BATCH);
+    pub fn albedo_batch<const N: usize>(
+        &self,
+        x: &[f32],
+        y: &[f32],
+        footprint_m: &[f32],
+        out: &mut [f32],
+    ) {
+        let n = out.len().min(N);
         let (x, y, fp, out) = (&x[..n], &y[..n], &footprint_m[..n], &mut out[..n]);
         // Structure of arrays, so that the position pass vectorises.
-        let (mut qf, mut uf, mut vf) = ([0u32; BATCH], [0.0f32; BATCH], [0.0f32; BATCH]);
-        let (mut qc, mut uc, mut vc) = ([0u32; BATCH], [0.0f32; BATCH], [0.0f32; BATCH]);
+        let (mut qf, mut uf, mut vf) = ([0u32; N], [0.0f32; N], [0.0f32; N]);
+        let (mut qc, mut uc, mut vc) = ([0u32; N], [0.0f32; N], [0.0f32; N]);
         for k in 0..n {
             let [f, c] = self.locate_both(x[k], y[k], fp[k]);
             (qf[k], uf[k], vf[k]) = f;
@@ -303,7 +309,7 @@ impl GroundTexture {
             }
             return;
         };
-        let (mut tf, mut tc) = ([0u32; BATCH], [0u32; BATCH]);
+        let (mut tf, mut tc) = ([0u32; N], [0u32; N]);
         for k in 0..n {
             tf[k] = store[qf[k] as usize & (STORE - 1)];
             tc[k] = store[qc[k] as usize & (STORE - 1)];
@@ -353,7 +359,7 @@ mod tests {
                 },
             );
         let mut out = [0.0; BATCH];
-        t.albedo_batch(&x, &y, &w, &mut out[..BATCH - 3]);
+        t.albedo_batch::<BATCH>(&x, &y, &w, &mut out[..BATCH - 3]);
         for k in 0..BATCH - 3 {
             assert_eq!(out[k], t.albedo(x[k], y[k], w[k]));
         }

@@ -8,7 +8,10 @@ use super::frame::Frame;
 use super::rays::Rays;
 use super::scene::{GroundParts, Scene, ID_GROUND, ID_OUTSIDE, ID_ROOF};
 use super::texture::BATCH;
-use super::tiles::{Tile, TileWork, Tiles};
+use super::tiles::{Tile, TileWork, Tiles, TILE};
+
+/// Pixels of a full tile: the most one ground batch takes.
+const TILE_PIXELS: usize = TILE * TILE;
 
 /// Pixels per span of the silhouette-edge scan.
 const EDGE_SPAN: usize = 32;
@@ -68,22 +71,93 @@ fn trace_band(
         return;
     };
     for (tile, &work) in band.iter().zip(works) {
-        let tw = tile.x1 - tile.x0;
-        for (r, j) in (tile.y0..tile.y1).enumerate() {
-            let row = (j - y_band) * width + tile.x0..(j - y_band) * width + tile.x1;
-            let src = tile.start + r * tw..tile.start + (r + 1) * tw;
-            let rays = tiles.rays.each_ref().map(|a| &a[src.clone()]);
-            trace_span(
-                scene,
-                f,
-                work,
-                tile.all_valid,
-                rays,
-                &mut rad[row.clone()],
-                &mut ids[row],
-            );
+        let (tw, th) = (tile.x1 - tile.x0, tile.y1 - tile.y0);
+        let count = tw * th;
+        let all = tile.start..tile.start + count;
+        let rays = tiles.rays.each_ref().map(|a| &a[all.clone()]);
+        // Row `r` of the tile in the band's buffers, and in the tile's own (row-major).
+        let row = |r: usize| {
+            let j = tile.y0 + r - y_band;
+            j * width + tile.x0..j * width + tile.x1
+        };
+        let own = |r: usize| r * tw..(r + 1) * tw;
+        match work {
+            TileWork::Ground(parts) | TileWork::CarOrGround(parts)
+                if count <= TILE_PIXELS && tw <= BATCH =>
+            {
+                let mut t_rad = [0.0f32; TILE_PIXELS];
+                let mut t_ids = [ID_GROUND; TILE_PIXELS];
+                if matches!(work, TileWork::Ground(_)) && tile.all_valid {
+                    // Every ray hits the ground: one batch over the tile.
+                    scene.ground_batch::<TILE_PIXELS>(f, parts, rays, &mut t_rad[..count]);
+                } else {
+                    // Row by row, the car (or the image circle's border) first; the rays left
+                    // for the ground gathered over the tile and shaded in one batch.
+                    let mut ground = [0usize; TILE_PIXELS];
+                    let mut m = 0;
+                    for r in 0..th {
+                        let span = own(r);
+                        let row_rays = rays.map(|a| &a[span.clone()]);
+                        let (rr, ri) = (&mut t_rad[span.clone()], &mut t_ids[span.clone()]);
+                        let mut left = [0usize; BATCH];
+                        let n = match work {
+                            TileWork::CarOrGround(_) if tile.all_valid => {
+                                scene.car_batch(f, row_rays, rr, ri, &mut left)
+                            }
+                            TileWork::CarOrGround(_) => {
+                                car_one_by_one(scene, f, row_rays, rr, ri, &mut left)
+                            }
+                            _ => inside_circle(row_rays[3], rr, ri, &mut left),
+                        };
+                        for &k in &left[..n] {
+                            ground[m] = span.start + k;
+                            ri[k] = ID_GROUND;
+                            m += 1;
+                        }
+                    }
+                    scene.ground_gathered::<TILE_PIXELS>(f, parts, rays, &ground[..m], &mut t_rad);
+                }
+                for r in 0..th {
+                    rad[row(r)].copy_from_slice(&t_rad[own(r)]);
+                    ids[row(r)].copy_from_slice(&t_ids[own(r)]);
+                }
+            }
+            _ => {
+                for r in 0..th {
+                    let row_rays = rays.map(|a| &a[own(r)]);
+                    trace_span(
+                        scene,
+                        f,
+                        work,
+                        tile.all_valid,
+                        row_rays,
+                        &mut rad[row(r)],
+                        &mut ids[row(r)],
+                    );
+                }
+            }
         }
     }
+}
+
+/// The rays of a row inside the image circle (angular size `alpha` > 0): their indices into
+/// `inside`, the others set to black outside (`rad`, `ids`). Returns how many are inside.
+fn inside_circle(
+    alpha: &[f32],
+    rad: &mut [f32],
+    ids: &mut [u8],
+    inside: &mut [usize; BATCH],
+) -> usize {
+    let mut n = 0;
+    for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate().take(BATCH) {
+        if alpha[k] <= 0.0 {
+            (*r, *id) = (0.0, ID_OUTSIDE);
+        } else {
+            inside[n] = k;
+            n += 1;
+        }
+    }
+    n
 }
 
 /// Trace the pixels of one tile row: camera-frame rays `[x, y, z, alpha]`, the tile's `work`,
@@ -107,7 +181,7 @@ fn trace_span(
             for (c, r) in rad.chunks_mut(BATCH).enumerate() {
                 let span = c * BATCH..c * BATCH + r.len();
                 let rays = [x, y, z, alpha].map(|a| &a[span.clone()]);
-                scene.ground_batch(f, parts, rays, r);
+                scene.ground_batch::<BATCH>(f, parts, rays, r);
             }
             ids.fill(ID_GROUND);
         }
@@ -178,7 +252,7 @@ fn shade_ground_gathered(
     rad: &mut [f32],
     ids: &mut [u8],
 ) {
-    scene.ground_gathered(f, parts, rays, which, rad);
+    scene.ground_gathered::<BATCH>(f, parts, rays, which, rad);
     for &k in which {
         ids[k] = ID_GROUND;
     }
