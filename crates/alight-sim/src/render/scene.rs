@@ -256,12 +256,13 @@ impl Scene {
             y[k] = o[1] + t[k] * d[1];
             w[k] = t[k] * alpha[k] * (0.5 - 0.5 * inv);
         }
-        let mut a = [0.0f32; N];
-        self.ground.albedo_batch::<N>(&x, &y, &w, &mut a[..n]);
+        // The reflectance is built up in `out`, then lit in place.
+        let a = out;
+        self.ground.albedo_batch::<N>(&x, &y, &w, a);
         match parts.road {
             RoadPart::Clear => {}
             RoadPart::Inside => {
-                for a in &mut a[..n] {
+                for a in a.iter_mut() {
                     *a = self.paint_covered(*a, 1.0, 0.0);
                 }
             }
@@ -278,26 +279,31 @@ impl Scene {
         }
         match parts.distractors {
             DistractorPart::Clear => {}
-            DistractorPart::Bin(b) => self.distractors.shade_bin(b, &x, &y, &w, &mut a[..n]),
+            DistractorPart::Bin(b) => self.distractors.shade_bin(b, &x, &y, &w, a),
             DistractorPart::Lookup => {
                 for k in 0..n {
                     a[k] = self.distractors.shade(x[k], y[k], w[k], a[k]);
                 }
             }
         }
+        let uav_shadow = f.ground_shadow.as_ref().filter(|_| parts.uav_shadow);
+        let car_shadow = f.car_shadow.as_ref().filter(|_| parts.car_shadow);
+        if uav_shadow.is_none() && car_shadow.is_none() && parts.arena_shadows == 0 {
+            // No shadow can reach: lit with shade 0 (the same values).
+            for k in 0..n {
+                a[k] = self.light(f, a[k], 0.0, t[k]);
+            }
+            return;
+        }
         let mut shade = [0.0f32; N];
-        if parts.uav_shadow {
-            if let Some(s) = &f.ground_shadow {
-                for k in 0..n {
-                    shade[k] = s.occlusion_blend(x[k], y[k], w[k]);
-                }
+        if let Some(s) = uav_shadow {
+            for k in 0..n {
+                shade[k] = s.occlusion_blend(x[k], y[k], w[k]);
             }
         }
-        if parts.car_shadow {
-            if let Some(s) = &f.car_shadow {
-                for k in 0..n {
-                    shade[k] = (shade[k] + s.occlusion_blend(x[k], y[k], w[k])).min(1.0);
-                }
+        if let Some(s) = car_shadow {
+            for k in 0..n {
+                shade[k] = (shade[k] + s.occlusion_blend(x[k], y[k], w[k])).min(1.0);
             }
         }
         if parts.arena_shadows != 0 {
@@ -305,8 +311,8 @@ impl Scene {
             f.arena_shadows
                 .shade_batch(mask, &x, &y, &w, &mut shade[..n]);
         }
-        for (k, r) in out.iter_mut().enumerate() {
-            *r = self.light(f, a[k], shade[k], t[k]);
+        for k in 0..n {
+            a[k] = self.light(f, a[k], shade[k], t[k]);
         }
     }
 
