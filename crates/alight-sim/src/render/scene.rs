@@ -318,7 +318,7 @@ impl Scene {
 
     /// Radiance of the sky along `d`.
     #[inline]
-    fn sky(&self, f: &Frame, d: [f32; 3]) -> f32 {
+    pub fn sky(&self, f: &Frame, d: [f32; 3]) -> f32 {
         let glare = d[0] * f.sun[0] + d[1] * f.sun[1] + d[2] * f.sun[2];
         if glare > f.sun_glare_cos {
             4.0 * self.sky

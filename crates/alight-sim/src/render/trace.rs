@@ -6,7 +6,7 @@
 
 use super::frame::Frame;
 use super::rays::Rays;
-use super::scene::{GroundParts, Scene, ID_GROUND, ID_OUTSIDE, ID_ROOF};
+use super::scene::{GroundParts, Scene, ID_GROUND, ID_OUTSIDE, ID_ROOF, ID_SKY};
 use super::texture::BATCH;
 use super::tiles::{Tile, TileWork, Tiles, TILE};
 
@@ -81,8 +81,12 @@ fn trace_band(
             j * width + tile.x0..j * width + tile.x1
         };
         let own = |r: usize| r * tw..(r + 1) * tw;
+        let parts = match work {
+            TileWork::Ground(parts) | TileWork::CarOrGround(parts) => parts,
+            _ => GroundParts::ALL,
+        };
         match work {
-            TileWork::Ground(parts) | TileWork::CarOrGround(parts)
+            TileWork::Ground(_) | TileWork::CarOrGround(_) | TileWork::Full
                 if count <= TILE_PIXELS && tw <= BATCH =>
             {
                 let mut t_rad = [0.0f32; TILE_PIXELS];
@@ -91,8 +95,9 @@ fn trace_band(
                     // Every ray hits the ground: one batch over the tile.
                     scene.ground_batch::<TILE_PIXELS>(f, parts, rays, &mut t_rad[..count]);
                 } else {
-                    // Row by row, the car (or the image circle's border) first; the rays left
-                    // for the ground gathered over the tile and shaded in one batch.
+                    // Row by row, the car (or the image circle's border) first (and for a tile
+                    // that may see anything, the sky); the rays left for the ground gathered
+                    // over the tile and shaded in one batch.
                     let mut ground = [0usize; TILE_PIXELS];
                     let mut m = 0;
                     for r in 0..th {
@@ -101,15 +106,18 @@ fn trace_band(
                         let (rr, ri) = (&mut t_rad[span.clone()], &mut t_ids[span.clone()]);
                         let mut left = [0usize; BATCH];
                         let n = match work {
-                            TileWork::CarOrGround(_) if tile.all_valid => {
-                                scene.car_batch(f, row_rays, rr, ri, &mut left)
-                            }
-                            TileWork::CarOrGround(_) => {
-                                car_one_by_one(scene, f, row_rays, rr, ri, &mut left)
-                            }
-                            _ => inside_circle(row_rays[3], rr, ri, &mut left),
+                            TileWork::Ground(_) => inside_circle(row_rays[3], rr, ri, &mut left),
+                            _ if tile.all_valid => scene.car_batch(f, row_rays, rr, ri, &mut left),
+                            _ => car_one_by_one(scene, f, row_rays, rr, ri, &mut left),
                         };
                         for &k in &left[..n] {
+                            if work == TileWork::Full {
+                                let d = f.rotate([row_rays[0][k], row_rays[1][k], row_rays[2][k]]);
+                                if !(d[2] < -1e-6 && f.o[2] > 0.0) {
+                                    (rr[k], ri[k]) = (scene.sky(f, d), ID_SKY);
+                                    continue;
+                                }
+                            }
                             ground[m] = span.start + k;
                             ri[k] = ID_GROUND;
                             m += 1;
