@@ -168,6 +168,7 @@ fn eval_vision_json_and_misses_directory() {
     ]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot create"));
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
