@@ -32,9 +32,10 @@
 //! can see the car (its bounding sphere, then its box, from the cone's discs on the roof's and
 //! the ground's planes), only the car's roof, or the sky, and bounds its ground footprint, which
 //! is tested against the road's distance field, the distractors' bins and the shadows' reach; a
-//! tile then shades only what can touch it (the same values as the full trace, tested), in batches of 16 rays whose
-//! arithmetic vectorises around the table reads (structure of arrays, conversion-free
-//! float-to-integer maths, `fastmath`). Bands of tiles are independent, so
+//! tile then shades only what can touch it (the same values as the full trace, tested): the car
+//! in batches of a tile's row (16 rays), the ground in one batch of the tile's ground rays (up to
+//! 256, so that its table reads, vector gathers, overlap), in passes that vectorise (structure
+//! of arrays, conversion-free float-to-integer maths, `fastmath`). Bands of tiles are independent, so
 //! [`Renderer::set_parallel`] can run them on rayon's pool with bit-identical images.
 //!
 //! Image formation: value = 255 · gain · exposure(t) · vignetting(θ) · radiance, radiance =
