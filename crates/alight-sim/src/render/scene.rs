@@ -113,8 +113,9 @@ pub struct Scene {
 
 impl Scene {
     /// Radiance along the world direction `d` from the camera at `f.o`; `alpha` is the pixel's
-    /// angular size (rad). Returns (radiance, pixel class).
-    #[inline(always)]
+    /// angular size (rad). Returns (radiance, pixel class). The one-ray reference that the
+    /// tests hold the batched paths to.
+    #[cfg(test)]
     pub fn trace(&self, f: &Frame, d: [f32; 3], alpha: f32) -> (f32, u8) {
         if let Some(hit) = self.car(f, d, alpha) {
             return hit;
@@ -177,8 +178,9 @@ impl Scene {
     }
 
     /// Radiance of the ground along `d` (which must point down from a camera above the ground:
-    /// d.z < 0 < o.z), shading only the `parts` given.
-    #[inline(always)]
+    /// d.z < 0 < o.z), shading only the `parts` given (the tests' one-ray reference for
+    /// [`Scene::ground_batch`]).
+    #[cfg(test)]
     pub fn ground(&self, f: &Frame, d: [f32; 3], alpha: f32, parts: GroundParts) -> f32 {
         let o = f.o;
         let inv = 1.0 / d[2];

@@ -347,8 +347,9 @@ impl ShadowHull {
         sdf - r <= 0.5 * w_max.max(self.penumbra) + 0.01
     }
 
-    /// Fraction of the sun hidden at (x, y) for a footprint `w`.
-    #[inline]
+    /// Fraction of the sun hidden at (x, y) for a footprint `w` (the one-point reference for
+    /// [`ShadowHull::occlusion_blend`]).
+    #[cfg(test)]
     pub fn occlusion(&self, x: f32, y: f32, w: f32) -> f32 {
         let (dx, dy) = (x - self.cx, y - self.cy);
         if dx * dx + dy * dy > self.reach2 {

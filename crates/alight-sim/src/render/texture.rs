@@ -271,7 +271,7 @@ impl GroundTexture {
     }
 
     /// Reflectance at ground point (x, y), m, for a pixel footprint of `footprint_m`.
-    #[inline(always)]
+    #[cfg(test)]
     pub fn albedo(&self, x: f32, y: f32, footprint_m: f32) -> f32 {
         let [(qf, uf, vf), (qc, uc, vc)] = self.locate_both(x, y, footprint_m);
         self.combine(self.blend(qf, uf, vf), self.blend(qc, uc, vc))

@@ -12,6 +12,8 @@ use super::tiles::{Tile, TileWork, Tiles, TILE};
 
 /// Pixels of a full tile: the most one ground batch takes.
 const TILE_PIXELS: usize = TILE * TILE;
+// A tile's row is traced as one batch.
+const _: () = assert!(TILE <= BATCH);
 
 /// Pixels per span of the silhouette-edge scan.
 const EDGE_SPAN: usize = 32;
@@ -86,9 +88,14 @@ fn trace_band(
             _ => GroundParts::ALL,
         };
         match work {
-            TileWork::Ground(_) | TileWork::CarOrGround(_) | TileWork::Full
-                if count <= TILE_PIXELS && tw <= BATCH =>
-            {
+            TileWork::Outside | TileWork::Roof => {
+                for r in 0..th {
+                    let row_rays = rays.map(|a| &a[own(r)]);
+                    trace_span(scene, f, work, row_rays, &mut rad[row(r)], &mut ids[row(r)]);
+                }
+            }
+            // A tile is at most TILE × TILE pixels (`Tiles::new`), a row at most one batch.
+            TileWork::Ground(_) | TileWork::CarOrGround(_) | TileWork::Full => {
                 let mut t_rad = [0.0f32; TILE_PIXELS];
                 let mut t_ids = [ID_GROUND; TILE_PIXELS];
                 if matches!(work, TileWork::Ground(_)) && tile.all_valid {
@@ -130,20 +137,6 @@ fn trace_band(
                     ids[row(r)].copy_from_slice(&t_ids[own(r)]);
                 }
             }
-            _ => {
-                for r in 0..th {
-                    let row_rays = rays.map(|a| &a[own(r)]);
-                    trace_span(
-                        scene,
-                        f,
-                        work,
-                        tile.all_valid,
-                        row_rays,
-                        &mut rad[row(r)],
-                        &mut ids[row(r)],
-                    );
-                }
-            }
         }
     }
 }
@@ -168,67 +161,18 @@ fn inside_circle(
     n
 }
 
-/// Trace the pixels of one tile row: camera-frame rays `[x, y, z, alpha]`, the tile's `work`,
-/// whether all its pixels are inside the image circle.
+/// Trace the pixels of one row of a tile outside the image circle or that sees only the car's
+/// roof: camera-frame rays `[x, y, z, alpha]`, the tile's `work`.
 #[inline]
 fn trace_span(
     scene: &Scene,
     f: &Frame,
     work: TileWork,
-    all_valid: bool,
     [x, y, z, alpha]: [&[f32]; 4],
     rad: &mut [f32],
     ids: &mut [u8],
 ) {
     match work {
-        TileWork::Outside => {
-            rad.fill(0.0);
-            ids.fill(ID_OUTSIDE);
-        }
-        TileWork::Ground(parts) if all_valid => {
-            for (c, r) in rad.chunks_mut(BATCH).enumerate() {
-                let span = c * BATCH..c * BATCH + r.len();
-                let rays = [x, y, z, alpha].map(|a| &a[span.clone()]);
-                scene.ground_batch::<BATCH>(f, parts, rays, r);
-            }
-            ids.fill(ID_GROUND);
-        }
-        TileWork::Ground(parts) => {
-            // Some rays outside the image circle (black): the others gathered and shaded in one
-            // batch, as in a tile inside the circle.
-            for (c, r) in rad.chunks_mut(BATCH).enumerate() {
-                let span = c * BATCH..c * BATCH + r.len();
-                let ids = &mut ids[span.clone()];
-                let rays = [x, y, z, alpha].map(|a| &a[span.clone()]);
-                let mut inside = [0usize; BATCH];
-                let mut n = 0;
-                for (k, (r, id)) in r.iter_mut().zip(ids.iter_mut()).enumerate() {
-                    if rays[3][k] <= 0.0 {
-                        (*r, *id) = (0.0, ID_OUTSIDE);
-                    } else {
-                        inside[n] = k;
-                        n += 1;
-                    }
-                }
-                shade_ground_gathered(scene, f, parts, rays, &inside[..n], r, ids);
-            }
-        }
-        TileWork::CarOrGround(parts) => {
-            // The car first; the rays that miss it are gathered and shaded as ground in one
-            // batch.
-            let mut miss = [0usize; BATCH];
-            for (c, r) in rad.chunks_mut(BATCH).enumerate() {
-                let span = c * BATCH..c * BATCH + r.len();
-                let ids = &mut ids[span.clone()];
-                let rays = [x, y, z, alpha].map(|a| &a[span.clone()]);
-                let n = if all_valid {
-                    scene.car_batch(f, rays, r, ids, &mut miss)
-                } else {
-                    car_one_by_one(scene, f, rays, r, ids, &mut miss)
-                };
-                shade_ground_gathered(scene, f, parts, rays, &miss[..n], r, ids);
-            }
-        }
         TileWork::Roof => {
             for (c, r) in rad.chunks_mut(BATCH).enumerate() {
                 let span = c * BATCH..c * BATCH + r.len();
@@ -236,33 +180,10 @@ fn trace_span(
             }
             ids.fill(ID_ROOF);
         }
-        TileWork::Full => {
-            for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate() {
-                if alpha[k] <= 0.0 {
-                    (*r, *id) = (0.0, ID_OUTSIDE);
-                    continue;
-                }
-                let d = f.rotate([x[k], y[k], z[k]]);
-                (*r, *id) = scene.trace(f, d, alpha[k]);
-            }
+        _ => {
+            rad.fill(0.0);
+            ids.fill(ID_OUTSIDE);
         }
-    }
-}
-
-/// The rays `which` of a batch shaded as ground in one batch ([`Scene::ground_gathered`]),
-/// their radiance and class written at their places.
-fn shade_ground_gathered(
-    scene: &Scene,
-    f: &Frame,
-    parts: GroundParts,
-    rays: [&[f32]; 4],
-    which: &[usize],
-    rad: &mut [f32],
-    ids: &mut [u8],
-) {
-    scene.ground_gathered::<BATCH>(f, parts, rays, which, rad);
-    for &k in which {
-        ids[k] = ID_GROUND;
     }
 }
 
