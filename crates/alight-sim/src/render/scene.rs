@@ -21,6 +21,13 @@ pub const ID_ROOF: u8 = 3;
 /// Sides: 4 + face index (back, front, right, left, bottom).
 pub const ID_SIDE: u8 = 4;
 
+/// Whether the world direction `d` from the camera of frame `f` meets the ground (it points
+/// down from above the ground) rather than the sky.
+#[inline(always)]
+pub fn meets_ground(f: &Frame, d: [f32; 3]) -> bool {
+    d[2] < -1e-6 && f.o[2] > 0.0
+}
+
 /// How a group of pixels needs the road.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RoadPart {
@@ -120,7 +127,7 @@ impl Scene {
         if let Some(hit) = self.car(f, d, alpha) {
             return hit;
         }
-        if d[2] < -1e-6 && f.o[2] > 0.0 {
+        if meets_ground(f, d) {
             return (self.ground(f, d, alpha, GroundParts::ALL), ID_GROUND);
         }
         (self.sky(f, d), ID_SKY)
@@ -141,7 +148,7 @@ impl Scene {
         let mut n_down = 0;
         for &k in &miss[..misses] {
             let d = f.rotate([rays[0][k], rays[1][k], rays[2][k]]);
-            if d[2] < -1e-6 && f.o[2] > 0.0 {
+            if meets_ground(f, d) {
                 down[n_down] = k;
                 n_down += 1;
             } else {

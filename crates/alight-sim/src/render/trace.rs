@@ -6,7 +6,7 @@
 
 use super::frame::Frame;
 use super::rays::Rays;
-use super::scene::{GroundParts, Scene, ID_GROUND, ID_OUTSIDE, ID_ROOF, ID_SKY};
+use super::scene::{meets_ground, GroundParts, Scene, ID_GROUND, ID_OUTSIDE, ID_ROOF, ID_SKY};
 use super::texture::BATCH;
 use super::tiles::{Tile, TileWork, Tiles, TILE};
 
@@ -120,7 +120,7 @@ fn trace_band(
                         for &k in &left[..n] {
                             if work == TileWork::Full {
                                 let d = f.rotate([row_rays[0][k], row_rays[1][k], row_rays[2][k]]);
-                                if !(d[2] < -1e-6 && f.o[2] > 0.0) {
+                                if !meets_ground(f, d) {
                                     (rr[k], ri[k]) = (scene.sky(f, d), ID_SKY);
                                     continue;
                                 }
