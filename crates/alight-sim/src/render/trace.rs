@@ -237,16 +237,34 @@ fn supersample_row(
             &ids[start..start + (i1 - i0)]
         };
         let (centre, left, right, up, down) = (at(1, 0), at(1, -1), at(1, 1), at(0, 0), at(2, 0));
-        let mut any = false;
-        for k in 0..centre.len() {
-            any |= class_edge(centre[k], [left[k], right[k], up[k], down[k]]);
-        }
-        if any {
+        if span_has_edge(centre, [left, right, up, down]) {
             supersample_span(&mut batch, rays, ids, w, j, i0..i1, rad);
         }
         i0 = i1;
     }
     batch.flush(rad);
+}
+
+/// Whether any pixel of `centre` (classes) is on a silhouette edge, given the classes of its
+/// left, right, upper and lower neighbours (slices as long as `centre`). A full span is tested
+/// with a fixed trip count, so that the test vectorises over the whole span at once.
+#[inline]
+fn span_has_edge(centre: &[u8], neighbours: [&[u8]; 4]) -> bool {
+    let full = <&[u8; EDGE_SPAN]>::try_from(centre);
+    let [l, r, u, d] = neighbours.map(<&[u8; EDGE_SPAN]>::try_from);
+    if let (Ok(c), Ok(l), Ok(r), Ok(u), Ok(d)) = (full, l, r, u, d) {
+        let mut any = false;
+        for k in 0..EDGE_SPAN {
+            any |= class_edge(c[k], [l[k], r[k], u[k], d[k]]);
+        }
+        return any;
+    }
+    let [l, r, u, d] = neighbours;
+    let mut any = false;
+    for k in 0..centre.len() {
+        any |= class_edge(centre[k], [l[k], r[k], u[k], d[k]]);
+    }
+    any
 }
 
 /// Whether a pixel of class `id` is on a silhouette edge: inside the image circle, with a
