@@ -133,11 +133,24 @@ fn trace_band(
                     scene.ground_gathered::<TILE_PIXELS>(f, parts, rays, &ground[..m], &mut t_rad);
                 }
                 for r in 0..th {
-                    rad[row(r)].copy_from_slice(&t_rad[own(r)]);
-                    ids[row(r)].copy_from_slice(&t_ids[own(r)]);
+                    copy_row(&mut rad[row(r)], &t_rad[own(r)]);
+                    copy_row(&mut ids[row(r)], &t_ids[own(r)]);
                 }
             }
         }
+    }
+}
+
+/// `dst` ← `src` (the same length): a full tile row as a fixed-size copy, inlined (a call to
+/// `memcpy` per row cost more than the copy).
+#[inline(always)]
+fn copy_row<T: Copy>(dst: &mut [T], src: &[T]) {
+    match (
+        <&mut [T; TILE]>::try_from(&mut *dst),
+        <&[T; TILE]>::try_from(src),
+    ) {
+        (Ok(d), Ok(s)) => *d = *s,
+        _ => dst.copy_from_slice(src),
     }
 }
 
