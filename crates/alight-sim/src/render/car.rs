@@ -252,9 +252,9 @@ impl Scene {
             }
         }
         if !car.arena_roof.is_empty() {
-            for i in 0..n.min(BATCH) {
-                shade[i] = car.arena_roof.shade(u8::MAX, x[i], y[i], w[i], shade[i]);
-            }
+            let n = n.min(BATCH);
+            car.arena_roof
+                .shade_batch(u8::MAX, &x, &y, &w, &mut shade[..n]);
         }
         let mut out = [0.0f32; BATCH];
         for i in 0..BATCH {

@@ -244,11 +244,20 @@ impl GroundTexture {
         self.quads[..].try_into().ok()
     }
 
-    /// The bilinear blend of quad `q` with weights (au, av).
+    /// The bilinear blend of the quad at index `q` with weights (au, av).
     #[inline(always)]
     fn blend(&self, q: u32, au: f32, av: f32) -> f32 {
-        let q = self.quads.get(q as usize).copied().unwrap_or_default();
-        self.low + self.step * lerp2(unpack(q), au, av)
+        self.reflectance(
+            self.quads.get(q as usize).copied().unwrap_or_default(),
+            au,
+            av,
+        )
+    }
+
+    /// The reflectance of the packed quad `quad` blended with weights (au, av).
+    #[inline(always)]
+    fn reflectance(&self, quad: u32, au: f32, av: f32) -> f32 {
+        self.low + self.step * lerp2(unpack(quad), au, av)
     }
 
     /// The fine and the coarse lookups' positions for ground point (x, y) and footprint
@@ -315,9 +324,8 @@ impl GroundTexture {
             tc[k] = store[qc[k] as usize & (STORE - 1)];
         }
         for (k, o) in out.iter_mut().enumerate() {
-            let fine = self.low + self.step * lerp2(unpack(tf[k]), uf[k], vf[k]);
-            let coarse = self.low + self.step * lerp2(unpack(tc[k]), uc[k], vc[k]);
-            *o = self.combine(fine, coarse);
+            let fine = self.reflectance(tf[k], uf[k], vf[k]);
+            *o = self.combine(fine, self.reflectance(tc[k], uc[k], vc[k]));
         }
     }
 }

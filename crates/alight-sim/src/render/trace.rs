@@ -210,14 +210,12 @@ fn car_one_by_one(
     ids: &mut [u8],
     miss: &mut [usize; BATCH],
 ) -> usize {
+    let mut inside = [0usize; BATCH];
+    let n_inside = inside_circle(alpha, rad, ids, &mut inside);
     let mut n = 0;
-    for (k, (r, id)) in rad.iter_mut().zip(ids.iter_mut()).enumerate().take(BATCH) {
-        if alpha[k] <= 0.0 {
-            (*r, *id) = (0.0, ID_OUTSIDE);
-            continue;
-        }
+    for &k in &inside[..n_inside] {
         match scene.car(f, f.rotate([x[k], y[k], z[k]]), alpha[k]) {
-            Some(hit) => (*r, *id) = hit,
+            Some(hit) => (rad[k], ids[k]) = hit,
             None => {
                 miss[n] = k;
                 n += 1;
