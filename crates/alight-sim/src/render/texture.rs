@@ -392,9 +392,16 @@ mod tests {
                 sum += a;
                 values.push(a.to_bits());
             }
-            // The 8-bit quads keep the texture's detail: steps of at most 1/255, and the
-            // bilinear blends between them take many values.
-            assert!(t.step <= 1.0 / 255.0 + 1e-7, "{kind:?} step {}", t.step);
+            // The 8-bit quads keep the texture's values: the coarsest level (one texel, the
+            // tile's mean, computed before packing) decodes within half a step of that mean,
+            // and the bilinear blends between the bytes take many values.
+            let mean = t.blend(OFFSETS[LEVELS - 1] as u32, 0.5, 0.5);
+            assert!(
+                (mean - t.base()).abs() <= 0.5 * t.step + 1e-6,
+                "{kind:?}: {mean} against {} (step {})",
+                t.base(),
+                t.step
+            );
             values.sort_unstable();
             values.dedup();
             assert!(values.len() > 500, "{kind:?}: {} values", values.len());
