@@ -178,6 +178,8 @@ pub struct FrameRecord {
     pub outcome: Outcome,
     /// The ring candidates the detector tried.
     pub attempts: Vec<Attempt>,
+    /// Wall time of rendering the frame, ms (the one field that is not a function of the seed).
+    pub render_ms: f64,
 }
 
 impl FrameRecord {
@@ -521,6 +523,7 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
                 (false, _, false) => Outcome::TrueNegative,
             },
             attempts: detector.last_attempts().to_vec(),
+            render_ms: render_ms.last().copied().unwrap_or(f64::NAN),
         };
         on_frame(&record, &image);
         if in_view >= 1.0 - 1e-9 {

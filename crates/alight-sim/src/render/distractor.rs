@@ -4,6 +4,7 @@
 use super::config::{DistractorConfig, DistractorKind, PatternConfig};
 use super::occupancy::Occupancy;
 use super::pattern::{coverage, sdf_box, sdf_ring, PatternDims};
+use super::scene::DistractorPart;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
@@ -11,6 +12,13 @@ use rand_chacha::ChaCha8Rng;
 const CELL: f32 = 2.0;
 /// At most this many bins.
 const MAX_BINS: usize = 1 << 22;
+/// At most this many distinct shapes are painted shape by shape over a batch of points
+/// ([`Distractors::shade_batch`]); more, and the points are shaded one by one.
+const MAX_LISTED: usize = 32;
+/// With at most this many shapes, those a batch needs are found by scanning them all.
+const MAX_SCANNED: usize = 64;
+// A mask of u64 holds them.
+const _: () = assert!(MAX_SCANNED <= 64);
 
 /// One compiled distractor.
 #[derive(Debug, Clone, Copy)]
@@ -27,9 +35,72 @@ struct Shape {
     albedo: f32,
     /// The scaled pattern for [`DistractorKind::Pattern`].
     pattern: PatternDims,
+    /// The bins that list it: columns `bins[0]..=bins[1]`, rows `bins[2]..=bins[3]` (set when
+    /// binned).
+    bins: [i32; 4],
+}
+
+/// A bound on a batch of ground points: the box (m) that holds them and their largest
+/// footprint.
+#[derive(Debug, Clone, Copy)]
+struct Extent {
+    x0: f32,
+    x1: f32,
+    y0: f32,
+    y1: f32,
+    w_max: f32,
+}
+
+impl Extent {
+    /// The extent of the points `x`, `y` with footprints `w` (one pass that vectorises).
+    #[inline]
+    fn of(x: &[f32], y: &[f32], w: &[f32]) -> Self {
+        let n = x.len().min(y.len()).min(w.len());
+        let mut e = Extent {
+            x0: f32::MAX,
+            x1: f32::MIN,
+            y0: f32::MAX,
+            y1: f32::MIN,
+            w_max: 0.0,
+        };
+        for k in 0..n {
+            e.x0 = e.x0.min(x[k]);
+            e.x1 = e.x1.max(x[k]);
+            e.y0 = e.y0.min(y[k]);
+            e.y1 = e.y1.max(y[k]);
+            e.w_max = e.w_max.max(w[k]);
+        }
+        e
+    }
 }
 
 impl Shape {
+    /// Whether the shape paints none of the points within `e`: each is so far from its centre
+    /// that the coverage is exactly 0. Every kind's signed distance is at least the max-norm
+    /// of (u, v) less the larger half-size, hence at least d / √2 − that at a distance d, and
+    /// the coverage is 0 where the distance is at least w / 2; a millimetre covers rounding.
+    #[inline]
+    fn misses(&self, e: &Extent) -> bool {
+        let dx = (e.x0 - self.cx).max(self.cx - e.x1).max(0.0);
+        let dy = (e.y0 - self.cy).max(self.cy - e.y1).max(0.0);
+        let reach = self.reach(e.w_max);
+        dx * dx + dy * dy >= reach * reach
+    }
+
+    /// The distance from the centre beyond which the shape paints nothing on points of
+    /// footprint at most `w_max` (see [`Shape::misses`]).
+    #[inline]
+    fn reach(&self, w_max: f32) -> f32 {
+        std::f32::consts::SQRT_2 * (self.half.max(self.half_stroke) + 0.5 * w_max) + 1e-3
+    }
+
+    /// Whether a bin of columns `cols` and rows `rows` lists the shape.
+    #[inline]
+    fn listed_in(&self, cols: (i32, i32), rows: (i32, i32)) -> bool {
+        let [i0, i1, j0, j1] = self.bins;
+        i0 <= cols.1 && i1 >= cols.0 && j0 <= rows.1 && j1 >= rows.0
+    }
+
     /// Radius of a circle around the centre that contains the shape.
     fn radius(&self) -> f32 {
         self.half * std::f32::consts::SQRT_2 + self.half_stroke
@@ -66,6 +137,40 @@ impl Shape {
     /// in place: one loop per kind, so that each vectorises. The same values.
     #[inline]
     fn shade_many(&self, x: &[f32], y: &[f32], w: &[f32], a: &mut [f32]) {
+        self.shade_where(x, y, w, a, |_| true);
+    }
+
+    /// [`Shape::shade_many`] of the points whose bin (column `cells.0[k]`, row `cells.1[k]`)
+    /// lists the shape; the others are left as they are.
+    #[inline]
+    fn shade_listed(
+        &self,
+        x: &[f32],
+        y: &[f32],
+        w: &[f32],
+        cells: (&[i32], &[i32]),
+        a: &mut [f32],
+    ) {
+        let [i0, i1, j0, j1] = self.bins;
+        let (ci, cj) = cells;
+        let n = a.len().min(ci.len()).min(cj.len());
+        let (ci, cj) = (&ci[..n], &cj[..n]);
+        self.shade_where(x, y, w, &mut a[..n], |k| {
+            (ci[k] >= i0) & (ci[k] <= i1) & (cj[k] >= j0) & (cj[k] <= j1)
+        });
+    }
+
+    /// [`Shape::shade`] of the points `k` for which `keep(k)`, the others left as they are:
+    /// every point computed and the result selected, so that the loops vectorise.
+    #[inline(always)]
+    fn shade_where(
+        &self,
+        x: &[f32],
+        y: &[f32],
+        w: &[f32],
+        a: &mut [f32],
+        keep: impl Fn(usize) -> bool,
+    ) {
         let n = a.len().min(x.len()).min(y.len()).min(w.len());
         let (x, y, w, a) = (&x[..n], &y[..n], &w[..n], &mut a[..n]);
         let local = |k: usize| {
@@ -80,20 +185,23 @@ impl Shape {
             DistractorKind::Square => {
                 for k in 0..n {
                     let (u, v) = local(k);
-                    a[k] = paint(a[k], sdf_box(u, v, self.half, self.half), w[k]);
+                    let painted = paint(a[k], sdf_box(u, v, self.half, self.half), w[k]);
+                    a[k] = if keep(k) { painted } else { a[k] };
                 }
             }
             DistractorKind::Circle => {
                 for k in 0..n {
                     let (u, v) = local(k);
-                    a[k] = paint(a[k], (u * u + v * v).sqrt() - self.half, w[k]);
+                    let painted = paint(a[k], (u * u + v * v).sqrt() - self.half, w[k]);
+                    a[k] = if keep(k) { painted } else { a[k] };
                 }
             }
             DistractorKind::Ring => {
                 let (mid, hw) = (self.half - self.half_stroke, self.half_stroke);
                 for k in 0..n {
                     let (u, v) = local(k);
-                    a[k] = paint(a[k], sdf_ring(u, v, mid, hw), w[k]);
+                    let painted = paint(a[k], sdf_ring(u, v, mid, hw), w[k]);
+                    a[k] = if keep(k) { painted } else { a[k] };
                 }
             }
             DistractorKind::Cross => {
@@ -105,19 +213,22 @@ impl Shape {
                         self.half_stroke,
                         self.half,
                     ));
-                    a[k] = paint(a[k], sdf, w[k]);
+                    let painted = paint(a[k], sdf, w[k]);
+                    a[k] = if keep(k) { painted } else { a[k] };
                 }
             }
             DistractorKind::Line => {
                 for k in 0..n {
                     let (u, v) = local(k);
-                    a[k] = paint(a[k], sdf_box(u, v, self.half, self.half_stroke), w[k]);
+                    let painted = paint(a[k], sdf_box(u, v, self.half, self.half_stroke), w[k]);
+                    a[k] = if keep(k) { painted } else { a[k] };
                 }
             }
             DistractorKind::Pattern => {
                 for k in 0..n {
                     let (u, v) = local(k);
-                    a[k] = self.pattern.albedo_blend(u, v, w[k], a[k]);
+                    let painted = self.pattern.albedo_blend(u, v, w[k], a[k]);
+                    a[k] = if keep(k) { painted } else { a[k] };
                 }
             }
         }
@@ -154,6 +265,7 @@ impl Distractors {
                 half_stroke: 0.5 * stroke as f32,
                 albedo: albedo as f32,
                 pattern: PatternDims::new(pattern, size / pattern.square_m),
+                bins: [0; 4],
             });
         };
         for d in &config.items {
@@ -195,7 +307,7 @@ impl Distractors {
         Self::bin(shapes)
     }
 
-    fn bin(shapes: Vec<Shape>) -> Self {
+    fn bin(mut shapes: Vec<Shape>) -> Self {
         if shapes.is_empty() {
             return Self::finish(shapes, 0.0, 0.0, 0, 0, vec![0], Vec::new());
         }
@@ -224,6 +336,11 @@ impl Distractors {
             let j1 = (((s.cy + r - y0) / CELL).floor() as usize).min(ny - 1);
             (i0, i1, j0, j1)
         };
+        for s in &mut shapes {
+            let (i0, i1, j0, j1) = range(s);
+            // The grid has at most MAX_BINS bins: its indices fit in i32.
+            s.bins = [i0, i1, j0, j1].map(|b| b as i32);
+        }
         let mut counts = vec![0u32; nx * ny + 1];
         for s in &shapes {
             let (i0, i1, j0, j1) = range(s);
@@ -278,12 +395,6 @@ impl Distractors {
         }
     }
 
-    /// The bins that hold distractors: [`Distractors::shade`] returns the ground unchanged
-    /// outside them.
-    pub fn occupancy(&self) -> &Occupancy {
-        &self.occupancy
-    }
-
     #[cfg(test)]
     /// Number of distractors.
     pub fn len(&self) -> usize {
@@ -318,11 +429,206 @@ impl Distractors {
         let (Some(&s), Some(&e)) = (self.starts.get(b), self.starts.get(b + 1)) else {
             return;
         };
+        let extent = Extent::of(x, y, w);
         for &k in self.list.get(s as usize..e as usize).unwrap_or_default() {
-            if let Some(shape) = self.shapes.get(k as usize) {
-                shape.shade_many(x, y, w, a);
+            match self.shapes.get(k as usize) {
+                Some(shape) if !shape.misses(&extent) => shape.shade_many(x, y, w, a),
+                _ => {}
             }
         }
+    }
+
+    /// How the ground points within the disc `(x, y, radius)` (m), of footprints at most
+    /// `w_max`, need the distractors. With at most [`MAX_SCANNED`] shapes, the ones that can
+    /// paint any of them, by a test of each against the disc (and against the bins the disc's
+    /// box spans); otherwise from the bins alone.
+    pub fn part(&self, (x, y, r): (f32, f32, f32), w_max: f32) -> DistractorPart {
+        let (xmin, xmax, ymin, ymax) = (x - r, x + r, y - r, y + r);
+        let one_bin = self.single_bin(xmin, xmax, ymin, ymax);
+        if self.shapes.len() > MAX_SCANNED {
+            return match one_bin {
+                Some(b) if self.bin_is_empty(b) => DistractorPart::Clear,
+                Some(b) => DistractorPart::Bin(b),
+                None if self.occupancy.any_in(xmin, xmax, ymin, ymax) => DistractorPart::Lookup,
+                None => DistractorPart::Clear,
+            };
+        }
+        let Some((cols, rows)) = self.cells_spanned(xmin, xmax, ymin, ymax) else {
+            return DistractorPart::Clear;
+        };
+        let mut mask = 0u64;
+        for (k, shape) in self.shapes.iter().enumerate() {
+            let (dx, dy) = (shape.cx - x, shape.cy - y);
+            let reach = r + shape.reach(w_max);
+            if shape.listed_in(cols, rows) && dx * dx + dy * dy < reach * reach {
+                mask |= 1 << k;
+            }
+        }
+        match mask {
+            0 => DistractorPart::Clear,
+            _ => DistractorPart::Shapes {
+                mask,
+                one_bin: one_bin.is_some(),
+            },
+        }
+    }
+
+    /// The columns and rows (first, last) of the bins that the box [xmin, xmax] × [ymin, ymax]
+    /// touches, clamped to the grid; `None` when it misses the grid.
+    fn cells_spanned(
+        &self,
+        xmin: f32,
+        xmax: f32,
+        ymin: f32,
+        ymax: f32,
+    ) -> Option<((i32, i32), (i32, i32))> {
+        let span = |a: f32, b: f32, v0: f32, n: usize| {
+            let (ga, gb) = ((a - v0) / CELL, (b - v0) / CELL);
+            if !(n > 0 && gb >= 0.0 && ga < n as f32) {
+                return None;
+            }
+            Some((ga.max(0.0) as i32, gb.min(n as f32 - 0.5) as i32))
+        };
+        Some((
+            span(xmin, xmax, self.x0, self.nx)?,
+            span(ymin, ymax, self.y0, self.ny)?,
+        ))
+    }
+
+    /// [`Distractors::shade`] of up to `N` points (`a.len()` of them) with only the shapes of
+    /// `mask` (bit k for the k-th, from [`Distractors::part`]: the others paint none of them),
+    /// updating the reflectances `a` in place, each shape over the whole batch. When `one_bin`,
+    /// the points share a bin, which lists every shape of the mask; otherwise each shape is
+    /// painted on the points whose bin lists it. The same values.
+    #[inline]
+    pub fn shade_shapes<const N: usize>(
+        &self,
+        mask: u64,
+        one_bin: bool,
+        x: &[f32],
+        y: &[f32],
+        w: &[f32],
+        a: &mut [f32],
+    ) {
+        let n = a.len().min(N).min(x.len()).min(y.len()).min(w.len());
+        let (x, y, w, a) = (&x[..n], &y[..n], &w[..n], &mut a[..n]);
+        let shapes = self.shapes.iter().enumerate();
+        let masked = shapes.filter(|(k, _)| *k < 64 && mask & (1 << k) != 0);
+        if one_bin {
+            for (_, shape) in masked {
+                shape.shade_many(x, y, w, a);
+            }
+            return;
+        }
+        let (ci, cj, _) = self.cells::<N>(x, y);
+        for (_, shape) in masked {
+            shape.shade_listed(x, y, w, (&ci[..n], &cj[..n]), a);
+        }
+    }
+
+    /// The bins (column, row; −1 off the grid, as in [`Distractors::shade`]) of up to `N`
+    /// points, and the columns and rows (first, last) they span (`None` if none is on the
+    /// grid).
+    #[inline]
+    #[allow(clippy::type_complexity)] // Two lanes and a range, named in the doc.
+    fn cells<const N: usize>(
+        &self,
+        x: &[f32],
+        y: &[f32],
+    ) -> ([i32; N], [i32; N], Option<((i32, i32), (i32, i32))>) {
+        let n = x.len().min(y.len()).min(N);
+        let (mut ci, mut cj) = ([0i32; N], [0i32; N]);
+        let (nx, ny) = (self.nx as f32, self.ny as f32);
+        let (mut i_lo, mut i_hi, mut j_lo, mut j_hi) = (i32::MAX, -1, i32::MAX, -1);
+        for k in 0..n {
+            let (gx, gy) = ((x[k] - self.x0) / CELL, (y[k] - self.y0) / CELL);
+            let on_grid = gx >= 0.0 && gy >= 0.0 && gx < nx && gy < ny;
+            ci[k] = if on_grid { gx as i32 } else { -1 };
+            cj[k] = if on_grid { gy as i32 } else { -1 };
+            i_lo = i_lo.min(if on_grid { ci[k] } else { i32::MAX });
+            j_lo = j_lo.min(if on_grid { cj[k] } else { i32::MAX });
+            i_hi = i_hi.max(ci[k]);
+            j_hi = j_hi.max(cj[k]);
+        }
+        let spanned = (i_hi >= 0).then_some(((i_lo, i_hi), (j_lo, j_hi)));
+        (ci, cj, spanned)
+    }
+
+    /// [`Distractors::shade`] of up to `N` points (`a.len()` of them), updating the
+    /// reflectances `a` in place. The points' bins and extent are found in one pass; then each
+    /// shape that a bin of theirs lists and that can reach them is painted over the whole batch
+    /// (on the points whose bin lists it), in the bins' order. The shapes are found by a scan
+    /// when there are at most [`MAX_SCANNED`], from the bins the points span otherwise; when
+    /// those list more than [`MAX_LISTED`], the points are shaded one by one. The same values
+    /// on every path.
+    #[inline]
+    pub fn shade_batch<const N: usize>(&self, x: &[f32], y: &[f32], w: &[f32], a: &mut [f32]) {
+        let n = a.len().min(N).min(x.len()).min(y.len()).min(w.len());
+        if self.shapes.is_empty() || n == 0 {
+            return;
+        }
+        let (x, y, w, a) = (&x[..n], &y[..n], &w[..n], &mut a[..n]);
+        let (ci, cj, spanned) = self.cells::<N>(x, y);
+        let Some((cols, rows)) = spanned else {
+            return;
+        };
+        let cells = (&ci[..n], &cj[..n]);
+        let extent = Extent::of(x, y, w);
+        let paint = |shape: &Shape, a: &mut [f32]| {
+            if shape.listed_in(cols, rows) && !shape.misses(&extent) {
+                shape.shade_listed(x, y, w, cells, a);
+            }
+        };
+        if self.shapes.len() <= MAX_SCANNED {
+            for shape in &self.shapes {
+                paint(shape, a);
+            }
+            return;
+        }
+        match self.listed_shapes(cols, rows) {
+            Some((shapes, count)) => {
+                for &s in &shapes[..count] {
+                    if let Some(shape) = self.shapes.get(s as usize) {
+                        paint(shape, a);
+                    }
+                }
+            }
+            None => {
+                for k in 0..n {
+                    a[k] = self.shade(x[k], y[k], w[k], a[k]);
+                }
+            }
+        }
+    }
+
+    /// The shapes listed by the bins of columns `cols` and rows `rows` (first, last; in the grid), in
+    /// ascending order without repeats, with their count; `None` when more than
+    /// [`MAX_LISTED`].
+    fn listed_shapes(
+        &self,
+        cols: (i32, i32),
+        rows: (i32, i32),
+    ) -> Option<([u32; 4 * MAX_LISTED], usize)> {
+        let mut found = [0u32; 4 * MAX_LISTED];
+        let mut m = 0;
+        for j in rows.0..=rows.1 {
+            for i in cols.0..=cols.1 {
+                let b = j as usize * self.nx + i as usize;
+                let (s, e) = (*self.starts.get(b)?, *self.starts.get(b + 1)?);
+                let list = self.list.get(s as usize..e as usize)?;
+                found.get_mut(m..m + list.len())?.copy_from_slice(list);
+                m += list.len();
+            }
+        }
+        found[..m].sort_unstable();
+        let mut count = 0;
+        for k in 0..m {
+            if count == 0 || found[k] != found[count - 1] {
+                found[count] = found[k];
+                count += 1;
+            }
+        }
+        (count <= MAX_LISTED).then_some((found, count))
     }
 
     /// Reflectance at (x, y) over a ground of reflectance `ground`, footprint `w`.
@@ -392,5 +698,89 @@ mod tests {
         assert_eq!(d.shade(-19.5, 5.5, w, 0.3), 0.3);
         assert_eq!(d.shade(f32::NAN, 0.0, w, 0.3), 0.3);
         assert_eq!(d.shade(1e9, -1e9, w, 0.3), 0.3);
+    }
+
+    /// The batched paths give [`Distractors::shade`]'s values point by point: over batches
+    /// that span bins or share one, near the shapes and off the grid, with footprints up to
+    /// 2 m (where the coverage reaches past the shapes' bins), through the shape scan (few
+    /// shapes), the bins' lists (many) and the point-by-point fallback (more than the lists
+    /// take).
+    #[test]
+    fn batches_shade_as_point_by_point() {
+        use rand::Rng;
+        const N: usize = 256;
+        let mut checked = [0usize; 3];
+        let mut paths = (0, 0);
+        for (count, radius) in [(25, 12.0), (150, 30.0), (400, 6.0)] {
+            let config = DistractorConfig {
+                random_count: count,
+                random_radius_m: radius,
+                items: vec![Distractor {
+                    kind: DistractorKind::Pattern,
+                    x_m: 1.0,
+                    y_m: -2.0,
+                    size_m: 1.2,
+                    ..Distractor::default()
+                }],
+                ..DistractorConfig::default()
+            };
+            let d = Distractors::new(
+                &config,
+                &PatternConfig::default(),
+                &mut stream(3, Stream::Render),
+            );
+            let mut rng = stream(4, Stream::Render);
+            for b in 0..400 {
+                // A batch around a random centre, of a random size and footprint.
+                let (cx, cy) = (
+                    rng.random_range(-1.3 * radius..1.3 * radius) as f32,
+                    rng.random_range(-1.3 * radius..1.3 * radius) as f32,
+                );
+                let size: f32 = [0.3, 1.5, 6.0][b % 3];
+                let w_top: f32 = [0.005, 0.1, 2.0][(b / 3) % 3];
+                let (mut x, mut y, mut w) = ([0.0f32; N], [0.0f32; N], [0.0f32; N]);
+                for k in 0..N {
+                    x[k] = cx + size * rng.random_range(-0.5..0.5);
+                    y[k] = cy + size * rng.random_range(-0.5..0.5);
+                    w[k] = w_top * rng.random_range(0.1..1.0);
+                }
+                let ground: Vec<f32> = (0..N).map(|k| 0.2 + 0.001 * k as f32).collect();
+                let expected: Vec<f32> = (0..N)
+                    .map(|k| d.shade(x[k], y[k], w[k], ground[k]))
+                    .collect();
+                let mut batch = ground.clone();
+                d.shade_batch::<N>(&x, &y, &w, &mut batch);
+                let differs = |got: &[f32]| got.iter().zip(&expected).position(|(g, e)| g != e);
+                assert_eq!(
+                    differs(&batch),
+                    None,
+                    "{count} shapes, batch {b}: first bad point"
+                );
+                // Through the tile's part: a disc around the batch's points.
+                let r = size * std::f32::consts::FRAC_1_SQRT_2 * 1.01;
+                let mut parted = ground.clone();
+                match d.part((cx, cy, r), w_top) {
+                    DistractorPart::Clear => {}
+                    DistractorPart::Bin(bin) => d.shade_bin(bin, &x, &y, &w, &mut parted),
+                    DistractorPart::Lookup => d.shade_batch::<N>(&x, &y, &w, &mut parted),
+                    DistractorPart::Shapes { mask, one_bin } => {
+                        d.shade_shapes::<N>(mask, one_bin, &x, &y, &w, &mut parted)
+                    }
+                }
+                assert_eq!(differs(&parted), None, "{count} shapes, batch {b}, by part");
+                let painted = expected.iter().zip(&ground).filter(|(e, g)| e != g).count();
+                checked[usize::from(count > 25) + usize::from(count > 150)] += painted;
+                // Which path the many shapes took: the bins' lists, or point by point.
+                if let (true, (_, _, Some((cols, rows)))) = (count > 64, d.cells::<N>(&x, &y)) {
+                    match d.listed_shapes(cols, rows) {
+                        Some(_) => paths.0 += 1,
+                        None => paths.1 += 1,
+                    }
+                }
+            }
+        }
+        // Every configuration painted points, and both paths for many shapes were taken.
+        assert!(checked.iter().all(|&c| c > 1000), "{checked:?}");
+        assert!(paths.0 > 50 && paths.1 > 50, "{paths:?}");
     }
 }

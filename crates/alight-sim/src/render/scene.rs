@@ -49,6 +49,14 @@ pub enum DistractorPart {
     Bin(usize),
     /// The bin is looked up per pixel.
     Lookup,
+    /// Only these shapes (bit k for the k-th) can paint any of them; `one_bin`: the pixels
+    /// all lie in one bin, which lists them all.
+    Shapes {
+        /// The shapes.
+        mask: u64,
+        /// Whether the pixels share a bin.
+        one_bin: bool,
+    },
 }
 
 /// Which parts of the ground shading a group of pixels may need: a part left out is known (from
@@ -289,11 +297,10 @@ impl Scene {
         match parts.distractors {
             DistractorPart::Clear => {}
             DistractorPart::Bin(b) => self.distractors.shade_bin(b, &x, &y, &w, a),
-            DistractorPart::Lookup => {
-                for k in 0..n {
-                    a[k] = self.distractors.shade(x[k], y[k], w[k], a[k]);
-                }
-            }
+            DistractorPart::Lookup => self.distractors.shade_batch::<N>(&x, &y, &w, a),
+            DistractorPart::Shapes { mask, one_bin } => self
+                .distractors
+                .shade_shapes::<N>(mask, one_bin, &x, &y, &w, a),
         }
         let uav_shadow = f.ground_shadow.as_ref().filter(|_| parts.uav_shadow);
         let car_shadow = f.car_shadow.as_ref().filter(|_| parts.car_shadow);

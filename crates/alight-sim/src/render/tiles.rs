@@ -13,7 +13,7 @@
 
 use super::frame::{CarFrame, Frame};
 use super::rays::Rays;
-use super::scene::{DistractorPart, GroundParts, Scene};
+use super::scene::{GroundParts, Scene};
 
 /// Tile side, pixels.
 pub const TILE: usize = 16;
@@ -198,18 +198,9 @@ impl Tile {
         }
         // Footprints: t · α · (½ − ½ / d_z) with t = o_z / −d_z and −d_z ≥ −max_dz.
         let w_max = oz / -max_dz * cone.alpha_max * (0.5 + 0.5 / -max_dz) * 1.01;
-        let (xmin, xmax, ymin, ymax) = (px - r, px + r, py - r, py + r);
         let parts = GroundParts {
             road: scene.road_part(px, py, r, w_max),
-            distractors: {
-                let d = &scene.distractors;
-                match d.single_bin(xmin, xmax, ymin, ymax) {
-                    Some(b) if d.bin_is_empty(b) => DistractorPart::Clear,
-                    Some(b) => DistractorPart::Bin(b),
-                    None if d.occupancy().any_in(xmin, xmax, ymin, ymax) => DistractorPart::Lookup,
-                    None => DistractorPart::Clear,
-                }
-            },
+            distractors: scene.distractors.part((px, py, r), w_max),
             uav_shadow: f.ground_shadow.is_some_and(|s| s.reaches(px, py, r)),
             car_shadow: f.car_shadow.is_some_and(|s| s.reaches(px, py, r)),
             arena_shadows: f.arena_shadows.reaching(px, py, r, w_max),
