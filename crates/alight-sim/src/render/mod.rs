@@ -404,7 +404,7 @@ impl Renderer {
 
     /// Develop the radiance (`blurred`: the motion-blur sum) into `out` in bands of
     /// [`DEVELOP_ROWS`] rows, on rayon's pool when parallel; with `edges`, each band's silhouette
-    /// edges are first re-rendered in that frame ([`Tracer::supersample_row`], which reads only
+    /// edges are first re-rendered in that frame ([`Tracer::supersample_rows`], which reads only
     /// the classes and the rays, so the bands stay independent).
     fn develop_bands(
         &mut self,
@@ -430,9 +430,7 @@ impl Renderer {
         let band = |(c, (rad, out)): (usize, (&mut [f32], &mut [u8]))| {
             let first = c * band_len;
             if let Some(tracer) = &tracer {
-                for (r, row) in rad.chunks_mut(w).enumerate() {
-                    tracer.supersample_row(rays, ids, c * DEVELOP_ROWS + r, row);
-                }
+                tracer.supersample_rows(rays, ids, c * DEVELOP_ROWS, rad);
             }
             let vignette = &rays.vignette[first..first + rad.len()];
             film.develop(rad, vignette, gain, key, first, out);
@@ -501,11 +499,17 @@ impl Renderer {
             frame: f,
             width: w,
         };
-        let row = |(j, rad): (usize, &mut [f32])| tracer.supersample_row(rays, ids, j, rad);
+        let rows = DEVELOP_ROWS * w;
+        let band = |(c, rad): (usize, &mut [f32])| {
+            tracer.supersample_rows(rays, ids, c * DEVELOP_ROWS, rad)
+        };
         if self.parallel {
-            self.radiance.par_chunks_mut(w).enumerate().for_each(row);
+            self.radiance
+                .par_chunks_mut(rows)
+                .enumerate()
+                .for_each(band);
         } else {
-            self.radiance.chunks_mut(w).enumerate().for_each(row);
+            self.radiance.chunks_mut(rows).enumerate().for_each(band);
         }
     }
 

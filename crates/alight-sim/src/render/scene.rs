@@ -141,29 +141,34 @@ impl Scene {
         (self.sky(f, d), ID_SKY)
     }
 
-    /// [`Scene::trace`]'s radiance for up to [`BATCH`] camera-frame rays (`[x, y, z, alpha]`,
-    /// all inside the image circle; `out.len()` of them) at once: the car in one batch, the rays
-    /// that miss it and point down in one ground batch (all parts), the rest sky. The same
-    /// values as one by one.
-    pub fn trace_batch(&self, f: &Frame, rays: [&[f32]; 4], out: &mut [f32]) {
-        let n = out.len().min(BATCH);
+    /// [`Scene::trace`]'s radiance for up to `N` camera-frame rays (`[x, y, z, alpha]`, all
+    /// inside the image circle; `out.len()` of them) at once: the car in batches of [`BATCH`],
+    /// the rays that miss it and point down in one ground batch (all parts), the rest sky. The
+    /// same values as one by one.
+    pub fn trace_batch<const N: usize>(&self, f: &Frame, rays: [&[f32]; 4], out: &mut [f32]) {
+        let n = out.len().min(N);
         let out = &mut out[..n];
         let rays = rays.map(|r| &r[..n]);
-        let mut ids = [0u8; BATCH];
-        let mut miss = [0usize; BATCH];
-        let misses = self.car_batch(f, rays, out, &mut ids[..n], &mut miss);
-        let mut down = [0usize; BATCH];
+        let mut down = [0usize; N];
         let mut n_down = 0;
-        for &k in &miss[..misses] {
-            let d = f.rotate([rays[0][k], rays[1][k], rays[2][k]]);
-            if meets_ground(f, d) {
-                down[n_down] = k;
-                n_down += 1;
-            } else {
-                out[k] = self.sky(f, d);
+        for c in (0..n).step_by(BATCH) {
+            let part = c..(c + BATCH).min(n);
+            let mut ids = [0u8; BATCH];
+            let mut miss = [0usize; BATCH];
+            let chunk = rays.map(|r| &r[part.clone()]);
+            let misses = self.car_batch(f, chunk, &mut out[part.clone()], &mut ids, &mut miss);
+            for &k in &miss[..misses] {
+                let k = c + k;
+                let d = f.rotate([rays[0][k], rays[1][k], rays[2][k]]);
+                if meets_ground(f, d) {
+                    down[n_down] = k;
+                    n_down += 1;
+                } else {
+                    out[k] = self.sky(f, d);
+                }
             }
         }
-        self.ground_gathered::<BATCH>(f, GroundParts::ALL, rays, &down[..n_down], out);
+        self.ground_gathered::<N>(f, GroundParts::ALL, rays, &down[..n_down], out);
     }
 
     /// [`Scene::ground_batch`] of the rays `which` of a batch (`rays`, up to `N`): gathered,

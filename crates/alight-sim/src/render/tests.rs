@@ -776,9 +776,10 @@ fn arena_configuration_parses_and_rejects_bad_values() {
 
 #[test]
 fn batched_traces_equal_single_traces() {
-    use super::texture::BATCH;
-    // Scene::trace_batch (the silhouette supersampling) against Scene::trace ray by ray, over
-    // the whole image circle from poses that see the car's roof, its sides, the ground and sky.
+    // Scene::trace_batch (the silhouette supersampling: batches of 64, the car in batches of
+    // 16) against Scene::trace ray by ray, over the whole image circle from poses that see the
+    // car's roof, its sides, the ground and sky.
+    const BATCH: usize = 64;
     let track = Track::mbzirc2017();
     let config = RenderConfig {
         arena: ArenaConfig::mbzirc_gantry(),
@@ -817,7 +818,7 @@ fn batched_traces_equal_single_traces() {
             let m = chunk.len();
             let mut out = [0.0f32; BATCH];
             r.scene
-                .trace_batch(&f, [0, 1, 2, 3].map(|a| &lanes[a][..m]), &mut out[..m]);
+                .trace_batch::<BATCH>(&f, [0, 1, 2, 3].map(|a| &lanes[a][..m]), &mut out[..m]);
             for (q, &i) in chunk.iter().enumerate() {
                 let ray = r.rays.get(i);
                 let single = r

@@ -45,14 +45,21 @@ impl Tracer<'_> {
         );
     }
 
-    /// Re-render the silhouette-edge pixels of row `j` (see [`supersample_row`]); `ids` holds
-    /// the whole image's classes. The first and last rows are left as they are (their
-    /// neighbours are not all in the image).
-    pub fn supersample_row(&self, rays: &Rays, ids: &[u8], j: usize, rad: &mut [f32]) {
-        if j == 0 || j + 1 >= ids.len() / self.width {
-            return;
+    /// Re-render the silhouette-edge pixels of the rows from `j0` (see [`supersample_row`]),
+    /// `rad` their radiance (whole rows); `ids` holds the whole image's classes. The image's
+    /// first and last rows are left as they are (their neighbours are not all in the image).
+    /// The rows' edge pixels are traced in shared batches.
+    pub fn supersample_rows(&self, rays: &Rays, ids: &[u8], j0: usize, rad: &mut [f32]) {
+        let height = ids.len() / self.width;
+        let mut batch = EdgeBatch::new(self.scene, self.frame);
+        for r in 0..rad.len() / self.width {
+            let j = j0 + r;
+            if j == 0 || j + 1 >= height {
+                continue;
+            }
+            supersample_row(&mut batch, rays, ids, self.width, j, r * self.width, rad);
         }
-        supersample_row(self.scene, self.frame, rays, ids, self.width, j, rad);
+        batch.flush(rad);
     }
 }
 
@@ -225,57 +232,64 @@ fn car_one_by_one(
     n
 }
 
-/// Re-render with 2 × 2 samples the pixels of row `j` (not the first or last) whose class differs
-/// from a 4-neighbour's; `rad` is the row's radiance, `ids` the whole image's classes. The row is
+/// Queue into `batch` the pixels of row `j` (not the first or last) whose class differs from a
+/// 4-neighbour's, for re-rendering with 2 × 2 samples; `ids` holds the whole image's classes,
+/// `rad` the radiance of the rows that the batch writes, this row's from `at`. The row is
 /// scanned in spans of [`EDGE_SPAN`] with a test that vectorises; only spans with an edge are
 /// visited pixel by pixel.
 fn supersample_row(
-    scene: &Scene,
-    f: &Frame,
+    batch: &mut EdgeBatch,
     rays: &Rays,
     ids: &[u8],
     width: usize,
     j: usize,
+    at: usize,
     rad: &mut [f32],
 ) {
     let w = width;
-    let mut batch = EdgeBatch::new(scene, f);
     let mut i0 = 1;
     while i0 < w - 1 {
         let i1 = (i0 + EDGE_SPAN).min(w - 1);
-        let at = |dj: usize, di: isize| {
+        let at_row = |dj: usize, di: isize| {
             let start = ((j + dj - 1) * w + i0).wrapping_add_signed(di);
             &ids[start..start + (i1 - i0)]
         };
-        let (centre, left, right, up, down) = (at(1, 0), at(1, -1), at(1, 1), at(0, 0), at(2, 0));
-        if span_has_edge(centre, [left, right, up, down]) {
-            supersample_span(&mut batch, rays, ids, w, j, i0..i1, rad);
+        let (centre, left, right, up, down) = (
+            at_row(1, 0),
+            at_row(1, -1),
+            at_row(1, 1),
+            at_row(0, 0),
+            at_row(2, 0),
+        );
+        let edges = span_edges(centre, [left, right, up, down]);
+        if edges != 0 {
+            supersample_span(batch, rays, w, j, i0, edges, at, rad);
         }
         i0 = i1;
     }
-    batch.flush(rad);
 }
 
-/// Whether any pixel of `centre` (classes) is on a silhouette edge, given the classes of its
-/// left, right, upper and lower neighbours (slices as long as `centre`). A full span is tested
-/// with a fixed trip count, so that the test vectorises over the whole span at once.
+/// Which pixels of `centre` (classes, at most [`EDGE_SPAN`]) are on a silhouette edge, given
+/// the classes of their left, right, upper and lower neighbours (slices as long as `centre`):
+/// bit k for the k-th. A full span is tested with a fixed trip count, so that the test
+/// vectorises over the whole span at once.
 #[inline]
-fn span_has_edge(centre: &[u8], neighbours: [&[u8]; 4]) -> bool {
+fn span_edges(centre: &[u8], neighbours: [&[u8]; 4]) -> u32 {
+    const _: () = assert!(EDGE_SPAN <= 32);
     let full = <&[u8; EDGE_SPAN]>::try_from(centre);
     let [l, r, u, d] = neighbours.map(<&[u8; EDGE_SPAN]>::try_from);
+    let mut edges = 0u32;
     if let (Ok(c), Ok(l), Ok(r), Ok(u), Ok(d)) = (full, l, r, u, d) {
-        let mut any = false;
         for k in 0..EDGE_SPAN {
-            any |= class_edge(c[k], [l[k], r[k], u[k], d[k]]);
+            edges |= u32::from(class_edge(c[k], [l[k], r[k], u[k], d[k]])) << k;
         }
-        return any;
+        return edges;
     }
     let [l, r, u, d] = neighbours;
-    let mut any = false;
-    for k in 0..centre.len() {
-        any |= class_edge(centre[k], [l[k], r[k], u[k], d[k]]);
+    for k in 0..centre.len().min(EDGE_SPAN) {
+        edges |= u32::from(class_edge(centre[k], [l[k], r[k], u[k], d[k]])) << k;
     }
-    any
+    edges
 }
 
 /// Whether a pixel of class `id` is on a silhouette edge: inside the image circle, with a
@@ -289,17 +303,20 @@ fn class_edge(id: u8, neighbours: [u8; 4]) -> bool {
     edge & (id != ID_OUTSIDE)
 }
 
-/// Pixels per batch of sub-samples: four rays each.
-const EDGE_PIXELS: usize = BATCH / 4;
+/// Sub-sample rays per batch: four per pixel.
+const EDGE_RAYS: usize = 64;
+/// Pixels per batch of sub-samples.
+const EDGE_PIXELS: usize = EDGE_RAYS / 4;
 
-/// The edge pixels of one row waiting for their sub-samples to be traced, [`EDGE_PIXELS`] at a
-/// time (the batch carries over from span to span, so that it is traced full).
+/// The edge pixels of a band of rows waiting for their sub-samples to be traced,
+/// [`EDGE_PIXELS`] at a time (the batch carries over from span to span and row to row, so that
+/// it is traced full).
 struct EdgeBatch<'a> {
     scene: &'a Scene,
     frame: &'a Frame,
     /// The sub-sample rays, `[x, y, z, alpha]`, four per pixel.
-    lanes: [[f32; BATCH]; 4],
-    /// Their pixels' columns.
+    lanes: [[f32; EDGE_RAYS]; 4],
+    /// Their pixels, as indices into the band's radiance.
     pixels: [usize; EDGE_PIXELS],
     /// How many are waiting.
     n: usize,
@@ -310,21 +327,21 @@ impl<'a> EdgeBatch<'a> {
         EdgeBatch {
             scene,
             frame,
-            lanes: [[0.0; BATCH]; 4],
+            lanes: [[0.0; EDGE_RAYS]; 4],
             pixels: [0; EDGE_PIXELS],
             n: 0,
         }
     }
 
-    /// Queue pixel column `i` with its sub-sample rays; trace the batch into `rad` (the row's
-    /// radiance) when full.
-    fn push(&mut self, i: usize, subsamples: [[f32; 4]; 4], rad: &mut [f32]) {
+    /// Queue pixel `p` (an index into the band's radiance `rad`) with its sub-sample rays;
+    /// trace the batch into `rad` when full.
+    fn push(&mut self, p: usize, subsamples: [[f32; 4]; 4], rad: &mut [f32]) {
         for (s, ray) in subsamples.iter().enumerate() {
             for (lane, &v) in self.lanes.iter_mut().zip(ray) {
                 lane[4 * self.n + s] = v;
             }
         }
-        self.pixels[self.n] = i;
+        self.pixels[self.n] = p;
         self.n += 1;
         if self.n == EDGE_PIXELS {
             self.flush(rad);
@@ -337,40 +354,42 @@ impl<'a> EdgeBatch<'a> {
         if m == 0 {
             return;
         }
-        let mut out = [0.0f32; BATCH];
+        let mut out = [0.0f32; EDGE_RAYS];
         let lanes = &self.lanes;
         let rays = [0, 1, 2, 3].map(|a| &lanes[a][..m]);
-        self.scene.trace_batch(self.frame, rays, &mut out[..m]);
-        for (q, &i) in self.pixels[..self.n].iter().enumerate() {
+        self.scene
+            .trace_batch::<EDGE_RAYS>(self.frame, rays, &mut out[..m]);
+        for (q, &p) in self.pixels[..self.n].iter().enumerate() {
             // The same sum, in the same order, as sample by sample.
             let mut sum = 0.0;
             for v in &out[4 * q..4 * q + 4] {
                 sum += v;
             }
-            rad[i] = 0.25 * sum;
+            rad[p] = 0.25 * sum;
         }
         self.n = 0;
     }
 }
 
-/// Queue the pixels `span` of row `j` (not on the image border) that are on a class edge and
-/// whose neighbours are all inside the image circle into `batch`: their sub-sample rays,
-/// interpolated from the neighbours' rays.
+/// Queue the edge pixels of row `j` (not on the image border), those of bit k of `edges` at
+/// column `i0 + k`, whose neighbours are all inside the image circle into `batch`: their
+/// sub-sample rays, interpolated from the neighbours' rays; the row's radiance starts at `at`
+/// in `rad`.
+#[allow(clippy::too_many_arguments)] // The private body of supersample_row.
 fn supersample_span(
     batch: &mut EdgeBatch,
     rays: &Rays,
-    ids: &[u8],
     w: usize,
     j: usize,
-    span: std::ops::Range<usize>,
+    i0: usize,
+    mut edges: u32,
+    at: usize,
     rad: &mut [f32],
 ) {
-    for i in span {
+    while edges != 0 {
+        let i = i0 + edges.trailing_zeros() as usize;
+        edges &= edges - 1;
         let idx = j * w + i;
-        let neighbours = [ids[idx - 1], ids[idx + 1], ids[idx - w], ids[idx + w]];
-        if !class_edge(ids[idx], neighbours) {
-            continue;
-        }
         let (l, rr, u, dn) = (
             rays.get(idx - 1),
             rays.get(idx + 1),
@@ -395,6 +414,6 @@ fn supersample_span(
             subsample(-0.25, 0.25),
             subsample(0.25, 0.25),
         ];
-        batch.push(i, subsamples, rad);
+        batch.push(at + i, subsamples, rad);
     }
 }
