@@ -365,7 +365,16 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
         GroundKind::Grass,
         GroundKind::Snow,
     ];
-    let mut renderers = Vec::new();
+    // One camera: the renderers share its per-pixel tables (Renderer::for_scene).
+    let mut renderers: Vec<Renderer> = Vec::new();
+    let add = |renderers: &mut Vec<Renderer>, cfg: &RenderConfig, seed: u64| {
+        let r = match renderers.first() {
+            Some(first) => first.for_scene(cfg, None, seed)?,
+            None => Renderer::new(cfg, &camera, &mount, None, seed)?,
+        };
+        renderers.push(r);
+        Ok::<(), RenderError>(())
+    };
     for (i, kind) in kinds.iter().enumerate() {
         for with_distractors in [false, true] {
             let mut cfg = RenderConfig {
@@ -376,7 +385,7 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
                 cfg.distractors.random_count = 25;
                 cfg.distractors.random_radius_m = 12.0;
             }
-            renderers.push(Renderer::new(&cfg, &camera, &mount, None, seed + i as u64)?);
+            add(&mut renderers, &cfg, seed + i as u64)?;
         }
     }
     // The same renderers (same seeds: same textures and distractors) with arena structures.
@@ -384,13 +393,7 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
     for j in 0..plain {
         let mut cfg = renderers[j].config().clone();
         cfg.arena.structures = arena_structures(seed.wrapping_add(1000 + j as u64));
-        renderers.push(Renderer::new(
-            &cfg,
-            &camera,
-            &mount,
-            None,
-            seed + (j / 2) as u64,
-        )?);
+        add(&mut renderers, &cfg, seed + (j / 2) as u64)?;
     }
     for r in &mut renderers {
         r.set_parallel(parallel_render);

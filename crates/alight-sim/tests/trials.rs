@@ -121,6 +121,11 @@ fn eval_vision_with_parallel_rendering_sees_the_same_frames() {
             let sum = image.iter().enumerate().fold(0u64, |h, (i, &b)| {
                 h.wrapping_mul(31).wrapping_add(b as u64 ^ i as u64)
             });
+            // The one field that is not a function of the seed: the render time.
+            let rec = alight_sim::eval_vision::FrameRecord {
+                render_ms: 0.0,
+                ..rec.clone()
+            };
             frames.push(format!("{rec:?} {sum}"));
         })
         .unwrap();

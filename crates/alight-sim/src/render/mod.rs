@@ -90,6 +90,7 @@ use rayon::prelude::*;
 use rays::Rays;
 use road::RoadField;
 use scene::Scene;
+use std::sync::Arc;
 use texture::GroundTexture;
 use tiles::{Tile, TileWork, Tiles, TILE};
 use trace::Tracer;
@@ -149,10 +150,11 @@ pub struct Renderer {
     seed: u64,
     width: usize,
     height: usize,
-    /// Per pixel: the camera-frame ray, angular size and vignetting.
-    rays: Rays,
-    /// The tiles and their ray cones, for culling.
-    tiles: Tiles,
+    /// Per pixel: the camera-frame ray, angular size and vignetting (shared by the renderers
+    /// of [`Renderer::for_scene`]).
+    rays: Arc<Rays>,
+    /// The tiles and their ray cones, for culling (shared as `rays`).
+    tiles: Arc<Tiles>,
     /// Each tile's work in the frame being traced.
     work: Vec<TileWork>,
     /// Whether frames are rendered on rayon's thread pool.
@@ -179,6 +181,35 @@ impl Renderer {
         track: Option<&Track>,
         seed: u64,
     ) -> Result<Self, RenderError> {
+        Self::build(config, camera, mount, track, seed, None)
+    }
+
+    /// A renderer of another scene (`config`, `track`, `seed` as in [`Renderer::new`]) through
+    /// the same camera and mount, sharing this one's per-pixel tables (the rays in image and in
+    /// tile order and the vignetting: 16 + 16 + 4 bytes a pixel, 13 MB at 752 × 480) when the
+    /// vignetting is the same. The renderers of one camera then keep one copy of the tables in
+    /// memory and in the caches; the images are those of [`Renderer::new`].
+    pub fn for_scene(
+        &self,
+        config: &RenderConfig,
+        track: Option<&Track>,
+        seed: u64,
+    ) -> Result<Self, RenderError> {
+        let same = config.exposure.vignetting == self.config.exposure.vignetting;
+        let tables = same.then(|| (Arc::clone(&self.rays), Arc::clone(&self.tiles)));
+        Self::build(config, &self.camera, &self.mount, track, seed, tables)
+    }
+
+    /// [`Renderer::new`], with the per-pixel tables given (built for `camera` and the
+    /// configuration's vignetting) or built.
+    fn build(
+        config: &RenderConfig,
+        camera: &FisheyeCamera,
+        mount: &CameraMount,
+        track: Option<&Track>,
+        seed: u64,
+        tables: Option<(Arc<Rays>, Arc<Tiles>)>,
+    ) -> Result<Self, RenderError> {
         config.validate().map_err(RenderError::Config)?;
         if !mount.offset_b.iter().all(|v| v.is_finite()) {
             return Err(RenderError::Config(
@@ -189,8 +220,14 @@ impl Renderer {
         if width < 2 || height < 2 {
             return Err(RenderError::ImageSize(camera.width(), camera.height()));
         }
-        let rays = Rays::new(camera, config.exposure.vignetting as f32);
-        let tiles = Tiles::new(&rays, width, height);
+        let (rays, tiles) = match tables {
+            Some(shared) => shared,
+            None => {
+                let rays = Rays::new(camera, config.exposure.vignetting as f32);
+                let tiles = Tiles::new(&rays, width, height);
+                (Arc::new(rays), Arc::new(tiles))
+            }
+        };
 
         let mut rng = stream(seed, Stream::Render);
         let ground = GroundTexture::new(config.ground, config.ground_texture_scale, &mut rng);

@@ -920,3 +920,35 @@ fn images_match_their_recorded_hashes() {
     ];
     assert_eq!(hashes, recorded, "hashes {hashes:x?}");
 }
+
+#[test]
+fn renderers_for_other_scenes_share_the_tables_and_render_as_new() {
+    let first = renderer(&RenderConfig::default(), 3);
+    let mut sand = RenderConfig {
+        ground: GroundKind::Sand,
+        ..RenderConfig::default()
+    };
+    sand.distractors.random_count = 20;
+    sand.arena = ArenaConfig::mbzirc_gantry();
+    let mut shared = first.for_scene(&sand, None, 8).expect("valid");
+    assert!(Arc::ptr_eq(&shared.rays, &first.rays) && Arc::ptr_eq(&shared.tiles, &first.tiles));
+    let mut own = renderer(&sand, 8);
+    let uav = UavState {
+        q_wb: Quat::from_euler_angles(0.3, -0.2, 0.4),
+        ..UavState::at_rest(Vec3::new(0.5, -0.3, 4.0))
+    };
+    let car = car_at(0.4, 0.2, 0.3);
+    for t in [Time::ZERO, Time::from_millis(250)] {
+        let a = image(&mut shared, t, &uav, Some(&car));
+        assert!(a == image(&mut own, t, &uav, Some(&car)), "{t:?}");
+    }
+    // Other vignetting: tables of its own.
+    let mut vignetted = sand.clone();
+    vignetted.exposure.vignetting = 0.5 * sand.exposure.vignetting + 0.1;
+    let other = first.for_scene(&vignetted, None, 8).expect("valid");
+    assert!(!Arc::ptr_eq(&other.rays, &first.rays));
+    // A bad configuration is an error here too.
+    let mut bad = sand;
+    bad.exposure.gain = f64::NAN;
+    assert!(first.for_scene(&bad, None, 8).is_err());
+}
