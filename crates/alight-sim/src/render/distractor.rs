@@ -5,6 +5,7 @@ use super::config::{DistractorConfig, DistractorKind, PatternConfig};
 use super::occupancy::Occupancy;
 use super::pattern::{coverage, sdf_box, sdf_ring, PatternDims};
 use super::scene::DistractorPart;
+use super::texture::MAX_BATCH;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
@@ -232,6 +233,31 @@ impl Shape {
                 }
             }
         }
+    }
+}
+
+/// The points' bins (columns `i`, rows `j`) of [`Distractors::shade_batch`] and
+/// [`Distractors::shade_shapes`], kept across batches so that a batch starts without clearing
+/// them.
+#[derive(Debug, Clone)]
+pub struct CellScratch {
+    i: [i32; MAX_BATCH],
+    j: [i32; MAX_BATCH],
+}
+
+impl CellScratch {
+    /// Zeroed arrays.
+    pub fn new() -> Self {
+        CellScratch {
+            i: [0; MAX_BATCH],
+            j: [0; MAX_BATCH],
+        }
+    }
+}
+
+impl Default for CellScratch {
+    fn default() -> Self {
+        Self::new()
     }
 }
 
@@ -495,13 +521,14 @@ impl Distractors {
         ))
     }
 
-    /// [`Distractors::shade`] of up to `N` points (`a.len()` of them) with only the shapes of
-    /// `mask` (bit k for the k-th, from [`Distractors::part`]: the others paint none of them),
-    /// updating the reflectances `a` in place, each shape over the whole batch. When `one_bin`,
-    /// the points share a bin, which lists every shape of the mask; otherwise each shape is
-    /// painted on the points whose bin lists it. The same values.
+    /// [`Distractors::shade`] of up to [`MAX_BATCH`] points (`a.len()` of them) with only the
+    /// shapes of `mask` (bit k for the k-th, from [`Distractors::part`]: the others paint none
+    /// of them), updating the reflectances `a` in place, each shape over the whole batch. When
+    /// `one_bin`, the points share a bin, which lists every shape of the mask; otherwise each
+    /// shape is painted on the points whose bin lists it (found in `cells`). The same values.
+    #[allow(clippy::too_many_arguments)] // A batch's lanes and their scratch.
     #[inline]
-    pub fn shade_shapes<const N: usize>(
+    pub fn shade_shapes(
         &self,
         mask: u64,
         one_bin: bool,
@@ -509,8 +536,14 @@ impl Distractors {
         y: &[f32],
         w: &[f32],
         a: &mut [f32],
+        cells: &mut CellScratch,
     ) {
-        let n = a.len().min(N).min(x.len()).min(y.len()).min(w.len());
+        let n = a
+            .len()
+            .min(MAX_BATCH)
+            .min(x.len())
+            .min(y.len())
+            .min(w.len());
         let (x, y, w, a) = (&x[..n], &y[..n], &w[..n], &mut a[..n]);
         let shapes = self.shapes.iter().enumerate();
         let masked = shapes.filter(|(k, _)| *k < 64 && mask & (1 << k) != 0);
@@ -520,24 +553,24 @@ impl Distractors {
             }
             return;
         }
-        let (ci, cj, _) = self.cells::<N>(x, y);
+        self.cells(x, y, cells);
         for (_, shape) in masked {
-            shape.shade_listed(x, y, w, (&ci[..n], &cj[..n]), a);
+            shape.shade_listed(x, y, w, (&cells.i[..n], &cells.j[..n]), a);
         }
     }
 
-    /// The bins (column, row; −1 off the grid, as in [`Distractors::shade`]) of up to `N`
-    /// points, and the columns and rows (first, last) they span (`None` if none is on the
-    /// grid).
+    /// The bins (column, row; −1 off the grid, as in [`Distractors::shade`]) of up to
+    /// [`MAX_BATCH`] points, written to `cells`, and the columns and rows (first, last) they
+    /// span (`None` if none is on the grid).
     #[inline]
-    #[allow(clippy::type_complexity)] // Two lanes and a range, named in the doc.
-    fn cells<const N: usize>(
+    fn cells(
         &self,
         x: &[f32],
         y: &[f32],
-    ) -> ([i32; N], [i32; N], Option<((i32, i32), (i32, i32))>) {
-        let n = x.len().min(y.len()).min(N);
-        let (mut ci, mut cj) = ([0i32; N], [0i32; N]);
+        cells: &mut CellScratch,
+    ) -> Option<((i32, i32), (i32, i32))> {
+        let n = x.len().min(y.len()).min(MAX_BATCH);
+        let (ci, cj) = (&mut cells.i[..n], &mut cells.j[..n]);
         let (nx, ny) = (self.nx as f32, self.ny as f32);
         let (mut i_lo, mut i_hi, mut j_lo, mut j_hi) = (i32::MAX, -1, i32::MAX, -1);
         for k in 0..n {
@@ -550,29 +583,39 @@ impl Distractors {
             i_hi = i_hi.max(ci[k]);
             j_hi = j_hi.max(cj[k]);
         }
-        let spanned = (i_hi >= 0).then_some(((i_lo, i_hi), (j_lo, j_hi)));
-        (ci, cj, spanned)
+        (i_hi >= 0).then_some(((i_lo, i_hi), (j_lo, j_hi)))
     }
 
-    /// [`Distractors::shade`] of up to `N` points (`a.len()` of them), updating the
-    /// reflectances `a` in place. The points' bins and extent are found in one pass; then each
-    /// shape that a bin of theirs lists and that can reach them is painted over the whole batch
-    /// (on the points whose bin lists it), in the bins' order. The shapes are found by a scan
-    /// when there are at most [`MAX_SCANNED`], from the bins the points span otherwise; when
-    /// those list more than [`MAX_LISTED`], the points are shaded one by one. The same values
-    /// on every path.
+    /// [`Distractors::shade`] of up to [`MAX_BATCH`] points (`a.len()` of them), updating the
+    /// reflectances `a` in place. The points' bins (in `cells`) and extent are found in one
+    /// pass; then each shape that a bin of theirs lists and that can reach them is painted over
+    /// the whole batch (on the points whose bin lists it), in the bins' order. The shapes are
+    /// found by a scan when there are at most [`MAX_SCANNED`], from the bins the points span
+    /// otherwise; when those list more than [`MAX_LISTED`], the points are shaded one by one.
+    /// The same values on every path.
     #[inline]
-    pub fn shade_batch<const N: usize>(&self, x: &[f32], y: &[f32], w: &[f32], a: &mut [f32]) {
-        let n = a.len().min(N).min(x.len()).min(y.len()).min(w.len());
+    pub fn shade_batch(
+        &self,
+        x: &[f32],
+        y: &[f32],
+        w: &[f32],
+        a: &mut [f32],
+        cells: &mut CellScratch,
+    ) {
+        let n = a
+            .len()
+            .min(MAX_BATCH)
+            .min(x.len())
+            .min(y.len())
+            .min(w.len());
         if self.shapes.is_empty() || n == 0 {
             return;
         }
         let (x, y, w, a) = (&x[..n], &y[..n], &w[..n], &mut a[..n]);
-        let (ci, cj, spanned) = self.cells::<N>(x, y);
-        let Some((cols, rows)) = spanned else {
+        let Some((cols, rows)) = self.cells(x, y, cells) else {
             return;
         };
-        let cells = (&ci[..n], &cj[..n]);
+        let cells = (&cells.i[..n], &cells.j[..n]);
         let extent = Extent::of(x, y, w);
         let paint = |shape: &Shape, a: &mut [f32]| {
             if shape.listed_in(cols, rows) && !shape.misses(&extent) {
@@ -749,7 +792,8 @@ mod tests {
                     .map(|k| d.shade(x[k], y[k], w[k], ground[k]))
                     .collect();
                 let mut batch = ground.clone();
-                d.shade_batch::<N>(&x, &y, &w, &mut batch);
+                let cells = &mut CellScratch::new();
+                d.shade_batch(&x, &y, &w, &mut batch, cells);
                 let differs = |got: &[f32]| got.iter().zip(&expected).position(|(g, e)| g != e);
                 assert_eq!(
                     differs(&batch),
@@ -762,16 +806,16 @@ mod tests {
                 match d.part((cx, cy, r), w_top) {
                     DistractorPart::Clear => {}
                     DistractorPart::Bin(bin) => d.shade_bin(bin, &x, &y, &w, &mut parted),
-                    DistractorPart::Lookup => d.shade_batch::<N>(&x, &y, &w, &mut parted),
+                    DistractorPart::Lookup => d.shade_batch(&x, &y, &w, &mut parted, cells),
                     DistractorPart::Shapes { mask, one_bin } => {
-                        d.shade_shapes::<N>(mask, one_bin, &x, &y, &w, &mut parted)
+                        d.shade_shapes(mask, one_bin, &x, &y, &w, &mut parted, cells)
                     }
                 }
                 assert_eq!(differs(&parted), None, "{count} shapes, batch {b}, by part");
                 let painted = expected.iter().zip(&ground).filter(|(e, g)| e != g).count();
                 checked[usize::from(count > 25) + usize::from(count > 150)] += painted;
                 // Which path the many shapes took: the bins' lists, or point by point.
-                if let (true, (_, _, Some((cols, rows)))) = (count > 64, d.cells::<N>(&x, &y)) {
+                if let (true, Some((cols, rows))) = (count > 64, d.cells(&x, &y, cells)) {
                     match d.listed_shapes(cols, rows) {
                         Some(_) => paths.0 += 1,
                         None => paths.1 += 1,

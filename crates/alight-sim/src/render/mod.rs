@@ -93,7 +93,7 @@ use scene::Scene;
 use std::sync::Arc;
 use texture::GroundTexture;
 use tiles::{Tile, TileWork, Tiles, TILE};
-use trace::Tracer;
+use trace::{TraceScratch, Tracer};
 
 /// One band's piece of [`Renderer::trace_all`]: its tiles and their work, its radiance and class
 /// rows.
@@ -168,6 +168,9 @@ pub struct Renderer {
     radiance: Vec<f32>,
     accum: Vec<f32>,
     ids: Vec<u8>,
+    /// The tracing's working arrays: one set per band of rows (the bands of a parallel frame
+    /// run at once), the first used for all on this thread.
+    scratch: Vec<TraceScratch>,
 }
 
 impl Renderer {
@@ -287,6 +290,7 @@ impl Renderer {
             radiance: vec![0.0; width * height],
             accum: vec![0.0; width * height],
             ids: vec![0; width * height],
+            scratch: vec![TraceScratch::new(); height.div_ceil(TILE.min(DEVELOP_ROWS))],
         })
     }
 
@@ -464,24 +468,26 @@ impl Renderer {
         } else {
             &mut self.radiance
         };
-        let band = |(c, (rad, out)): (usize, (&mut [f32], &mut [u8]))| {
+        let band = |(c, (rad, out)): (usize, (&mut [f32], &mut [u8])), s: &mut TraceScratch| {
             let first = c * band_len;
             if let Some(tracer) = &tracer {
-                tracer.supersample_rows(rays, ids, c * DEVELOP_ROWS, rad);
+                tracer.supersample_rows(rays, ids, c * DEVELOP_ROWS, rad, s);
             }
             let vignette = &rays.vignette[first..first + rad.len()];
             film.develop(rad, vignette, gain, key, first, out);
         };
+        let scratch = &mut self.scratch;
         if parallel {
             src.par_chunks_mut(band_len)
                 .zip(out.par_chunks_mut(band_len))
                 .enumerate()
-                .for_each(band);
-        } else {
+                .zip(scratch.par_iter_mut())
+                .for_each(|(job, s)| band(job, s));
+        } else if let Some(s) = scratch.first_mut() {
             src.chunks_mut(band_len)
                 .zip(out.chunks_mut(band_len))
                 .enumerate()
-                .for_each(band);
+                .for_each(|job| band(job, s));
         }
     }
 
@@ -497,7 +503,7 @@ impl Renderer {
             width: w,
         };
         // Each band decides its tiles' work, then traces them.
-        let band = |((band, works), (rad, ids)): BandJob<'_>| {
+        let band = |((band, works), (rad, ids)): BandJob<'_>, s: &mut TraceScratch| {
             for (work, tile) in works.iter_mut().zip(band) {
                 *work = if culling {
                     tile.work(f, scene)
@@ -505,8 +511,9 @@ impl Renderer {
                     TileWork::Full
                 };
             }
-            tracer.band(tiles, band, works, rad, ids);
+            tracer.band(tiles, band, works, rad, ids, s);
         };
+        let scratch = &mut self.scratch;
         if self.parallel {
             let bands = tiles
                 .tiles
@@ -516,14 +523,17 @@ impl Renderer {
                 .radiance
                 .par_chunks_mut(band_len)
                 .zip(self.ids.par_chunks_mut(band_len));
-            bands.zip(buffers).for_each(band);
-        } else {
+            bands
+                .zip(buffers)
+                .zip(scratch.par_iter_mut())
+                .for_each(|(job, s)| band(job, s));
+        } else if let Some(s) = scratch.first_mut() {
             let bands = tiles.tiles.chunks(across).zip(self.work.chunks_mut(across));
             let buffers = self
                 .radiance
                 .chunks_mut(band_len)
                 .zip(self.ids.chunks_mut(band_len));
-            bands.zip(buffers).for_each(band);
+            bands.zip(buffers).for_each(|job| band(job, s));
         }
     }
 
@@ -537,16 +547,21 @@ impl Renderer {
             width: w,
         };
         let rows = DEVELOP_ROWS * w;
-        let band = |(c, rad): (usize, &mut [f32])| {
-            tracer.supersample_rows(rays, ids, c * DEVELOP_ROWS, rad)
+        let band = |(c, rad): (usize, &mut [f32]), s: &mut TraceScratch| {
+            tracer.supersample_rows(rays, ids, c * DEVELOP_ROWS, rad, s)
         };
+        let scratch = &mut self.scratch;
         if self.parallel {
             self.radiance
                 .par_chunks_mut(rows)
                 .enumerate()
-                .for_each(band);
-        } else {
-            self.radiance.chunks_mut(rows).enumerate().for_each(band);
+                .zip(scratch.par_iter_mut())
+                .for_each(|(job, s)| band(job, s));
+        } else if let Some(s) = scratch.first_mut() {
+            self.radiance
+                .chunks_mut(rows)
+                .enumerate()
+                .for_each(|job| band(job, s));
         }
     }
 

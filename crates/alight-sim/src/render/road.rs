@@ -5,6 +5,7 @@
 
 use super::fastmath::{floor_small, small_int};
 use super::occupancy::Occupancy;
+use super::texture::MAX_BATCH;
 use alight_msgs::road::Track;
 
 /// Bound on |field − distance to the polyline| anywhere the field is read: the bilinear blend
@@ -206,17 +207,19 @@ impl RoadField {
         Some((top + fy * (bottom - top)) * 1e-3)
     }
 
-    /// [`RoadField::distance`] for up to `N` points (`dist.len()` of them): `ok[k]` tells
-    /// whether `dist[k]` holds a distance. The same values, computed in passes that vectorise
-    /// (grid positions, far tests, interpolation) around the block and node reads.
-    pub fn distance_batch<const N: usize>(
+    /// [`RoadField::distance`] for up to [`MAX_BATCH`] points (`dist.len()` of them), working
+    /// in `s`: `ok[k]` tells whether `dist[k]` holds a distance. The same values, computed in
+    /// passes that vectorise (grid positions, far tests, interpolation) around the block and
+    /// node reads.
+    pub fn distance_batch(
         &self,
         x: &[f32],
         y: &[f32],
         dist: &mut [f32],
         ok: &mut [bool],
+        s: &mut RoadScratch,
     ) {
-        let n = dist.len().min(ok.len()).min(N);
+        let n = dist.len().min(ok.len()).min(MAX_BATCH);
         let (x, y, dist, ok) = (&x[..n], &y[..n], &mut dist[..n], &mut ok[..n]);
         let (nx, ny) = ((self.blocks_x * B) as f32, (self.blocks_y * B) as f32);
         if !(nx < (1 << 22) as f32 && ny < (1 << 22) as f32) {
@@ -227,8 +230,8 @@ impl RoadField {
             }
             return;
         }
-        let (mut inside, mut cell, mut node) = ([false; N], [0u32; N], [0u32; N]);
-        let (mut fx, mut fy) = ([0.0f32; N], [0.0f32; N]);
+        let (inside, cell, node) = (&mut s.inside[..n], &mut s.cell[..n], &mut s.node[..n]);
+        let (fx, fy) = (&mut s.fx[..n], &mut s.fy[..n]);
         for k in 0..n {
             let gx = (x[k] - self.x0) * (1.0 / H);
             let gy = (y[k] - self.y0) * (1.0 / H);
@@ -253,13 +256,13 @@ impl RoadField {
             dist.fill(0.0);
             return;
         };
-        let mut base = [0u32; N];
+        let base = &mut s.base[..n];
         for k in 0..n {
             let b = self.index[(cell[k] as usize).min(last_cell)];
             let b = if inside[k] { b } else { EMPTY };
             base[k] = b * (BN * BN) as u32 + node[k];
         }
-        let (mut top_pair, mut bottom_pair) = ([0u32; N], [0u32; N]);
+        let (top_pair, bottom_pair) = (&mut s.top_pair[..n], &mut s.bottom_pair[..n]);
         for k in 0..n {
             top_pair[k] = self.pairs[(base[k] as usize).min(last_pair)];
             bottom_pair[k] = self.pairs[(base[k] as usize + BN).min(last_pair)];
@@ -271,6 +274,42 @@ impl RoadField {
             let bottom = d01 as f32 + fx[k] * (d11 as f32 - d01 as f32);
             dist[k] = (top + fy[k] * (bottom - top)) * 1e-3;
         }
+    }
+}
+
+/// The working arrays of [`RoadField::distance_batch`], one entry per point, kept across
+/// batches so that a batch starts without clearing them.
+#[derive(Debug, Clone)]
+pub struct RoadScratch {
+    inside: [bool; MAX_BATCH],
+    cell: [u32; MAX_BATCH],
+    node: [u32; MAX_BATCH],
+    fx: [f32; MAX_BATCH],
+    fy: [f32; MAX_BATCH],
+    base: [u32; MAX_BATCH],
+    top_pair: [u32; MAX_BATCH],
+    bottom_pair: [u32; MAX_BATCH],
+}
+
+impl RoadScratch {
+    /// Zeroed arrays.
+    pub fn new() -> Self {
+        RoadScratch {
+            inside: [false; MAX_BATCH],
+            cell: [0; MAX_BATCH],
+            node: [0; MAX_BATCH],
+            fx: [0.0; MAX_BATCH],
+            fy: [0.0; MAX_BATCH],
+            base: [0; MAX_BATCH],
+            top_pair: [0; MAX_BATCH],
+            bottom_pair: [0; MAX_BATCH],
+        }
+    }
+}
+
+impl Default for RoadScratch {
+    fn default() -> Self {
+        Self::new()
     }
 }
 
@@ -327,7 +366,13 @@ mod tests {
         let (mut some, mut none) = (0, 0);
         for (xs, ys) in x.chunks(BATCH).zip(y.chunks(BATCH)) {
             let (mut dist, mut ok) = ([0.0; BATCH], [false; BATCH]);
-            field.distance_batch::<BATCH>(xs, ys, &mut dist[..xs.len()], &mut ok[..xs.len()]);
+            field.distance_batch(
+                xs,
+                ys,
+                &mut dist[..xs.len()],
+                &mut ok[..xs.len()],
+                &mut RoadScratch::new(),
+            );
             for k in 0..xs.len() {
                 let expected = field.distance(xs[k], ys[k]);
                 assert_eq!(expected, ok[k].then_some(dist[k]), "{} {}", xs[k], ys[k]);

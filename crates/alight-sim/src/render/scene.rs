@@ -4,11 +4,11 @@
 //! the sky (with the sun's glare).
 
 use super::config::RoadStyle;
-use super::distractor::Distractors;
+use super::distractor::{CellScratch, Distractors};
 use super::frame::Frame;
 use super::pattern::{coverage_inv, PatternDims};
-use super::road::{RoadField, FIELD_ERROR_M, H_DIAGONAL};
-use super::texture::{GroundTexture, BATCH};
+use super::road::{RoadField, RoadScratch, FIELD_ERROR_M, H_DIAGONAL};
+use super::texture::{GroundTexture, TextureScratch, BATCH, MAX_BATCH};
 
 /// Pixel classes, for finding silhouette edges.
 pub const ID_OUTSIDE: u8 = 0;
@@ -141,11 +141,17 @@ impl Scene {
         (self.sky(f, d), ID_SKY)
     }
 
-    /// [`Scene::trace`]'s radiance for up to `N` camera-frame rays (`[x, y, z, alpha]`, all
-    /// inside the image circle; `out.len()` of them) at once: the car in batches of [`BATCH`],
-    /// the rays that miss it and point down in one ground batch (all parts), the rest sky. The
-    /// same values as one by one.
-    pub fn trace_batch<const N: usize>(&self, f: &Frame, rays: [&[f32]; 4], out: &mut [f32]) {
+    /// [`Scene::trace`]'s radiance for up to `N` (at most [`MAX_BATCH`]) camera-frame rays
+    /// (`[x, y, z, alpha]`, all inside the image circle; `out.len()` of them) at once, working
+    /// in `s`: the car in batches of [`BATCH`], the rays that miss it and point down in one
+    /// ground batch (all parts), the rest sky. The same values as one by one.
+    pub fn trace_batch<const N: usize>(
+        &self,
+        f: &Frame,
+        rays: [&[f32]; 4],
+        out: &mut [f32],
+        s: &mut GatherScratch,
+    ) {
         let n = out.len().min(N);
         let out = &mut out[..n];
         let rays = rays.map(|r| &r[..n]);
@@ -168,31 +174,36 @@ impl Scene {
                 }
             }
         }
-        self.ground_gathered::<N>(f, GroundParts::ALL, rays, &down[..n_down], out);
+        self.ground_gathered(f, GroundParts::ALL, rays, &down[..n_down], out, s);
     }
 
-    /// [`Scene::ground_batch`] of the rays `which` of a batch (`rays`, up to `N`): gathered,
-    /// shaded in one batch, their radiance written to `out` at their places.
+    /// [`Scene::ground_batch`] of the rays `which` (at most [`MAX_BATCH`]) of a batch
+    /// (`rays`): gathered into `s`, shaded in one batch, their radiance written to `out` at
+    /// their places.
     #[inline]
-    pub fn ground_gathered<const N: usize>(
+    pub fn ground_gathered(
         &self,
         f: &Frame,
         parts: GroundParts,
         rays: [&[f32]; 4],
         which: &[usize],
         out: &mut [f32],
+        s: &mut GatherScratch,
     ) {
-        let n = which.len().min(N);
-        let mut batch = [[0.0f32; N]; 4];
+        let n = which.len().min(MAX_BATCH);
+        let GatherScratch {
+            lanes,
+            radiance,
+            ground,
+        } = s;
         for (i, &k) in which[..n].iter().enumerate() {
-            for (b, a) in batch.iter_mut().zip(rays) {
+            for (b, a) in lanes.iter_mut().zip(rays) {
                 b[i] = a[k];
             }
         }
-        let mut ground = [0.0f32; N];
-        let gathered = [0, 1, 2, 3].map(|a| &batch[a][..n]);
-        self.ground_batch::<N>(f, parts, gathered, &mut ground[..n]);
-        for (&k, &g) in which[..n].iter().zip(&ground) {
+        let gathered = [0, 1, 2, 3].map(|a| &lanes[a][..n]);
+        self.ground_batch(f, parts, gathered, &mut radiance[..n], ground);
+        for (&k, &g) in which[..n].iter().zip(radiance.iter()) {
             out[k] = g;
         }
     }
@@ -251,24 +262,26 @@ impl Scene {
         rad
     }
 
-    /// [`Scene::ground`] for up to `N` rays at once (`out.len()` of them), given by their
-    /// camera-frame directions `x`, `y`, `z` and angular sizes `alpha`, all of which must point
-    /// down from a camera above the ground. The same values, computed in passes that vectorise
-    /// (ray–plane intersections, texture positions, lighting) with the parts that need lookups
-    /// per point (road, distractors, shadows) run only when `parts` asks for them.
+    /// [`Scene::ground`] for up to [`MAX_BATCH`] rays at once (`out.len()` of them), given by
+    /// their camera-frame directions `x`, `y`, `z` and angular sizes `alpha`, all of which must
+    /// point down from a camera above the ground, working in `s`. The same values, computed in
+    /// passes that vectorise (ray–plane intersections, texture positions, lighting) with the
+    /// parts that need lookups per point (road, distractors, shadows) run only when `parts`
+    /// asks for them.
     #[inline]
-    pub fn ground_batch<const N: usize>(
+    pub fn ground_batch(
         &self,
         f: &Frame,
         parts: GroundParts,
         rays: [&[f32]; 4],
         out: &mut [f32],
+        s: &mut GroundScratch,
     ) {
-        let n = out.len().min(N);
+        let n = out.len().min(MAX_BATCH);
         let out = &mut out[..n];
         let [rx, ry, rz, alpha] = rays.map(|r| &r[..n]);
         let o = f.o;
-        let (mut t, mut x, mut y, mut w) = ([0.0f32; N], [0.0; N], [0.0; N], [0.0; N]);
+        let (t, x, y, w) = (&mut s.t[..n], &mut s.x[..n], &mut s.y[..n], &mut s.w[..n]);
         for k in 0..n {
             let d = f.rotate([rx[k], ry[k], rz[k]]);
             // One division: the same expressions as in [`Scene::ground`].
@@ -278,9 +291,10 @@ impl Scene {
             y[k] = o[1] + t[k] * d[1];
             w[k] = t[k] * alpha[k] * (0.5 - 0.5 * inv);
         }
+        let (t, x, y, w) = (&*t, &*x, &*y, &*w);
         // The reflectance is built up in `out`, then lit in place.
         let a = out;
-        self.ground.albedo_batch::<N>(&x, &y, &w, a);
+        self.ground.albedo_batch(x, y, w, a, &mut s.texture);
         match parts.road {
             RoadPart::Clear => {}
             RoadPart::Inside => {
@@ -290,8 +304,8 @@ impl Scene {
             }
             RoadPart::Lookup => {
                 if let Some(road) = &self.road {
-                    let (mut dist, mut ok) = ([0.0f32; N], [false; N]);
-                    road.distance_batch::<N>(&x, &y, &mut dist[..n], &mut ok[..n]);
+                    let (dist, ok) = (&mut s.dist[..n], &mut s.ok[..n]);
+                    road.distance_batch(x, y, dist, ok, &mut s.road);
                     for k in 0..n {
                         let painted = self.paint_road(a[k], dist[k], w[k]);
                         a[k] = if ok[k] { painted } else { a[k] };
@@ -299,13 +313,14 @@ impl Scene {
                 }
             }
         }
+        let cells = &mut s.cells;
         match parts.distractors {
             DistractorPart::Clear => {}
-            DistractorPart::Bin(b) => self.distractors.shade_bin(b, &x, &y, &w, a),
-            DistractorPart::Lookup => self.distractors.shade_batch::<N>(&x, &y, &w, a),
+            DistractorPart::Bin(b) => self.distractors.shade_bin(b, x, y, w, a),
+            DistractorPart::Lookup => self.distractors.shade_batch(x, y, w, a, cells),
             DistractorPart::Shapes { mask, one_bin } => self
                 .distractors
-                .shade_shapes::<N>(mask, one_bin, &x, &y, &w, a),
+                .shade_shapes(mask, one_bin, x, y, w, a, cells),
         }
         let uav_shadow = f.ground_shadow.as_ref().filter(|_| parts.uav_shadow);
         let car_shadow = f.car_shadow.as_ref().filter(|_| parts.car_shadow);
@@ -316,21 +331,23 @@ impl Scene {
             }
             return;
         }
-        let mut shade = [0.0f32; N];
-        if let Some(s) = uav_shadow {
-            for k in 0..n {
-                shade[k] = s.occlusion_blend(x[k], y[k], w[k]);
+        let shade = &mut s.shade[..n];
+        match uav_shadow {
+            Some(u) => {
+                for k in 0..n {
+                    shade[k] = u.occlusion_blend(x[k], y[k], w[k]);
+                }
             }
+            None => shade.fill(0.0),
         }
-        if let Some(s) = car_shadow {
+        if let Some(c) = car_shadow {
             for k in 0..n {
-                shade[k] = (shade[k] + s.occlusion_blend(x[k], y[k], w[k])).min(1.0);
+                shade[k] = (shade[k] + c.occlusion_blend(x[k], y[k], w[k])).min(1.0);
             }
         }
         if parts.arena_shadows != 0 {
             let mask = parts.arena_shadows;
-            f.arena_shadows
-                .shade_batch(mask, &x, &y, &w, &mut shade[..n]);
+            f.arena_shadows.shade_batch(mask, x, y, w, shade);
         }
         for k in 0..n {
             a[k] = self.light(f, a[k], shade[k], t[k]);
@@ -403,5 +420,76 @@ impl Scene {
             None if road.radius() - H_DIAGONAL - margin >= outer => RoadPart::Clear,
             None => RoadPart::Lookup,
         }
+    }
+}
+
+/// The working arrays of [`Scene::ground_batch`] (one entry per ray of a batch, at most
+/// [`MAX_BATCH`]), kept across batches so that a batch starts without clearing them.
+#[derive(Debug, Clone, Default)]
+pub struct GroundScratch {
+    t: ScratchLane,
+    x: ScratchLane,
+    y: ScratchLane,
+    w: ScratchLane,
+    dist: ScratchLane,
+    ok: ScratchMask,
+    shade: ScratchLane,
+    texture: TextureScratch,
+    road: RoadScratch,
+    cells: CellScratch,
+}
+
+/// [`GroundScratch`] with the lanes that [`Scene::ground_gathered`] gathers rays into and
+/// shades them from.
+#[derive(Debug, Clone, Default)]
+pub struct GatherScratch {
+    lanes: [ScratchLane; 4],
+    radiance: ScratchLane,
+    pub(super) ground: GroundScratch,
+}
+
+/// One value per ray of a batch.
+#[derive(Debug, Clone)]
+struct ScratchLane([f32; MAX_BATCH]);
+
+impl Default for ScratchLane {
+    fn default() -> Self {
+        ScratchLane([0.0; MAX_BATCH])
+    }
+}
+
+impl std::ops::Deref for ScratchLane {
+    type Target = [f32; MAX_BATCH];
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for ScratchLane {
+    fn deref_mut(&mut self) -> &mut Self::Target {
+        &mut self.0
+    }
+}
+
+/// One flag per ray of a batch.
+#[derive(Debug, Clone)]
+struct ScratchMask([bool; MAX_BATCH]);
+
+impl Default for ScratchMask {
+    fn default() -> Self {
+        ScratchMask([false; MAX_BATCH])
+    }
+}
+
+impl std::ops::Deref for ScratchMask {
+    type Target = [bool; MAX_BATCH];
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for ScratchMask {
+    fn deref_mut(&mut self) -> &mut Self::Target {
+        &mut self.0
     }
 }

@@ -797,6 +797,9 @@ fn batched_traces_equal_single_traces() {
     let car = car_on_track(&track, 3.0);
     let sun = r.sun_direction(Time::ZERO);
     let mut compared = 0;
+    // One scratch for all batches, as in the renderer: what a batch leaves in it must not
+    // matter to the next.
+    let mut scratch = super::scene::GatherScratch::default();
     for (height, roll) in [(0.8, 0.0), (2.0, 0.3), (6.0, 1.2)] {
         let uav = UavState {
             q_wb: Quat::from_euler_angles(roll, -0.1, p.heading + 0.4),
@@ -817,8 +820,12 @@ fn batched_traces_equal_single_traces() {
             }
             let m = chunk.len();
             let mut out = [0.0f32; BATCH];
-            r.scene
-                .trace_batch::<BATCH>(&f, [0, 1, 2, 3].map(|a| &lanes[a][..m]), &mut out[..m]);
+            r.scene.trace_batch::<BATCH>(
+                &f,
+                [0, 1, 2, 3].map(|a| &lanes[a][..m]),
+                &mut out[..m],
+                &mut scratch,
+            );
             for (q, &i) in chunk.iter().enumerate() {
                 let ray = r.rays.get(i);
                 let single = r

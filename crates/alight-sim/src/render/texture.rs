@@ -13,6 +13,45 @@ use rand_chacha::ChaCha8Rng;
 const TILE: usize = 256;
 /// Rays per batch of the tracing passes: a tile's row.
 pub const BATCH: usize = 16;
+/// The most rays of one batch of the ground's shading (a tile's): the size of the scratch
+/// arrays the batches work in.
+pub const MAX_BATCH: usize = 256;
+
+/// The working arrays of [`GroundTexture::albedo_batch`], one entry per point, kept across
+/// batches so that a batch starts without clearing them.
+#[derive(Debug, Clone)]
+pub struct TextureScratch {
+    qf: [u32; MAX_BATCH],
+    uf: [f32; MAX_BATCH],
+    vf: [f32; MAX_BATCH],
+    qc: [u32; MAX_BATCH],
+    uc: [f32; MAX_BATCH],
+    vc: [f32; MAX_BATCH],
+    tf: [u32; MAX_BATCH],
+    tc: [u32; MAX_BATCH],
+}
+
+impl TextureScratch {
+    /// Zeroed arrays.
+    pub fn new() -> Self {
+        TextureScratch {
+            qf: [0; MAX_BATCH],
+            uf: [0.0; MAX_BATCH],
+            vf: [0.0; MAX_BATCH],
+            qc: [0; MAX_BATCH],
+            uc: [0.0; MAX_BATCH],
+            vc: [0.0; MAX_BATCH],
+            tf: [0; MAX_BATCH],
+            tc: [0; MAX_BATCH],
+        }
+    }
+}
+
+impl Default for TextureScratch {
+    fn default() -> Self {
+        Self::new()
+    }
+}
 /// Scale of the second, low-frequency lookup relative to the tile.
 const COARSE_SCALE: f32 = 17.37;
 
@@ -286,22 +325,23 @@ impl GroundTexture {
         self.combine(self.blend(qf, uf, vf), self.blend(qc, uc, vc))
     }
 
-    /// [`GroundTexture::albedo`] for up to `N` points at once (`out.len()` of them; the
-    /// inputs at least as long): the same values, computed in passes that vectorise (positions,
-    /// blends, combination) around the texel reads.
+    /// [`GroundTexture::albedo`] for up to [`MAX_BATCH`] points at once (`out.len()` of them;
+    /// the inputs at least as long), working in `s`: the same values, computed in passes that
+    /// vectorise (positions, blends, combination) around the texel reads.
     #[inline]
-    pub fn albedo_batch<const N: usize>(
+    pub fn albedo_batch(
         &self,
         x: &[f32],
         y: &[f32],
         footprint_m: &[f32],
         out: &mut [f32],
+        s: &mut TextureScratch,
     ) {
-        let n = out.len().min(N);
+        let n = out.len().min(MAX_BATCH);
         let (x, y, fp, out) = (&x[..n], &y[..n], &footprint_m[..n], &mut out[..n]);
         // Structure of arrays, so that the position pass vectorises.
-        let (mut qf, mut uf, mut vf) = ([0u32; N], [0.0f32; N], [0.0f32; N]);
-        let (mut qc, mut uc, mut vc) = ([0u32; N], [0.0f32; N], [0.0f32; N]);
+        let (qf, uf, vf) = (&mut s.qf[..n], &mut s.uf[..n], &mut s.vf[..n]);
+        let (qc, uc, vc) = (&mut s.qc[..n], &mut s.uc[..n], &mut s.vc[..n]);
         for k in 0..n {
             let [f, c] = self.locate_both(x[k], y[k], fp[k]);
             (qf[k], uf[k], vf[k]) = f;
@@ -318,7 +358,7 @@ impl GroundTexture {
             }
             return;
         };
-        let (mut tf, mut tc) = ([0u32; N], [0u32; N]);
+        let (tf, tc) = (&mut s.tf[..n], &mut s.tc[..n]);
         for k in 0..n {
             tf[k] = store[qf[k] as usize & (STORE - 1)];
             tc[k] = store[qc[k] as usize & (STORE - 1)];
@@ -367,7 +407,13 @@ mod tests {
                 },
             );
         let mut out = [0.0; BATCH];
-        t.albedo_batch::<BATCH>(&x, &y, &w, &mut out[..BATCH - 3]);
+        t.albedo_batch(
+            &x,
+            &y,
+            &w,
+            &mut out[..BATCH - 3],
+            &mut TextureScratch::new(),
+        );
         for k in 0..BATCH - 3 {
             assert_eq!(out[k], t.albedo(x[k], y[k], w[k]));
         }

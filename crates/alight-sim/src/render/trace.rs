@@ -6,12 +6,15 @@
 
 use super::frame::Frame;
 use super::rays::Rays;
-use super::scene::{meets_ground, GroundParts, Scene, ID_GROUND, ID_OUTSIDE, ID_ROOF, ID_SKY};
-use super::texture::BATCH;
+use super::scene::{
+    meets_ground, GatherScratch, GroundParts, Scene, ID_GROUND, ID_OUTSIDE, ID_ROOF, ID_SKY,
+};
+use super::texture::{BATCH, MAX_BATCH};
 use super::tiles::{Tile, TileWork, Tiles, TILE};
 
 /// Pixels of a full tile: the most one ground batch takes.
 const TILE_PIXELS: usize = TILE * TILE;
+const _: () = assert!(TILE_PIXELS <= MAX_BATCH && EDGE_RAYS <= MAX_BATCH);
 // A tile's row is traced as one batch.
 const _: () = assert!(TILE <= BATCH);
 
@@ -31,7 +34,9 @@ pub struct Tracer<'a> {
 
 impl Tracer<'_> {
     /// Trace one band of tiles (a row of them, `works` their work this frame) into the band's
-    /// radiance and class rows (`rad` and `ids`, from the band's first image row).
+    /// radiance and class rows (`rad` and `ids`, from the band's first image row), working in
+    /// `scratch`.
+    #[allow(clippy::too_many_arguments)] // The band, its buffers and its scratch.
     pub fn band(
         &self,
         tiles: &Tiles,
@@ -39,19 +44,27 @@ impl Tracer<'_> {
         works: &[TileWork],
         rad: &mut [f32],
         ids: &mut [u8],
+        scratch: &mut TraceScratch,
     ) {
         trace_band(
-            self.scene, self.frame, tiles, band, works, self.width, rad, ids,
+            self.scene, self.frame, tiles, band, works, self.width, rad, ids, scratch,
         );
     }
 
     /// Re-render the silhouette-edge pixels of the rows from `j0` (see [`supersample_row`]),
     /// `rad` their radiance (whole rows); `ids` holds the whole image's classes. The image's
     /// first and last rows are left as they are (their neighbours are not all in the image).
-    /// The rows' edge pixels are traced in shared batches.
-    pub fn supersample_rows(&self, rays: &Rays, ids: &[u8], j0: usize, rad: &mut [f32]) {
+    /// The rows' edge pixels are traced in shared batches, working in `scratch`.
+    pub fn supersample_rows(
+        &self,
+        rays: &Rays,
+        ids: &[u8],
+        j0: usize,
+        rad: &mut [f32],
+        scratch: &mut TraceScratch,
+    ) {
         let height = ids.len() / self.width;
-        let mut batch = EdgeBatch::new(self.scene, self.frame);
+        let mut batch = EdgeBatch::new(self.scene, self.frame, &mut scratch.gather);
         for r in 0..rad.len() / self.width {
             let j = j0 + r;
             if j == 0 || j + 1 >= height {
@@ -75,7 +88,14 @@ fn trace_band(
     width: usize,
     rad: &mut [f32],
     ids: &mut [u8],
+    scratch: &mut TraceScratch,
 ) {
+    let TraceScratch {
+        radiance: t_rad,
+        ids: t_ids,
+        which: ground,
+        gather,
+    } = scratch;
     let Some(y_band) = band.first().map(|t| t.y0) else {
         return;
     };
@@ -103,16 +123,16 @@ fn trace_band(
             }
             // A tile is at most TILE × TILE pixels (`Tiles::new`), a row at most one batch.
             TileWork::Ground(_) | TileWork::CarOrGround(_) | TileWork::Full => {
-                let mut t_rad = [0.0f32; TILE_PIXELS];
-                let mut t_ids = [ID_GROUND; TILE_PIXELS];
+                // Every pixel's radiance is written below; the classes are, except in a
+                // tile of ground only.
                 if matches!(work, TileWork::Ground(_)) && tile.all_valid {
                     // Every ray hits the ground: one batch over the tile.
-                    scene.ground_batch::<TILE_PIXELS>(f, parts, rays, &mut t_rad[..count]);
+                    scene.ground_batch(f, parts, rays, &mut t_rad[..count], &mut gather.ground);
+                    t_ids[..count].fill(ID_GROUND);
                 } else {
                     // Row by row, the car (or the image circle's border) first (and for a tile
                     // that may see anything, the sky); the rays left for the ground gathered
                     // over the tile and shaded in one batch.
-                    let mut ground = [0usize; TILE_PIXELS];
                     let mut m = 0;
                     for r in 0..th {
                         let span = own(r);
@@ -137,7 +157,7 @@ fn trace_band(
                             m += 1;
                         }
                     }
-                    scene.ground_gathered::<TILE_PIXELS>(f, parts, rays, &ground[..m], &mut t_rad);
+                    scene.ground_gathered(f, parts, rays, &ground[..m], &mut t_rad[..], gather);
                 }
                 for r in 0..th {
                     copy_row(&mut rad[row(r)], &t_rad[own(r)]);
@@ -145,6 +165,35 @@ fn trace_band(
                 }
             }
         }
+    }
+}
+
+/// The working arrays of the tracing of one band (a tile's radiance, classes and ground rays,
+/// and the ground batches' scratch), kept from band to band and frame to frame so that a tile
+/// starts without clearing them.
+#[derive(Debug, Clone)]
+pub struct TraceScratch {
+    radiance: [f32; TILE_PIXELS],
+    ids: [u8; TILE_PIXELS],
+    which: [usize; TILE_PIXELS],
+    gather: GatherScratch,
+}
+
+impl TraceScratch {
+    /// Zeroed arrays.
+    pub fn new() -> Self {
+        TraceScratch {
+            radiance: [0.0; TILE_PIXELS],
+            ids: [ID_GROUND; TILE_PIXELS],
+            which: [0; TILE_PIXELS],
+            gather: GatherScratch::default(),
+        }
+    }
+}
+
+impl Default for TraceScratch {
+    fn default() -> Self {
+        Self::new()
     }
 }
 
@@ -314,6 +363,8 @@ const EDGE_PIXELS: usize = EDGE_RAYS / 4;
 struct EdgeBatch<'a> {
     scene: &'a Scene,
     frame: &'a Frame,
+    /// Where the batches are traced.
+    scratch: &'a mut GatherScratch,
     /// The sub-sample rays, `[x, y, z, alpha]`, four per pixel.
     lanes: [[f32; EDGE_RAYS]; 4],
     /// Their pixels, as indices into the band's radiance.
@@ -323,10 +374,11 @@ struct EdgeBatch<'a> {
 }
 
 impl<'a> EdgeBatch<'a> {
-    fn new(scene: &'a Scene, frame: &'a Frame) -> Self {
+    fn new(scene: &'a Scene, frame: &'a Frame, scratch: &'a mut GatherScratch) -> Self {
         EdgeBatch {
             scene,
             frame,
+            scratch,
             lanes: [[0.0; EDGE_RAYS]; 4],
             pixels: [0; EDGE_PIXELS],
             n: 0,
@@ -358,7 +410,7 @@ impl<'a> EdgeBatch<'a> {
         let lanes = &self.lanes;
         let rays = [0, 1, 2, 3].map(|a| &lanes[a][..m]);
         self.scene
-            .trace_batch::<EDGE_RAYS>(self.frame, rays, &mut out[..m]);
+            .trace_batch::<EDGE_RAYS>(self.frame, rays, &mut out[..m], self.scratch);
         for (q, &p) in self.pixels[..self.n].iter().enumerate() {
             // The same sum, in the same order, as sample by sample.
             let mut sum = 0.0;
