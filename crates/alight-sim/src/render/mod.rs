@@ -290,7 +290,10 @@ impl Renderer {
             radiance: vec![0.0; width * height],
             accum: vec![0.0; width * height],
             ids: vec![0; width * height],
-            scratch: vec![TraceScratch::new(); height.div_ceil(TILE.min(DEVELOP_ROWS))],
+            scratch: vec![
+                TraceScratch::new(width * TILE.max(DEVELOP_ROWS));
+                height.div_ceil(TILE.min(DEVELOP_ROWS))
+            ],
         })
     }
 

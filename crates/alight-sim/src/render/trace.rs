@@ -51,10 +51,13 @@ impl Tracer<'_> {
         );
     }
 
-    /// Re-render the silhouette-edge pixels of the rows from `j0` (see [`supersample_row`]),
-    /// `rad` their radiance (whole rows); `ids` holds the whole image's classes. The image's
-    /// first and last rows are left as they are (their neighbours are not all in the image).
-    /// The rows' edge pixels are traced in shared batches, working in `scratch`.
+    /// Re-render the silhouette-edge pixels of the rows from `j0` (found by [`find_edges`])
+    /// with 2 × 2 samples, `rad` their radiance (whole rows); `ids` holds the whole image's
+    /// classes. The image's first and last rows are left as they are (their neighbours are not
+    /// all in the image). Working in `scratch`, the rows' edge pixels are found first, then
+    /// their sub-sample rays interpolated [`EDGE_CHUNK`] pixels at a time (a tight loop, so
+    /// that the reads of the rays, which are rarely in cache, overlap), then traced in batches
+    /// of [`EDGE_RAYS`].
     pub fn supersample_rows(
         &self,
         rays: &Rays,
@@ -63,16 +66,41 @@ impl Tracer<'_> {
         rad: &mut [f32],
         scratch: &mut TraceScratch,
     ) {
-        let height = ids.len() / self.width;
-        let mut batch = EdgeBatch::new(self.scene, self.frame, &mut scratch.gather);
-        for r in 0..rad.len() / self.width {
+        let (w, height) = (self.width, ids.len() / self.width);
+        let TraceScratch { edges, gather, .. } = scratch;
+        edges.pixels.clear();
+        for r in 0..rad.len() / w {
             let j = j0 + r;
             if j == 0 || j + 1 >= height {
                 continue;
             }
-            supersample_row(&mut batch, rays, ids, self.width, j, r * self.width, rad);
+            find_edges(ids, w, j, &mut edges.pixels);
         }
-        batch.flush(rad);
+        let first = j0 * w;
+        let EdgeScratch {
+            pixels,
+            lanes,
+            at,
+            out,
+        } = edges;
+        for chunk in pixels.chunks(EDGE_CHUNK) {
+            let m = subsample_rays(rays, w, chunk, lanes, at);
+            for b in (0..m).step_by(EDGE_PIXELS) {
+                let q = (m - b).min(EDGE_PIXELS);
+                let span = 4 * b..4 * (b + q);
+                let batch = [0, 1, 2, 3].map(|a| &lanes[a][span.clone()]);
+                self.scene
+                    .trace_batch::<EDGE_RAYS>(self.frame, batch, &mut out[..4 * q], gather);
+                for (p, &idx) in at[b..b + q].iter().enumerate() {
+                    // The same sum, in the same order, as sample by sample.
+                    let mut sum = 0.0;
+                    for v in &out[4 * p..4 * p + 4] {
+                        sum += v;
+                    }
+                    rad[idx as usize - first] = 0.25 * sum;
+                }
+            }
+        }
     }
 }
 
@@ -95,6 +123,7 @@ fn trace_band(
         ids: t_ids,
         which: ground,
         gather,
+        ..
     } = scratch;
     let Some(y_band) = band.first().map(|t| t.y0) else {
         return;
@@ -177,23 +206,19 @@ pub struct TraceScratch {
     ids: [u8; TILE_PIXELS],
     which: [usize; TILE_PIXELS],
     gather: GatherScratch,
+    edges: EdgeScratch,
 }
 
 impl TraceScratch {
-    /// Zeroed arrays.
-    pub fn new() -> Self {
+    /// Zeroed arrays, for bands of at most `band_pixels` pixels.
+    pub fn new(band_pixels: usize) -> Self {
         TraceScratch {
             radiance: [0.0; TILE_PIXELS],
             ids: [ID_GROUND; TILE_PIXELS],
             which: [0; TILE_PIXELS],
             gather: GatherScratch::default(),
+            edges: EdgeScratch::new(band_pixels),
         }
-    }
-}
-
-impl Default for TraceScratch {
-    fn default() -> Self {
-        Self::new()
     }
 }
 
@@ -281,21 +306,11 @@ fn car_one_by_one(
     n
 }
 
-/// Queue into `batch` the pixels of row `j` (not the first or last) whose class differs from a
-/// 4-neighbour's, for re-rendering with 2 × 2 samples; `ids` holds the whole image's classes,
-/// `rad` the radiance of the rows that the batch writes, this row's from `at`. The row is
-/// scanned in spans of [`EDGE_SPAN`] with a test that vectorises; only spans with an edge are
-/// visited pixel by pixel.
-fn supersample_row(
-    batch: &mut EdgeBatch,
-    rays: &Rays,
-    ids: &[u8],
-    width: usize,
-    j: usize,
-    at: usize,
-    rad: &mut [f32],
-) {
-    let w = width;
+/// Append to `found` the pixels (image indices) of row `j` (not the first or last) whose class
+/// differs from a 4-neighbour's, for re-rendering with 2 × 2 samples; `ids` holds the whole
+/// image's classes. The row is scanned in spans of [`EDGE_SPAN`] with a test that vectorises;
+/// only the edge pixels of a span are visited.
+fn find_edges(ids: &[u8], w: usize, j: usize, found: &mut Vec<u32>) {
     let mut i0 = 1;
     while i0 < w - 1 {
         let i1 = (i0 + EDGE_SPAN).min(w - 1);
@@ -310,9 +325,12 @@ fn supersample_row(
             at_row(0, 0),
             at_row(2, 0),
         );
-        let edges = span_edges(centre, [left, right, up, down]);
-        if edges != 0 {
-            supersample_span(batch, rays, w, j, i0, edges, at, rad);
+        let mut edges = span_edges(centre, [left, right, up, down]);
+        while edges != 0 {
+            let i = i0 + edges.trailing_zeros() as usize;
+            edges &= edges - 1;
+            // Within the capacity reserved (a band's pixels): no allocation.
+            found.push((j * w + i) as u32);
         }
         i0 = i1;
     }
@@ -356,92 +374,58 @@ fn class_edge(id: u8, neighbours: [u8; 4]) -> bool {
 const EDGE_RAYS: usize = 64;
 /// Pixels per batch of sub-samples.
 const EDGE_PIXELS: usize = EDGE_RAYS / 4;
+/// Edge pixels whose sub-sample rays are interpolated in one pass.
+const EDGE_CHUNK: usize = 256;
 
-/// The edge pixels of a band of rows waiting for their sub-samples to be traced,
-/// [`EDGE_PIXELS`] at a time (the batch carries over from span to span and row to row, so that
-/// it is traced full).
-struct EdgeBatch<'a> {
-    scene: &'a Scene,
-    frame: &'a Frame,
-    /// Where the batches are traced.
-    scratch: &'a mut GatherScratch,
-    /// The sub-sample rays, `[x, y, z, alpha]`, four per pixel.
-    lanes: [[f32; EDGE_RAYS]; 4],
-    /// Their pixels, as indices into the band's radiance.
-    pixels: [usize; EDGE_PIXELS],
-    /// How many are waiting.
-    n: usize,
+/// The edge pixels of a band of rows and their sub-sample rays (see
+/// [`Tracer::supersample_rows`]).
+#[derive(Debug)]
+struct EdgeScratch {
+    /// The band's edge pixels, image indices (capacity: the band's pixels).
+    pixels: Vec<u32>,
+    /// The sub-sample rays of a chunk of them, `[x, y, z, alpha]`, four per pixel.
+    lanes: [[f32; 4 * EDGE_CHUNK]; 4],
+    /// The pixels (image indices) whose rays are in `lanes`.
+    at: [u32; EDGE_CHUNK],
+    /// The traced sub-samples of one batch.
+    out: [f32; EDGE_RAYS],
 }
 
-impl<'a> EdgeBatch<'a> {
-    fn new(scene: &'a Scene, frame: &'a Frame, scratch: &'a mut GatherScratch) -> Self {
-        EdgeBatch {
-            scene,
-            frame,
-            scratch,
-            lanes: [[0.0; EDGE_RAYS]; 4],
-            pixels: [0; EDGE_PIXELS],
-            n: 0,
-        }
-    }
-
-    /// Queue pixel `p` (an index into the band's radiance `rad`) with its sub-sample rays;
-    /// trace the batch into `rad` when full.
-    fn push(&mut self, p: usize, subsamples: [[f32; 4]; 4], rad: &mut [f32]) {
-        for (s, ray) in subsamples.iter().enumerate() {
-            for (lane, &v) in self.lanes.iter_mut().zip(ray) {
-                lane[4 * self.n + s] = v;
-            }
-        }
-        self.pixels[self.n] = p;
-        self.n += 1;
-        if self.n == EDGE_PIXELS {
-            self.flush(rad);
-        }
-    }
-
-    /// Trace the waiting pixels' sub-samples and write their means to `rad`.
-    fn flush(&mut self, rad: &mut [f32]) {
-        let m = 4 * self.n;
-        if m == 0 {
-            return;
-        }
-        let mut out = [0.0f32; EDGE_RAYS];
-        let lanes = &self.lanes;
-        let rays = [0, 1, 2, 3].map(|a| &lanes[a][..m]);
-        self.scene
-            .trace_batch::<EDGE_RAYS>(self.frame, rays, &mut out[..m], self.scratch);
-        for (q, &p) in self.pixels[..self.n].iter().enumerate() {
-            // The same sum, in the same order, as sample by sample.
-            let mut sum = 0.0;
-            for v in &out[4 * q..4 * q + 4] {
-                sum += v;
-            }
-            rad[p] = 0.25 * sum;
-        }
-        self.n = 0;
+impl Clone for EdgeScratch {
+    /// A copy with the same capacity (a derived clone would drop it, and the copy would then
+    /// allocate while rendering).
+    fn clone(&self) -> Self {
+        let mut pixels = Vec::with_capacity(self.pixels.capacity());
+        pixels.extend_from_slice(&self.pixels);
+        EdgeScratch { pixels, ..*self }
     }
 }
 
-/// Queue the edge pixels of row `j` (not on the image border), those of bit k of `edges` at
-/// column `i0 + k`, whose neighbours are all inside the image circle into `batch`: their
-/// sub-sample rays, interpolated from the neighbours' rays; the row's radiance starts at `at`
-/// in `rad`.
-#[allow(clippy::too_many_arguments)] // The private body of supersample_row.
-fn supersample_span(
-    batch: &mut EdgeBatch,
+impl EdgeScratch {
+    fn new(band_pixels: usize) -> Self {
+        EdgeScratch {
+            pixels: Vec::with_capacity(band_pixels),
+            lanes: [[0.0; 4 * EDGE_CHUNK]; 4],
+            at: [0; EDGE_CHUNK],
+            out: [0.0; EDGE_RAYS],
+        }
+    }
+}
+
+/// The 2 × 2 sub-sample rays of the edge pixels `chunk` (image indices, at most
+/// [`EDGE_CHUNK`], not on the image border) whose four neighbours are inside the image circle,
+/// interpolated from the neighbours' rays, written to `lanes` (four per pixel) and their
+/// pixels to `at`; returns how many pixels.
+fn subsample_rays(
     rays: &Rays,
     w: usize,
-    j: usize,
-    i0: usize,
-    mut edges: u32,
-    at: usize,
-    rad: &mut [f32],
-) {
-    while edges != 0 {
-        let i = i0 + edges.trailing_zeros() as usize;
-        edges &= edges - 1;
-        let idx = j * w + i;
+    chunk: &[u32],
+    lanes: &mut [[f32; 4 * EDGE_CHUNK]; 4],
+    at: &mut [u32; EDGE_CHUNK],
+) -> usize {
+    let mut m = 0;
+    for &p in chunk.iter().take(EDGE_CHUNK) {
+        let idx = p as usize;
         let (l, rr, u, dn) = (
             rays.get(idx - 1),
             rays.get(idx + 1),
@@ -466,6 +450,13 @@ fn supersample_span(
             subsample(-0.25, 0.25),
             subsample(0.25, 0.25),
         ];
-        batch.push(at + i, subsamples, rad);
+        for (s, ray) in subsamples.iter().enumerate() {
+            for (lane, &v) in lanes.iter_mut().zip(ray) {
+                lane[4 * m + s] = v;
+            }
+        }
+        at[m] = p;
+        m += 1;
     }
+    m
 }
