@@ -473,8 +473,11 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
         )?;
         render_ms.push(start.elapsed().as_secs_f64() * 1e3);
         if (gain - 1.0).abs() > 1e-9 {
+            // The same values as pixel by pixel, from a table of the 256 levels.
+            let table: [u8; 256] =
+                std::array::from_fn(|v| (v as f64 * gain).clamp(0.0, 255.0) as u8);
             for p in image.iter_mut() {
-                *p = (f64::from(*p) * gain).clamp(0.0, 255.0) as u8;
+                *p = table[usize::from(*p)];
             }
         }
         let truth = if empty {
