@@ -57,6 +57,7 @@ mod film;
 mod frame;
 mod noise;
 mod occupancy;
+mod pages;
 mod pattern;
 mod rays;
 mod road;
@@ -85,6 +86,7 @@ use distractor::Distractors;
 use film::Film;
 use frame::Frame;
 use noise::mix64;
+use pages::PageBuf;
 use pattern::PatternDims;
 use rayon::prelude::*;
 use rays::Rays;
@@ -165,9 +167,9 @@ pub struct Renderer {
     scene: Scene,
     /// Image formation and noise.
     film: Film,
-    radiance: Vec<f32>,
-    accum: Vec<f32>,
-    ids: Vec<u8>,
+    radiance: PageBuf<f32>,
+    accum: PageBuf<f32>,
+    ids: PageBuf<u8>,
     /// The tracing's working arrays: one set per band of rows (the bands of a parallel frame
     /// run at once), the first used for all on this thread.
     scratch: Vec<TraceScratch>,
@@ -287,9 +289,9 @@ impl Renderer {
             parallel: false,
             scene,
             film,
-            radiance: vec![0.0; width * height],
-            accum: vec![0.0; width * height],
-            ids: vec![0; width * height],
+            radiance: PageBuf::zeroed(width * height),
+            accum: PageBuf::zeroed(width * height),
+            ids: PageBuf::zeroed(width * height),
             scratch: vec![
                 TraceScratch::new(width * TILE.max(DEVELOP_ROWS));
                 height.div_ceil(TILE.min(DEVELOP_ROWS))
@@ -427,11 +429,11 @@ impl Renderer {
             }
             let wgt = 1.0 / samples as f32;
             if k == 0 {
-                for (a, r) in self.accum.iter_mut().zip(&self.radiance) {
+                for (a, r) in self.accum.iter_mut().zip(self.radiance.iter()) {
                     *a = r * wgt;
                 }
             } else {
-                for (a, r) in self.accum.iter_mut().zip(&self.radiance) {
+                for (a, r) in self.accum.iter_mut().zip(self.radiance.iter()) {
                     *a += r * wgt;
                 }
             }

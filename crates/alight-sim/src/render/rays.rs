@@ -4,6 +4,7 @@
 //! vignetting factor, an array of its own for the film pass. The tracing reads its own copy of
 //! the rays, in tile order (`super::tiles`).
 
+use super::pages::PageBuf;
 use alight_vision::FisheyeCamera;
 
 /// The rays of a `width` × `height` image, row-major.
@@ -11,9 +12,9 @@ use alight_vision::FisheyeCamera;
 pub struct Rays {
     /// Per pixel: the unit direction (camera frame) and the angular size (rad: the mean chord
     /// to the right and lower neighbours; 0 marks a pixel outside the valid image circle).
-    rays: Vec<[f32; 4]>,
+    rays: PageBuf<[f32; 4]>,
     /// Vignetting factor (0 outside the valid image circle).
-    pub vignette: Vec<f32>,
+    pub vignette: PageBuf<f32>,
 }
 
 impl Rays {
@@ -56,7 +57,7 @@ impl Rays {
         }
         let cos_max = camera.max_theta().cos() as f32;
         let scale = 1.0 / (1.0 - cos_max).max(1e-3);
-        let vignette = dirs
+        let vignette: Vec<f32> = dirs
             .iter()
             .zip(&alpha)
             .map(|(d, &a)| {
@@ -68,13 +69,14 @@ impl Rays {
                 }
             })
             .collect();
+        let rays: Vec<[f32; 4]> = dirs
+            .iter()
+            .zip(&alpha)
+            .map(|(d, &a)| [d[0], d[1], d[2], a])
+            .collect();
         Rays {
-            rays: dirs
-                .iter()
-                .zip(&alpha)
-                .map(|(d, &a)| [d[0], d[1], d[2], a])
-                .collect(),
-            vignette,
+            rays: PageBuf::from(&rays[..]),
+            vignette: PageBuf::from(&vignette[..]),
         }
     }
 
@@ -82,5 +84,11 @@ impl Rays {
     #[inline]
     pub fn get(&self, idx: usize) -> [f32; 4] {
         self.rays[idx]
+    }
+
+    /// All pixels' [`Rays::get`], row-major.
+    #[inline]
+    pub fn table(&self) -> &[[f32; 4]] {
+        &self.rays
     }
 }

@@ -12,6 +12,7 @@
 //! box test; the result is the same as the full per-pixel trace.
 
 use super::frame::{CarFrame, Frame};
+use super::pages::PageBuf;
 use super::rays::Rays;
 use super::scene::{GroundParts, Scene};
 
@@ -73,7 +74,7 @@ pub struct Tiles {
     pub tiles: Vec<Tile>,
     /// The rays (x, y, z, angular size, as in [`Rays`]) in tile order: tile by tile, each
     /// row-major from its `start`, so a tile's rays are read from one contiguous range.
-    pub rays: [Vec<f32>; 4],
+    pub rays: [PageBuf<f32>; 4],
     /// Tiles per row.
     pub across: usize,
 }
@@ -145,7 +146,7 @@ impl Tiles {
         }
         Tiles {
             tiles,
-            rays: ordered,
+            rays: ordered.each_ref().map(|lane| PageBuf::from(&lane[..])),
             across: width.div_ceil(TILE),
         }
     }

@@ -424,18 +424,19 @@ fn subsample_rays(
     at: &mut [u32; EDGE_CHUNK],
 ) -> usize {
     let mut m = 0;
+    let table = rays.table();
     for &p in chunk.iter().take(EDGE_CHUNK) {
         let idx = p as usize;
         let (l, rr, u, dn) = (
-            rays.get(idx - 1),
-            rays.get(idx + 1),
-            rays.get(idx - w),
-            rays.get(idx + w),
+            table[idx - 1],
+            table[idx + 1],
+            table[idx - w],
+            table[idx + w],
         );
         if l[3] <= 0.0 || rr[3] <= 0.0 || u[3] <= 0.0 || dn[3] <= 0.0 {
             continue;
         }
-        let c = rays.get(idx);
+        let c = table[idx];
         let subsample = |su: f32, sv: f32| {
             let mut ray = [0.0f32; 4];
             for k in 0..3 {
