@@ -398,6 +398,11 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
     for r in &mut renderers {
         r.set_parallel(parallel_render);
     }
+    // One workspace for all: each frame finds it in cache, as one renderer's in a trial.
+    let mut workspace = match renderers.first() {
+        Some(r) => r.workspace(),
+        None => return Err(RenderError::Config("no renderer".to_string())),
+    };
     let mut detector = Detector::new(&DetectorConfig::default(), camera.width(), camera.height())
         .map_err(|e| RenderError::Config(e.to_string()))?;
     detector
@@ -465,7 +470,8 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
         let renderer =
             &mut renderers[2 * kind + usize::from(distract) + if arena { plain } else { 0 }];
         let start = Instant::now();
-        renderer.render(
+        renderer.render_in(
+            &mut workspace,
             Time::from_secs_f64(k as f64 * 0.1),
             &uav,
             (!empty).then_some(&car),

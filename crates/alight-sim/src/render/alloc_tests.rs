@@ -1,4 +1,4 @@
-//! [`Renderer::render`] allocates nothing: a counting global allocator (for this test binary)
+//! [`Renderer::render`] (and [`Renderer::render_in`], and a clone's) allocates nothing: a counting global allocator (for this test binary)
 //! counts the allocations made on the calling thread while frames are rendered.
 
 use super::*;
@@ -31,6 +31,9 @@ fn rendering_allocates_nothing() {
     let p = track.point(8.0);
     let car = super::tests::car_on_track(&track, 8.0);
     let mut out = vec![0u8; r.width() * r.height()];
+    // A clone (its buffers copied with their capacity) and a shared workspace too.
+    let mut copy = r.clone();
+    let mut ws = r.workspace();
     let before = allocations();
     for (k, height) in [8.0, 2.0, 0.5, 20.0].iter().enumerate() {
         let uav = UavState {
@@ -42,6 +45,14 @@ fn rendering_allocates_nothing() {
             .expect("renders");
         r.render(Time::from_millis(k as i64), &uav, None, &mut out)
             .expect("renders");
+        copy.render_in(
+            &mut ws,
+            Time::from_millis(k as i64),
+            &uav,
+            Some(&car),
+            &mut out,
+        )
+        .expect("renders");
     }
     assert_eq!(allocations() - before, 0);
 }

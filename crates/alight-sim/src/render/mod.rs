@@ -66,6 +66,7 @@ mod shadow;
 mod texture;
 mod tiles;
 mod trace;
+mod workspace;
 
 #[cfg(test)]
 mod alloc_tests;
@@ -86,7 +87,6 @@ use distractor::Distractors;
 use film::Film;
 use frame::Frame;
 use noise::mix64;
-use pages::PageBuf;
 use pattern::PatternDims;
 use rayon::prelude::*;
 use rays::Rays;
@@ -96,6 +96,7 @@ use std::sync::Arc;
 use texture::GroundTexture;
 use tiles::{Tile, TileWork, Tiles, TILE};
 use trace::{TraceScratch, Tracer};
+pub use workspace::RenderWorkspace;
 
 /// One band's piece of [`Renderer::trace_all`]: its tiles and their work, its radiance and class
 /// rows.
@@ -130,6 +131,14 @@ pub enum RenderError {
     /// A state (UAV, car) or the time holds a non-finite value.
     #[error("non-finite {0} state")]
     NonFinite(&'static str),
+    /// The workspace was made for frames of another size.
+    #[error("the workspace is for {got:?} frames, the renderer's are {expected:?}")]
+    WorkspaceSize {
+        /// The renderer's (width, height).
+        expected: (usize, usize),
+        /// The workspace's.
+        got: (usize, usize),
+    },
 }
 
 /// The true landing pattern in an image, for evaluating detectors.
@@ -157,8 +166,6 @@ pub struct Renderer {
     rays: Arc<Rays>,
     /// The tiles and their ray cones, for culling (shared as `rays`).
     tiles: Arc<Tiles>,
-    /// Each tile's work in the frame being traced.
-    work: Vec<TileWork>,
     /// Whether frames are rendered on rayon's thread pool.
     parallel: bool,
     /// Whether tiles are culled (always, except in the tests that check culling changes
@@ -167,12 +174,8 @@ pub struct Renderer {
     scene: Scene,
     /// Image formation and noise.
     film: Film,
-    radiance: PageBuf<f32>,
-    accum: PageBuf<f32>,
-    ids: PageBuf<u8>,
-    /// The tracing's working arrays: one set per band of rows (the bands of a parallel frame
-    /// run at once), the first used for all on this thread.
-    scratch: Vec<TraceScratch>,
+    /// The frame's working buffers.
+    ws: RenderWorkspace,
 }
 
 impl Renderer {
@@ -283,20 +286,43 @@ impl Renderer {
             width,
             height,
             rays,
-            work: vec![TileWork::Full; tiles.tiles.len()],
+            ws: RenderWorkspace::new(width, height, tiles.tiles.len()),
             tiles,
             culling: true,
             parallel: false,
             scene,
             film,
-            radiance: PageBuf::zeroed(width * height),
-            accum: PageBuf::zeroed(width * height),
-            ids: PageBuf::zeroed(width * height),
-            scratch: vec![
-                TraceScratch::new(width * TILE.max(DEVELOP_ROWS));
-                height.div_ceil(TILE.min(DEVELOP_ROWS))
-            ],
         })
+    }
+
+    /// A new workspace for frames of this renderer's size ([`Renderer::render_in`]).
+    pub fn workspace(&self) -> RenderWorkspace {
+        RenderWorkspace::new(self.width, self.height, self.tiles.tiles.len())
+    }
+
+    /// [`Renderer::render`] working in `ws` instead of the renderer's own buffers: the same
+    /// image. Renderers of one image size (say, those of [`Renderer::for_scene`]) that take
+    /// turns with one workspace find it in cache, as a single renderer finds its own; each
+    /// with buffers of its own would not. Errors (and leaves `out` untouched) for a workspace of
+    /// another size, as `render` does for its own reasons.
+    pub fn render_in(
+        &mut self,
+        ws: &mut RenderWorkspace,
+        t: Time,
+        uav: &UavState,
+        car: Option<&CarState>,
+        out: &mut [u8],
+    ) -> Result<(), RenderError> {
+        if !ws.fits(self.width, self.height, self.tiles.tiles.len()) {
+            return Err(RenderError::WorkspaceSize {
+                expected: (self.width, self.height),
+                got: (ws.width, ws.height),
+            });
+        }
+        std::mem::swap(&mut self.ws, ws);
+        let rendered = self.render(t, uav, car, out);
+        std::mem::swap(&mut self.ws, ws);
+        rendered
     }
 
     /// Render frames on rayon's thread pool (bands of rows in parallel) or on the calling thread
@@ -429,11 +455,11 @@ impl Renderer {
             }
             let wgt = 1.0 / samples as f32;
             if k == 0 {
-                for (a, r) in self.accum.iter_mut().zip(self.radiance.iter()) {
+                for (a, r) in self.ws.accum.iter_mut().zip(self.ws.radiance.iter()) {
                     *a = r * wgt;
                 }
             } else {
-                for (a, r) in self.accum.iter_mut().zip(self.radiance.iter()) {
+                for (a, r) in self.ws.accum.iter_mut().zip(self.ws.radiance.iter()) {
                     *a += r * wgt;
                 }
             }
@@ -462,16 +488,16 @@ impl Renderer {
     ) {
         let (w, parallel) = (self.width, self.parallel);
         let band_len = DEVELOP_ROWS * w;
-        let (rays, ids, film) = (&self.rays, &self.ids, &self.film);
+        let (rays, ids, film) = (&self.rays, &self.ws.ids, &self.film);
         let tracer = edges.map(|frame| Tracer {
             scene: &self.scene,
             frame,
             width: w,
         });
         let src = if blurred {
-            &mut self.accum
+            &mut self.ws.accum
         } else {
-            &mut self.radiance
+            &mut self.ws.radiance
         };
         let band = |(c, (rad, out)): (usize, (&mut [f32], &mut [u8])), s: &mut TraceScratch| {
             let first = c * band_len;
@@ -481,7 +507,7 @@ impl Renderer {
             let vignette = &rays.vignette[first..first + rad.len()];
             film.develop(rad, vignette, gain, key, first, out);
         };
-        let scratch = &mut self.scratch;
+        let scratch = &mut self.ws.scratch;
         if parallel {
             src.par_chunks_mut(band_len)
                 .zip(out.par_chunks_mut(band_len))
@@ -518,26 +544,31 @@ impl Renderer {
             }
             tracer.band(tiles, band, works, rad, ids, s);
         };
-        let scratch = &mut self.scratch;
+        let scratch = &mut self.ws.scratch;
         if self.parallel {
             let bands = tiles
                 .tiles
                 .par_chunks(across)
-                .zip(self.work.par_chunks_mut(across));
+                .zip(self.ws.work.par_chunks_mut(across));
             let buffers = self
+                .ws
                 .radiance
                 .par_chunks_mut(band_len)
-                .zip(self.ids.par_chunks_mut(band_len));
+                .zip(self.ws.ids.par_chunks_mut(band_len));
             bands
                 .zip(buffers)
                 .zip(scratch.par_iter_mut())
                 .for_each(|(job, s)| band(job, s));
         } else if let Some(s) = scratch.first_mut() {
-            let bands = tiles.tiles.chunks(across).zip(self.work.chunks_mut(across));
+            let bands = tiles
+                .tiles
+                .chunks(across)
+                .zip(self.ws.work.chunks_mut(across));
             let buffers = self
+                .ws
                 .radiance
                 .chunks_mut(band_len)
-                .zip(self.ids.chunks_mut(band_len));
+                .zip(self.ws.ids.chunks_mut(band_len));
             bands.zip(buffers).for_each(|job| band(job, s));
         }
     }
@@ -545,7 +576,7 @@ impl Renderer {
     /// Re-render with 2 × 2 samples the pixels whose class differs from a 4-neighbour's, row by
     /// row (on rayon's pool when parallel).
     fn supersample_edges(&mut self, f: &Frame) {
-        let (rays, ids, w) = (&self.rays, &self.ids, self.width);
+        let (rays, ids, w) = (&self.rays, &self.ws.ids, self.width);
         let tracer = Tracer {
             scene: &self.scene,
             frame: f,
@@ -555,15 +586,17 @@ impl Renderer {
         let band = |(c, rad): (usize, &mut [f32]), s: &mut TraceScratch| {
             tracer.supersample_rows(rays, ids, c * DEVELOP_ROWS, rad, s)
         };
-        let scratch = &mut self.scratch;
+        let scratch = &mut self.ws.scratch;
         if self.parallel {
-            self.radiance
+            self.ws
+                .radiance
                 .par_chunks_mut(rows)
                 .enumerate()
                 .zip(scratch.par_iter_mut())
                 .for_each(|(job, s)| band(job, s));
         } else if let Some(s) = scratch.first_mut() {
-            self.radiance
+            self.ws
+                .radiance
                 .chunks_mut(rows)
                 .enumerate()
                 .for_each(|job| band(job, s));

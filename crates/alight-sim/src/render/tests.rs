@@ -515,7 +515,12 @@ fn tile_culling_changes_no_pixel() {
             let b = image(&mut full, t, &uav, Some(&car));
             assert!(a == b, "pose {n}, sun {sun_deg}°");
             checked += 1;
-            roof_tiles += culled.work.iter().filter(|w| **w == TileWork::Roof).count();
+            roof_tiles += culled
+                .ws
+                .work
+                .iter()
+                .filter(|w| **w == TileWork::Roof)
+                .count();
         }
     }
     assert_eq!(checked, 24);
@@ -949,6 +954,48 @@ fn renderers_for_other_scenes_share_the_tables_and_render_as_new() {
         let a = image(&mut shared, t, &uav, Some(&car));
         assert!(a == image(&mut own, t, &uav, Some(&car)), "{t:?}");
     }
+    // In a workspace shared with another renderer: the same images, in turn.
+    let mut ws = first.workspace();
+    let mut plain = first.clone();
+    for t in [Time::ZERO, Time::from_millis(250)] {
+        let mut a = vec![0u8; own.width() * own.height()];
+        shared
+            .render_in(&mut ws, t, &uav, Some(&car), &mut a)
+            .expect("renders");
+        assert!(a == image(&mut own, t, &uav, Some(&car)), "{t:?}");
+        let mut b = vec![0u8; a.len()];
+        plain
+            .render_in(&mut ws, t, &uav, None, &mut b)
+            .expect("renders");
+        assert!(b == image(&mut plain, t, &uav, None), "{t:?}");
+    }
+    // A workspace of another size is an error, the output left as it was.
+    let mut small = Renderer::new(
+        &RenderConfig::default(),
+        &FisheyeCamera::equidistant(
+            alight_vision::Intrinsics {
+                fx: 100.0,
+                fy: 100.0,
+                cx: 160.0,
+                cy: 120.0,
+            },
+            320,
+            240,
+            1.5,
+        )
+        .expect("valid"),
+        &CameraMount::default(),
+        None,
+        1,
+    )
+    .expect("valid")
+    .workspace();
+    let mut out = vec![7u8; own.width() * own.height()];
+    assert!(matches!(
+        shared.render_in(&mut small, Time::ZERO, &uav, Some(&car), &mut out),
+        Err(RenderError::WorkspaceSize { .. })
+    ));
+    assert!(out.iter().all(|&v| v == 7));
     // Other vignetting: tables of its own.
     let mut vignetted = sand.clone();
     vignetted.exposure.vignetting = 0.5 * sand.exposure.vignetting + 0.1;
