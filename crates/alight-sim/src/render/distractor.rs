@@ -2,6 +2,7 @@
 //! whose bounding circle overlaps its cell.
 
 use super::config::{DistractorConfig, DistractorKind, PatternConfig};
+use super::lane::Lane;
 use super::occupancy::Occupancy;
 use super::pattern::{coverage, sdf_box, sdf_ring, PatternDims};
 use super::scene::DistractorPart;
@@ -237,28 +238,22 @@ impl Shape {
 }
 
 /// The points' bins (columns `i`, rows `j`) of [`Distractors::shade_batch`] and
-/// [`Distractors::shade_shapes`], kept across batches so that a batch starts without clearing
-/// them.
-#[derive(Debug, Clone)]
+/// [`Distractors::shade_shapes`].
+#[derive(Debug, Clone, Default)]
 pub struct CellScratch {
-    i: [i32; MAX_BATCH],
-    j: [i32; MAX_BATCH],
+    i: Lane<i32>,
+    j: Lane<i32>,
 }
 
-impl CellScratch {
-    /// Zeroed arrays.
-    pub fn new() -> Self {
-        CellScratch {
-            i: [0; MAX_BATCH],
-            j: [0; MAX_BATCH],
-        }
-    }
-}
-
-impl Default for CellScratch {
-    fn default() -> Self {
-        Self::new()
-    }
+/// The points of a batch: as many as all of `x`, `y`, `w` and `a` hold, at most
+/// [`MAX_BATCH`].
+#[inline(always)]
+fn batch_len(x: &[f32], y: &[f32], w: &[f32], a: &[f32]) -> usize {
+    a.len()
+        .min(MAX_BATCH)
+        .min(x.len())
+        .min(y.len())
+        .min(w.len())
 }
 
 /// All distractors, binned.
@@ -538,12 +533,7 @@ impl Distractors {
         a: &mut [f32],
         cells: &mut CellScratch,
     ) {
-        let n = a
-            .len()
-            .min(MAX_BATCH)
-            .min(x.len())
-            .min(y.len())
-            .min(w.len());
+        let n = batch_len(x, y, w, a);
         let (x, y, w, a) = (&x[..n], &y[..n], &w[..n], &mut a[..n]);
         let shapes = self.shapes.iter().enumerate();
         let masked = shapes.filter(|(k, _)| *k < 64 && mask & (1 << k) != 0);
@@ -602,12 +592,7 @@ impl Distractors {
         a: &mut [f32],
         cells: &mut CellScratch,
     ) {
-        let n = a
-            .len()
-            .min(MAX_BATCH)
-            .min(x.len())
-            .min(y.len())
-            .min(w.len());
+        let n = batch_len(x, y, w, a);
         if self.shapes.is_empty() || n == 0 {
             return;
         }
@@ -792,7 +777,7 @@ mod tests {
                     .map(|k| d.shade(x[k], y[k], w[k], ground[k]))
                     .collect();
                 let mut batch = ground.clone();
-                let cells = &mut CellScratch::new();
+                let cells = &mut CellScratch::default();
                 d.shade_batch(&x, &y, &w, &mut batch, cells);
                 let differs = |got: &[f32]| got.iter().zip(&expected).position(|(g, e)| g != e);
                 assert_eq!(

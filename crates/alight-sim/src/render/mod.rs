@@ -55,6 +55,7 @@ mod distractor;
 mod fastmath;
 mod film;
 mod frame;
+mod lane;
 mod noise;
 mod occupancy;
 mod pages;

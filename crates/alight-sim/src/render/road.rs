@@ -4,6 +4,7 @@
 //! track. Distances beyond the stamped radius read as "far".
 
 use super::fastmath::{floor_small, small_int};
+use super::lane::Lane;
 use super::occupancy::Occupancy;
 use super::texture::MAX_BATCH;
 use alight_msgs::road::Track;
@@ -277,40 +278,17 @@ impl RoadField {
     }
 }
 
-/// The working arrays of [`RoadField::distance_batch`], one entry per point, kept across
-/// batches so that a batch starts without clearing them.
-#[derive(Debug, Clone)]
+/// The working arrays of [`RoadField::distance_batch`], one entry per point.
+#[derive(Debug, Clone, Default)]
 pub struct RoadScratch {
-    inside: [bool; MAX_BATCH],
-    cell: [u32; MAX_BATCH],
-    node: [u32; MAX_BATCH],
-    fx: [f32; MAX_BATCH],
-    fy: [f32; MAX_BATCH],
-    base: [u32; MAX_BATCH],
-    top_pair: [u32; MAX_BATCH],
-    bottom_pair: [u32; MAX_BATCH],
-}
-
-impl RoadScratch {
-    /// Zeroed arrays.
-    pub fn new() -> Self {
-        RoadScratch {
-            inside: [false; MAX_BATCH],
-            cell: [0; MAX_BATCH],
-            node: [0; MAX_BATCH],
-            fx: [0.0; MAX_BATCH],
-            fy: [0.0; MAX_BATCH],
-            base: [0; MAX_BATCH],
-            top_pair: [0; MAX_BATCH],
-            bottom_pair: [0; MAX_BATCH],
-        }
-    }
-}
-
-impl Default for RoadScratch {
-    fn default() -> Self {
-        Self::new()
-    }
+    inside: Lane<bool>,
+    cell: Lane<u32>,
+    node: Lane<u32>,
+    fx: Lane<f32>,
+    fy: Lane<f32>,
+    base: Lane<u32>,
+    top_pair: Lane<u32>,
+    bottom_pair: Lane<u32>,
 }
 
 /// The two node distances of a pair entry: (low, high).
@@ -371,7 +349,7 @@ mod tests {
                 ys,
                 &mut dist[..xs.len()],
                 &mut ok[..xs.len()],
-                &mut RoadScratch::new(),
+                &mut RoadScratch::default(),
             );
             for k in 0..xs.len() {
                 let expected = field.distance(xs[k], ys[k]);

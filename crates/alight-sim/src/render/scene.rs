@@ -6,6 +6,7 @@
 use super::config::RoadStyle;
 use super::distractor::{CellScratch, Distractors};
 use super::frame::Frame;
+use super::lane::Lane;
 use super::pattern::{coverage_inv, PatternDims};
 use super::road::{RoadField, RoadScratch, FIELD_ERROR_M, H_DIAGONAL};
 use super::texture::{GroundTexture, TextureScratch, BATCH, MAX_BATCH};
@@ -427,13 +428,13 @@ impl Scene {
 /// [`MAX_BATCH`]), kept across batches so that a batch starts without clearing them.
 #[derive(Debug, Clone, Default)]
 pub struct GroundScratch {
-    t: ScratchLane,
-    x: ScratchLane,
-    y: ScratchLane,
-    w: ScratchLane,
-    dist: ScratchLane,
-    ok: ScratchMask,
-    shade: ScratchLane,
+    t: Lane<f32>,
+    x: Lane<f32>,
+    y: Lane<f32>,
+    w: Lane<f32>,
+    dist: Lane<f32>,
+    ok: Lane<bool>,
+    shade: Lane<f32>,
     texture: TextureScratch,
     road: RoadScratch,
     cells: CellScratch,
@@ -443,53 +444,7 @@ pub struct GroundScratch {
 /// shades them from.
 #[derive(Debug, Clone, Default)]
 pub struct GatherScratch {
-    lanes: [ScratchLane; 4],
-    radiance: ScratchLane,
+    lanes: [Lane<f32>; 4],
+    radiance: Lane<f32>,
     pub(super) ground: GroundScratch,
-}
-
-/// One value per ray of a batch.
-#[derive(Debug, Clone)]
-struct ScratchLane([f32; MAX_BATCH]);
-
-impl Default for ScratchLane {
-    fn default() -> Self {
-        ScratchLane([0.0; MAX_BATCH])
-    }
-}
-
-impl std::ops::Deref for ScratchLane {
-    type Target = [f32; MAX_BATCH];
-    fn deref(&self) -> &Self::Target {
-        &self.0
-    }
-}
-
-impl std::ops::DerefMut for ScratchLane {
-    fn deref_mut(&mut self) -> &mut Self::Target {
-        &mut self.0
-    }
-}
-
-/// One flag per ray of a batch.
-#[derive(Debug, Clone)]
-struct ScratchMask([bool; MAX_BATCH]);
-
-impl Default for ScratchMask {
-    fn default() -> Self {
-        ScratchMask([false; MAX_BATCH])
-    }
-}
-
-impl std::ops::Deref for ScratchMask {
-    type Target = [bool; MAX_BATCH];
-    fn deref(&self) -> &Self::Target {
-        &self.0
-    }
-}
-
-impl std::ops::DerefMut for ScratchMask {
-    fn deref_mut(&mut self) -> &mut Self::Target {
-        &mut self.0
-    }
 }

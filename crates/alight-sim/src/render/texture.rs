@@ -5,6 +5,7 @@
 
 use super::config::GroundKind;
 use super::fastmath::{small_int, ROUND_MAGIC};
+use super::lane::Lane;
 use super::noise::periodic_value_noise;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -17,40 +18,17 @@ pub const BATCH: usize = 16;
 /// arrays the batches work in.
 pub const MAX_BATCH: usize = 256;
 
-/// The working arrays of [`GroundTexture::albedo_batch`], one entry per point, kept across
-/// batches so that a batch starts without clearing them.
-#[derive(Debug, Clone)]
+/// The working arrays of [`GroundTexture::albedo_batch`], one entry per point.
+#[derive(Debug, Clone, Default)]
 pub struct TextureScratch {
-    qf: [u32; MAX_BATCH],
-    uf: [f32; MAX_BATCH],
-    vf: [f32; MAX_BATCH],
-    qc: [u32; MAX_BATCH],
-    uc: [f32; MAX_BATCH],
-    vc: [f32; MAX_BATCH],
-    tf: [u32; MAX_BATCH],
-    tc: [u32; MAX_BATCH],
-}
-
-impl TextureScratch {
-    /// Zeroed arrays.
-    pub fn new() -> Self {
-        TextureScratch {
-            qf: [0; MAX_BATCH],
-            uf: [0.0; MAX_BATCH],
-            vf: [0.0; MAX_BATCH],
-            qc: [0; MAX_BATCH],
-            uc: [0.0; MAX_BATCH],
-            vc: [0.0; MAX_BATCH],
-            tf: [0; MAX_BATCH],
-            tc: [0; MAX_BATCH],
-        }
-    }
-}
-
-impl Default for TextureScratch {
-    fn default() -> Self {
-        Self::new()
-    }
+    qf: Lane<u32>,
+    uf: Lane<f32>,
+    vf: Lane<f32>,
+    qc: Lane<u32>,
+    uc: Lane<f32>,
+    vc: Lane<f32>,
+    tf: Lane<u32>,
+    tc: Lane<u32>,
 }
 /// Scale of the second, low-frequency lookup relative to the tile.
 const COARSE_SCALE: f32 = 17.37;
@@ -412,7 +390,7 @@ mod tests {
             &y,
             &w,
             &mut out[..BATCH - 3],
-            &mut TextureScratch::new(),
+            &mut TextureScratch::default(),
         );
         for k in 0..BATCH - 3 {
             assert_eq!(out[k], t.albedo(x[k], y[k], w[k]));
