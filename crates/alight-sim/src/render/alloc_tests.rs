@@ -1,5 +1,6 @@
-//! [`Renderer::render`] (and [`Renderer::render_in`], and a clone's) allocates nothing: a counting global allocator (for this test binary)
-//! counts the allocations made on the calling thread while frames are rendered.
+//! [`Renderer::render`] (and [`Renderer::render_in`], and a clone's) allocates nothing: a
+//! counting global allocator (for this test binary) counts the allocations made on the
+//! calling thread while frames are rendered, with motion blur and without.
 
 use super::*;
 #[path = "../../../../tests-support/counting_alloc.rs"]
@@ -31,9 +32,15 @@ fn rendering_allocates_nothing() {
     let p = track.point(8.0);
     let car = super::tests::car_on_track(&track, 8.0);
     let mut out = vec![0u8; r.width() * r.height()];
-    // A clone (its buffers copied with their capacity) and a shared workspace too.
+    // A clone (its buffers copied with their capacity), a shared workspace, and one sample a
+    // frame (the edges supersampled band by band as the film develops them).
     let mut copy = r.clone();
     let mut ws = r.workspace();
+    let sharp = RenderConfig {
+        motion_blur: MotionBlurConfig::default(),
+        ..config.clone()
+    };
+    let mut single = r.for_scene(&sharp, Some(&track), 4).expect("valid");
     let before = allocations();
     for (k, height) in [8.0, 2.0, 0.5, 20.0].iter().enumerate() {
         let uav = UavState {
@@ -53,6 +60,13 @@ fn rendering_allocates_nothing() {
             &mut out,
         )
         .expect("renders");
+        let t = Time::from_millis(k as i64);
+        single
+            .render_in(&mut ws, t, &uav, Some(&car), &mut out)
+            .expect("renders");
+        single
+            .render(t, &uav, Some(&car), &mut out)
+            .expect("renders");
     }
     assert_eq!(allocations() - before, 0);
 }

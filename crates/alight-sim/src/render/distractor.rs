@@ -262,6 +262,9 @@ pub struct Distractors {
     shapes: Vec<Shape>,
     x0: f32,
     y0: f32,
+    /// 1 / the side of a bin, 1/m: the side is [`CELL`], or that times a power of two when the
+    /// shapes spread too far (so the reciprocal is exact).
+    inv_cell: f32,
     nx: usize,
     ny: usize,
     /// CSR: bin b holds `list[starts[b]..starts[b + 1]]`.
@@ -330,7 +333,7 @@ impl Distractors {
 
     fn bin(mut shapes: Vec<Shape>) -> Self {
         if shapes.is_empty() {
-            return Self::finish(shapes, 0.0, 0.0, 0, 0, vec![0], Vec::new());
+            return Self::finish(shapes, (0.0, 0.0, CELL), 0, 0, vec![0], Vec::new());
         }
         let (mut x0, mut y0, mut x1, mut y1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
         for s in &shapes {
@@ -340,21 +343,24 @@ impl Distractors {
             x1 = x1.max(s.cx + r);
             y1 = y1.max(s.cy + r);
         }
-        let nx = ((x1 - x0) / CELL).ceil() as usize + 1;
-        let ny = ((y1 - y0) / CELL).ceil() as usize + 1;
-        if nx.saturating_mul(ny) > MAX_BINS {
-            // Too spread out for the grid: one bin per shape would be wasteful; keep them all
-            // in a single bin covering everything (slow but correct).
-            let list = (0..shapes.len() as u32).collect::<Vec<_>>();
-            let starts = vec![0, list.len() as u32];
-            return Self::finish(shapes, x0, y0, 1, 1, starts, list);
+        // Bins of CELL, or (shapes spread too far for MAX_BINS of them) of CELL times a power
+        // of two: the grid always covers every shape. (Doubling ends: at worst the cell
+        // overflows to infinity and the grid is one bin.)
+        let bins_of = |cell: f32| {
+            let n = |span: f32| (span / cell).ceil() as usize + 1;
+            (n(x1 - x0), n(y1 - y0))
+        };
+        let mut cell = CELL;
+        while bins_of(cell).0.saturating_mul(bins_of(cell).1) > MAX_BINS {
+            cell *= 2.0;
         }
+        let (nx, ny) = bins_of(cell);
         let range = |s: &Shape| {
             let r = s.radius();
-            let i0 = ((s.cx - r - x0) / CELL).floor().max(0.0) as usize;
-            let i1 = (((s.cx + r - x0) / CELL).floor() as usize).min(nx - 1);
-            let j0 = ((s.cy - r - y0) / CELL).floor().max(0.0) as usize;
-            let j1 = (((s.cy + r - y0) / CELL).floor() as usize).min(ny - 1);
+            let i0 = ((s.cx - r - x0) / cell).floor().max(0.0) as usize;
+            let i1 = (((s.cx + r - x0) / cell).floor() as usize).min(nx - 1);
+            let j0 = ((s.cy - r - y0) / cell).floor().max(0.0) as usize;
+            let j1 = (((s.cy + r - y0) / cell).floor() as usize).min(ny - 1);
             (i0, i1, j0, j1)
         };
         for s in &mut shapes {
@@ -387,20 +393,20 @@ impl Distractors {
                 }
             }
         }
-        Self::finish(shapes, x0, y0, nx, ny, starts, list)
+        Self::finish(shapes, (x0, y0, cell), nx, ny, starts, list)
     }
 
-    /// The binned set, with the occupancy of its bins.
+    /// The binned set (the grid from (x0, y0) in bins of `cell`), with the occupancy of its
+    /// bins.
     fn finish(
         shapes: Vec<Shape>,
-        x0: f32,
-        y0: f32,
+        (x0, y0, cell): (f32, f32, f32),
         nx: usize,
         ny: usize,
         starts: Vec<u32>,
         list: Vec<u32>,
     ) -> Self {
-        let occupancy = Occupancy::new(x0, y0, CELL, nx, ny, |i, j| {
+        let occupancy = Occupancy::new(x0, y0, cell, nx, ny, |i, j| {
             let b = j * nx + i;
             starts[b + 1] > starts[b]
         });
@@ -408,6 +414,7 @@ impl Distractors {
             shapes,
             x0,
             y0,
+            inv_cell: 1.0 / cell,
             nx,
             ny,
             starts,
@@ -426,7 +433,7 @@ impl Distractors {
     /// does (`None` when it spans bins or lies off the grid).
     pub fn single_bin(&self, xmin: f32, xmax: f32, ymin: f32, ymax: f32) -> Option<usize> {
         let cell = |v: f32, v0: f32, n: usize| {
-            let g = (v - v0) / CELL;
+            let g = (v - v0) * self.inv_cell;
             (g >= 0.0 && g < n as f32).then_some(g as usize)
         };
         let (i0, i1) = (cell(xmin, self.x0, self.nx)?, cell(xmax, self.x0, self.nx)?);
@@ -504,7 +511,7 @@ impl Distractors {
         ymax: f32,
     ) -> Option<((i32, i32), (i32, i32))> {
         let span = |a: f32, b: f32, v0: f32, n: usize| {
-            let (ga, gb) = ((a - v0) / CELL, (b - v0) / CELL);
+            let (ga, gb) = ((a - v0) * self.inv_cell, (b - v0) * self.inv_cell);
             if !(n > 0 && gb >= 0.0 && ga < n as f32) {
                 return None;
             }
@@ -564,7 +571,10 @@ impl Distractors {
         let (nx, ny) = (self.nx as f32, self.ny as f32);
         let (mut i_lo, mut i_hi, mut j_lo, mut j_hi) = (i32::MAX, -1, i32::MAX, -1);
         for k in 0..n {
-            let (gx, gy) = ((x[k] - self.x0) / CELL, (y[k] - self.y0) / CELL);
+            let (gx, gy) = (
+                (x[k] - self.x0) * self.inv_cell,
+                (y[k] - self.y0) * self.inv_cell,
+            );
             let on_grid = gx >= 0.0 && gy >= 0.0 && gx < nx && gy < ny;
             ci[k] = if on_grid { gx as i32 } else { -1 };
             cj[k] = if on_grid { gy as i32 } else { -1 };
@@ -665,7 +675,7 @@ impl Distractors {
         if self.shapes.is_empty() {
             return ground;
         }
-        let (gx, gy) = ((x - self.x0) / CELL, (y - self.y0) / CELL);
+        let (gx, gy) = ((x - self.x0) * self.inv_cell, (y - self.y0) * self.inv_cell);
         if !(gx >= 0.0 && gy >= 0.0) {
             return ground;
         }
@@ -811,5 +821,33 @@ mod tests {
         // Every configuration painted points, and both paths for many shapes were taken.
         assert!(checked.iter().all(|&c| c > 1000), "{checked:?}");
         assert!(paths.0 > 50 && paths.1 > 50, "{paths:?}");
+    }
+
+    /// Shapes too far apart for a grid of [`CELL`] bins are binned in larger ones, and each is
+    /// still painted where it lies (a single 2 m bin at the corner had dropped all but it).
+    #[test]
+    fn far_apart_shapes_are_all_painted() {
+        let at = |x_m: f64, y_m: f64| Distractor {
+            kind: DistractorKind::Circle,
+            x_m,
+            y_m,
+            size_m: 1.0,
+            ..Distractor::default()
+        };
+        let config = DistractorConfig {
+            items: vec![at(-6000.0, -6000.0), at(6000.0, 6000.0), at(0.0, 0.0)],
+            ..DistractorConfig::default()
+        };
+        let d = Distractors::new(
+            &config,
+            &PatternConfig::default(),
+            &mut stream(1, Stream::Render),
+        );
+        assert!(d.inv_cell < 1.0 / CELL, "larger bins");
+        let w = 0.001;
+        for (x, y) in [(-6000.0, -6000.0), (6000.0, 6000.0), (0.0, 0.0)] {
+            assert!((d.shade(x, y, w, 0.3) - 0.85).abs() < 1e-6, "{x} {y}");
+            assert_eq!(d.shade(x + 0.7, y, w, 0.3), 0.3);
+        }
     }
 }

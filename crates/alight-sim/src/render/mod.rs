@@ -196,7 +196,7 @@ impl Renderer {
     /// A renderer of another scene (`config`, `track`, `seed` as in [`Renderer::new`]) through
     /// the same camera and mount, sharing this one's per-pixel tables (the rays in image and in
     /// tile order and the vignetting: 16 + 16 + 4 bytes a pixel, 13 MB at 752 × 480) when the
-    /// vignetting is the same. The renderers of one camera then keep one copy of the tables in
+    /// vignetting is the same (they depend on nothing else of the configuration). The renderers of one camera then keep one copy of the tables in
     /// memory and in the caches; the images are those of [`Renderer::new`].
     pub fn for_scene(
         &self,
@@ -287,7 +287,7 @@ impl Renderer {
             width,
             height,
             rays,
-            ws: RenderWorkspace::new(width, height, tiles.tiles.len()),
+            ws: RenderWorkspace::new(width, height, tiles.tiles.len(), false),
             tiles,
             culling: true,
             parallel: false,
@@ -296,9 +296,17 @@ impl Renderer {
         })
     }
 
-    /// A new workspace for frames of this renderer's size ([`Renderer::render_in`]).
+    /// A new workspace for frames of this renderer's size ([`Renderer::render_in`]), with
+    /// scratch for parallel frames if the renderer renders in parallel now (a workspace
+    /// without it has a parallel renderer's frames rendered on the calling thread: the same
+    /// images).
     pub fn workspace(&self) -> RenderWorkspace {
-        RenderWorkspace::new(self.width, self.height, self.tiles.tiles.len())
+        RenderWorkspace::new(
+            self.width,
+            self.height,
+            self.tiles.tiles.len(),
+            self.parallel,
+        )
     }
 
     /// [`Renderer::render`] working in `ws` instead of the renderer's own buffers: the same
@@ -331,6 +339,15 @@ impl Renderer {
     /// [`Renderer::render`] never allocate (rayon's scheduler may).
     pub fn set_parallel(&mut self, parallel: bool) {
         self.parallel = parallel;
+        if parallel {
+            self.ws.make_parallel();
+        }
+    }
+
+    /// Whether this frame runs on rayon's pool: asked for, and the workspace has scratch for
+    /// every band.
+    fn in_parallel(&self) -> bool {
+        self.parallel && self.ws.serves_parallel()
     }
 
     /// Image width, pixels.
@@ -487,7 +504,7 @@ impl Renderer {
         key: u64,
         out: &mut [u8],
     ) {
-        let (w, parallel) = (self.width, self.parallel);
+        let (w, parallel) = (self.width, self.in_parallel());
         let band_len = DEVELOP_ROWS * w;
         let (rays, ids, film) = (&self.rays, &self.ws.ids, &self.film);
         let tracer = edges.map(|frame| Tracer {
@@ -545,8 +562,9 @@ impl Renderer {
             }
             tracer.band(tiles, band, works, rad, ids, s);
         };
+        let parallel = self.in_parallel();
         let scratch = &mut self.ws.scratch;
-        if self.parallel {
+        if parallel {
             let bands = tiles
                 .tiles
                 .par_chunks(across)
@@ -587,8 +605,9 @@ impl Renderer {
         let band = |(c, rad): (usize, &mut [f32]), s: &mut TraceScratch| {
             tracer.supersample_rows(rays, ids, c * DEVELOP_ROWS, rad, s)
         };
+        let parallel = self.in_parallel();
         let scratch = &mut self.ws.scratch;
-        if self.parallel {
+        if parallel {
             self.ws
                 .radiance
                 .par_chunks_mut(rows)

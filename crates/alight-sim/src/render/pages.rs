@@ -89,7 +89,9 @@ impl<T: Pod> std::ops::Deref for PageBuf<T> {
 
     fn deref(&self) -> &[T] {
         // Checked to cast when built: never empty by failure.
-        self.try_slice().unwrap_or_default()
+        let values = self.try_slice().unwrap_or_default();
+        debug_assert_eq!(values.len(), self.len);
+        values
     }
 }
 

@@ -153,6 +153,7 @@ impl Scene {
         out: &mut [f32],
         s: &mut GatherScratch,
     ) {
+        const { assert!(N <= MAX_BATCH) };
         let n = out.len().min(N);
         let out = &mut out[..n];
         let rays = rays.map(|r| &r[..n]);
@@ -191,6 +192,10 @@ impl Scene {
         out: &mut [f32],
         s: &mut GatherScratch,
     ) {
+        debug_assert!(
+            which.len() <= MAX_BATCH,
+            "a batch of at most MAX_BATCH rays"
+        );
         let n = which.len().min(MAX_BATCH);
         let GatherScratch {
             lanes,
@@ -278,6 +283,7 @@ impl Scene {
         out: &mut [f32],
         s: &mut GroundScratch,
     ) {
+        debug_assert!(out.len() <= MAX_BATCH, "a batch of at most MAX_BATCH rays");
         let n = out.len().min(MAX_BATCH);
         let out = &mut out[..n];
         let [rx, ry, rz, alpha] = rays.map(|r| &r[..n]);

@@ -1006,3 +1006,45 @@ fn renderers_for_other_scenes_share_the_tables_and_render_as_new() {
     bad.exposure.gain = f64::NAN;
     assert!(first.for_scene(&bad, None, 8).is_err());
 }
+
+#[test]
+fn tile_culling_with_few_distractors_changes_no_pixel() {
+    // At most 64 distractors: each tile lists the shapes that can reach its ground footprint
+    // (the mask of DistractorPart::Shapes), which depends on the tile's cone and footprint bound.
+    let mut config = RenderConfig::default();
+    config.distractors.random_count = 40;
+    config.distractors.random_radius_m = 12.0;
+    config.arena = ArenaConfig::mbzirc_gantry();
+    let mut culled = renderer(&config, 17);
+    let mut full = culled.clone();
+    full.culling = false;
+    let mut shapes_tiles = 0;
+    for (n, height) in [1.6, 3.0, 6.0, 9.0, 12.0].iter().enumerate() {
+        let a = n as f64;
+        let uav = UavState {
+            q_wb: Quat::from_euler_angles(0.2 * (a - 2.0), 0.15 * (1.0 - a), 0.9 * a),
+            ..UavState::at_rest(Vec3::new(1.5 * a - 3.0, 2.0 - a, 1.5 + height))
+        };
+        let car = car_at(0.8 * a - 1.0, 0.5 * a, 0.4 * a);
+        let t = Time::from_millis(20 * n as i64);
+        let a_img = image(&mut culled, t, &uav, Some(&car));
+        assert!(
+            a_img == image(&mut full, t, &uav, Some(&car)),
+            "height {height}"
+        );
+        shapes_tiles += culled
+            .ws
+            .work
+            .iter()
+            .filter(|w| {
+                matches!(
+                    w,
+                    TileWork::Ground(p) | TileWork::CarOrGround(p)
+                        if matches!(p.distractors, scene::DistractorPart::Shapes { .. })
+                )
+            })
+            .count();
+    }
+    // The mask path was taken, by many tiles.
+    assert!(shapes_tiles > 100, "{shapes_tiles}");
+}

@@ -25,8 +25,10 @@ pub struct RenderWorkspace {
 }
 
 impl RenderWorkspace {
-    /// Buffers for `width` × `height` frames of `tiles` tiles.
-    pub(super) fn new(width: usize, height: usize, tiles: usize) -> Self {
+    /// Buffers for `width` × `height` frames of `tiles` tiles, with scratch for every band of
+    /// rows when `parallel` (the bands of a parallel frame run at once), else for one.
+    pub(super) fn new(width: usize, height: usize, tiles: usize, parallel: bool) -> Self {
+        let bands = if parallel { bands(height) } else { 1 };
         RenderWorkspace {
             width,
             height,
@@ -34,10 +36,7 @@ impl RenderWorkspace {
             radiance: PageBuf::zeroed(width * height),
             accum: PageBuf::zeroed(width * height),
             ids: PageBuf::zeroed(width * height),
-            scratch: vec![
-                TraceScratch::new(width * TILE.max(DEVELOP_ROWS));
-                height.div_ceil(TILE.min(DEVELOP_ROWS))
-            ],
+            scratch: vec![TraceScratch::new(width * TILE.max(DEVELOP_ROWS)); bands],
         }
     }
 
@@ -45,4 +44,22 @@ impl RenderWorkspace {
     pub(super) fn fits(&self, width: usize, height: usize, tiles: usize) -> bool {
         self.width == width && self.height == height && self.work.len() == tiles
     }
+
+    /// Whether it holds scratch for every band, as a parallel frame needs.
+    pub(super) fn serves_parallel(&self) -> bool {
+        self.scratch.len() >= bands(self.height)
+    }
+
+    /// Give it scratch for every band (an allocation: at set-up time).
+    pub(super) fn make_parallel(&mut self) {
+        let bands = bands(self.height);
+        if let Some(first) = self.scratch.first().cloned() {
+            self.scratch.resize(bands.max(self.scratch.len()), first);
+        }
+    }
+}
+
+/// Bands of rows of a frame `height` rows high: of the tiles, and of the film pass.
+fn bands(height: usize) -> usize {
+    height.div_ceil(TILE.min(DEVELOP_ROWS))
 }
