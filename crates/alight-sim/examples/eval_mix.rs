@@ -62,5 +62,5 @@ fn main() {
             (lo..hi).contains(&r.height_m)
         });
     }
-    group("no car", &|r| r.truth.is_none() && r.range_m.is_nan());
+    group("no car", &|r| r.range_m.is_nan());
 }
