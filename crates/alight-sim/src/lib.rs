@@ -22,7 +22,7 @@ pub mod flight_controller;
 pub mod log;
 pub mod mission;
 pub mod oracle;
-pub mod render;
+pub use alight_render as render;
 pub mod rendered_camera;
 pub mod report;
 pub mod rigid_body;

@@ -4,7 +4,7 @@
 
 use alight_msgs::road::Track;
 use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
-use alight_sim::render::{RenderConfig, Renderer};
+use alight_render::{RenderConfig, Renderer};
 use alight_vision::{CameraMount, FisheyeCamera};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;

@@ -98,11 +98,11 @@ impl Film {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::{stream, Stream};
+    use crate::rng::render_stream;
 
     #[test]
     fn any_split_develops_the_same() {
-        let film = Film::new(&NoiseConfig::default(), &mut stream(9, Stream::Render));
+        let film = Film::new(&NoiseConfig::default(), &mut render_stream(9));
         let n = 3 * CHUNK + 17;
         let radiance: Vec<f32> = (0..n).map(|k| (k % 29) as f32 * 0.04).collect();
         let vignette: Vec<f32> = (0..n).map(|k| 1.0 - (k % 7) as f32 * 0.03).collect();

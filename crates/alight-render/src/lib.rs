@@ -1,3 +1,5 @@
+//! # alight-render
+//!
 //! Fisheye image renderer: the 8-bit grayscale image the down-facing camera would see
 //! (DESIGN.md §3.1, §4), a pure function of (config, seed, time, UAV state, car state).
 //!
@@ -45,7 +47,7 @@
 //! sub-poses extrapolated with the UAV's and the car's velocities.
 //!
 //! Randomness: the texture tile, the random distractors and the Gaussian table are drawn from
-//! `rng::stream(seed, Stream::Render)` at construction; the per-pixel noise indexes the table by a
+//! `rng::render_stream(seed)` at construction; the per-pixel noise indexes the table by a
 //! hash of (seed, frame time, pixel), so a frame depends on nothing but its inputs.
 //! [`Renderer::render`] allocates nothing (on the calling thread; see [`Renderer::set_parallel`]).
 
@@ -61,6 +63,7 @@ mod occupancy;
 mod pages;
 mod pattern;
 mod rays;
+pub mod rng;
 mod road;
 mod scene;
 mod shadow;
@@ -80,7 +83,7 @@ pub use config::{
     RenderConfig, RoadConfig, RoadStyle, UavShadowConfig, MAX_ARENA_STRUCTURES,
 };
 
-use crate::rng::{stream, Stream};
+use crate::rng::render_stream;
 use alight_msgs::road::Track;
 use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
 use alight_vision::{CameraMount, FisheyeCamera};
@@ -238,7 +241,7 @@ impl Renderer {
             }
         };
 
-        let mut rng = stream(seed, Stream::Render);
+        let mut rng = render_stream(seed);
         let ground = GroundTexture::new(config.ground, config.ground_texture_scale, &mut rng);
         let distractors = Distractors::new(&config.distractors, &config.pattern, &mut rng);
         let film = Film::new(&config.noise, &mut rng);

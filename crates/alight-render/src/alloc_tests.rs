@@ -3,7 +3,7 @@
 //! calling thread while frames are rendered, with motion blur and without.
 
 use super::*;
-#[path = "../../../../tests-support/counting_alloc.rs"]
+#[path = "../../../tests-support/counting_alloc.rs"]
 mod counting_alloc;
 use counting_alloc::{allocations, check_counter_sees_allocations, Counting};
 

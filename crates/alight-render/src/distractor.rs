@@ -695,8 +695,8 @@ impl Distractors {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::config::Distractor;
-    use crate::rng::{stream, Stream};
+    use crate::config::Distractor;
+    use crate::rng::render_stream;
 
     #[test]
     fn shapes_are_painted_where_placed() {
@@ -725,7 +725,7 @@ mod tests {
         let d = Distractors::new(
             &config,
             &PatternConfig::default(),
-            &mut stream(1, Stream::Render),
+            &mut render_stream(1),
         );
         assert_eq!(d.len(), 52);
         let w = 0.001;
@@ -765,9 +765,9 @@ mod tests {
             let d = Distractors::new(
                 &config,
                 &PatternConfig::default(),
-                &mut stream(3, Stream::Render),
+                &mut render_stream(3),
             );
-            let mut rng = stream(4, Stream::Render);
+            let mut rng = render_stream(4);
             for b in 0..400 {
                 // A batch around a random centre, of a random size and footprint.
                 let (cx, cy) = (
@@ -841,7 +841,7 @@ mod tests {
         let d = Distractors::new(
             &config,
             &PatternConfig::default(),
-            &mut stream(1, Stream::Render),
+            &mut render_stream(1),
         );
         assert!(d.inv_cell < 1.0 / CELL, "larger bins");
         let w = 0.001;

@@ -8,7 +8,7 @@
 //! [--frames N] [--parallel] [--between none|detector|sweep:M]` (`--tilt`: the UAV rolled by DEG
 //! degrees, so that the camera sees toward the horizon as in the eval's tilted frames).
 use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
-use alight_sim::render::{RenderConfig, Renderer};
+use alight_render::{RenderConfig, Renderer};
 use alight_vision::{CameraMount, Detector, DetectorConfig, FisheyeCamera};
 use std::time::Instant;
 

@@ -78,11 +78,11 @@ pub fn periodic_value_noise(rng: &mut ChaCha8Rng, n: usize, period: usize) -> Ve
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::{stream, Stream};
+    use crate::rng::render_stream;
 
     #[test]
     fn gauss_table_is_standard_normal() {
-        let t = GaussTable::new(&mut stream(1, Stream::Render));
+        let t = GaussTable::new(&mut render_stream(1));
         let n = GAUSS_TABLE_LEN as f64;
         let mean = t.values.iter().map(|&v| v as f64).sum::<f64>() / n;
         let var = t
@@ -100,7 +100,7 @@ mod tests {
     #[test]
     fn value_noise_is_periodic_and_bounded() {
         let n = 64;
-        let v = periodic_value_noise(&mut stream(2, Stream::Render), n, 16);
+        let v = periodic_value_noise(&mut render_stream(2), n, 16);
         assert!(v.iter().all(|x| (-1.0..=1.0).contains(x)));
         // Continuity across the wrap: neighbours across the seam differ as little as inside.
         let seam = (0..n)

@@ -351,7 +351,7 @@ impl GroundTexture {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::{stream, Stream};
+    use crate::rng::render_stream;
 
     #[test]
     fn lookups_read_each_level_where_it_is_stored() {
@@ -366,7 +366,7 @@ mod tests {
             let row = if side > 1 { TILE } else { 0 };
             assert_eq!(q as usize, offset + row + side - 1, "level {e}");
         }
-        let t = GroundTexture::new(GroundKind::Sand, 1.0, &mut stream(4, Stream::Render));
+        let t = GroundTexture::new(GroundKind::Sand, 1.0, &mut render_stream(4));
         let (x, y, w): (Vec<f32>, Vec<f32>, Vec<f32>) = (0..BATCH)
             .map(|k| {
                 (
@@ -407,7 +407,7 @@ mod tests {
             GroundKind::Grass,
             GroundKind::Snow,
         ] {
-            let t = GroundTexture::new(kind, 1.0, &mut stream(3, Stream::Render));
+            let t = GroundTexture::new(kind, 1.0, &mut render_stream(3));
             let mut sum = 0.0;
             let mut values = vec![];
             for i in 0..1000 {
