@@ -1,23 +1,28 @@
 //! The Autopilot: the whole onboard pipeline at its rates, from time-stamped inputs.
 //!
-//! Every 10 ms (100 Hz) [`Autopilot::update`] takes the time, the UAV state, the pad detections
-//! that arrived since the last call and the rangefinder reading; it runs the car tracker
-//! (estimator every detection, predictor at 30 Hz), the state machine, the MPC tracker and the
-//! SO(3) controller, and returns the attitude command for the flight controller. It is exactly what
-//! the simulator runs and what the MAVLink bridge will run ("the same instances of software in
-//! simulation and in the field", §10). It reads no clock and allocates nothing after `new`.
+//! Every 10 ms (100 Hz) [`Autopilot::update`] (the [`Pilot`] trait) takes the time, the UAV state,
+//! the pad detections that arrived since the last call and the rangefinder reading; it runs the
+//! car tracker (estimator every detection, predictor at 30 Hz), the state machine, the MPC tracker
+//! and the SO(3) controller, and returns the attitude command for the flight controller. It is
+//! exactly what the simulator runs and what the MAVLink bridge will run ("the same instances of
+//! software in simulation and in the field", §10). It reads no clock and allocates nothing after
+//! `new`.
 
 use crate::approach::{follow_setpoint, meeting_point_setpoint};
 use crate::config::{MissionConfig, SearchStrategy};
 use crate::machine::{transition, MachineInputs};
 use crate::phase::Phase;
-use alight_control::mpc::{MpcConfig, MpcError, MpcSetpoint, MpcTracker, HORIZON_LEN};
-use alight_control::so3::{So3Config, So3Controller, So3Error};
-use alight_estimation::car_estimator::{CarEstimatorConfig, CarTracker};
-use alight_msgs::road::Track;
-use alight_msgs::{AttitudeCommand, CarState, PadDetection, Reference, Time, UavState, Vec3};
+use crate::pilot::{control_dt, handle_detections, Pilot, PilotInputs, PilotOutput};
+use crate::stack::StackConfig;
+use alight_control::mpc::{MpcError, MpcSetpoint, MpcTracker, HORIZON_LEN};
+use alight_control::so3::{So3Controller, So3Error};
+use alight_estimation::car_estimator::CarTracker;
+use alight_msgs::{CarState, Reference, Time, UavState, Vec3};
 
-/// Why the autopilot could not start.
+/// The nominal control period, s.
+pub const CONTROL_PERIOD_S: f64 = 0.01;
+
+/// Why a pilot could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum AutopilotError {
     /// The MPC rejected its configuration.
@@ -28,37 +33,11 @@ pub enum AutopilotError {
     So3(#[from] So3Error),
 }
 
-/// Inputs of one 100 Hz step.
-#[derive(Debug, Clone, Copy)]
-pub struct AutopilotInputs<'a> {
-    /// Now.
-    pub t: Time,
-    /// The UAV state (from the flight controller / UAV estimator).
-    pub uav: &'a UavState,
-    /// Pad detections that arrived since the last step, in arrival order.
-    pub detections: &'a [PadDetection],
-    /// Rangefinder distance along −b3, m (None: no return).
-    pub range_m: Option<f64>,
-}
-
-/// Output of one step.
-#[derive(Debug, Clone, Copy)]
-pub struct AutopilotOutput {
-    /// The attitude target for the flight controller.
-    pub command: AttitudeCommand,
-    /// Whether the motors run (false after touchdown: motors off).
-    pub motors_on: bool,
-    /// The phase after this step.
-    pub phase: Phase,
-    /// The reference the controller tracked.
-    pub reference: Reference,
-    /// The car estimate at `t`, when tracking.
-    pub car_estimate: Option<CarState>,
-}
-
 /// The onboard pipeline.
 pub struct Autopilot {
     config: MissionConfig,
+    pad_height_m: f64,
+    touchdown_height_m: f64,
     tracker: CarTracker,
     mpc: MpcTracker,
     controller: So3Controller,
@@ -71,24 +50,24 @@ pub struct Autopilot {
 }
 
 impl Autopilot {
-    /// `track`: the road when known in advance (for the track prior), `regions`: whether it is the
-    /// MBZIRC 2017 figure 8; `mass_kg` and `max_thrust_n` of the vehicle.
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        mission: &MissionConfig,
-        estimator: &CarEstimatorConfig,
-        mpc: &MpcConfig,
-        controller: &So3Config,
-        track: Option<Track>,
-        regions: bool,
-        mass_kg: f64,
-        max_thrust_n: f64,
-    ) -> Result<Self, AutopilotError> {
+    /// The pipeline of `stack`.
+    pub fn new(stack: &StackConfig) -> Result<Self, AutopilotError> {
+        let road = stack.road.as_ref();
         Ok(Autopilot {
-            config: mission.clone(),
-            tracker: CarTracker::new(estimator, track, regions),
-            mpc: MpcTracker::new(mpc)?,
-            controller: So3Controller::new(controller, mass_kg, max_thrust_n)?,
+            config: stack.mission.clone(),
+            pad_height_m: stack.pad.height_m,
+            touchdown_height_m: stack.touchdown_height_m(),
+            tracker: CarTracker::new(
+                &stack.estimator,
+                road.map(|r| r.track()),
+                road.is_some_and(|r| r.has_regions()),
+            ),
+            mpc: MpcTracker::new(&stack.mpc)?,
+            controller: So3Controller::new(
+                &stack.controller,
+                stack.airframe.mass_kg,
+                stack.airframe.max_thrust_n,
+            )?,
             phase: Phase::Takeoff,
             started: false,
             start_p: Vec3::zeros(),
@@ -108,25 +87,18 @@ impl Autopilot {
         &self.tracker
     }
 
-    /// One 100 Hz step.
-    pub fn update(&mut self, inputs: &AutopilotInputs) -> AutopilotOutput {
+    /// One 100 Hz step (also [`Pilot::update`]).
+    pub fn update(&mut self, inputs: &PilotInputs) -> PilotOutput {
         let (t, uav) = (inputs.t, inputs.uav);
-        let dt = if self.started {
-            (t - self.last_t).as_secs_f64().max(1e-3)
-        } else {
-            0.01
-        };
+        let dt = control_dt(self.started, self.last_t, t, CONTROL_PERIOD_S);
         self.last_t = t;
         if !self.started {
             self.started = true;
             self.start_p = uav.p_w;
             self.mpc.reset(&Reference::hold(uav.p_w, 0.0));
         }
-        let c = &self.config;
-        let height_above_pad = uav.p_w.z - c.pad_height_m;
-        for d in inputs.detections {
-            self.tracker.handle(d, height_above_pad);
-        }
+        let height_above_pad = uav.p_w.z - self.pad_height_m;
+        let accepted = handle_detections(&mut self.tracker, inputs.detections, height_above_pad);
         self.tracker.update(t);
         let estimate = self.tracker.estimate(t);
         let machine = self.machine_inputs(t, uav, estimate.as_ref(), inputs.range_m);
@@ -138,12 +110,13 @@ impl Autopilot {
             self.controller.reset();
         }
         let command = self.controller.update(uav, &reference, dt);
-        AutopilotOutput {
+        PilotOutput {
             command,
             motors_on: self.phase != Phase::Landed,
-            phase: self.phase,
+            phase: Some(self.phase),
             reference,
             car_estimate: estimate,
+            accepted,
         }
     }
 
@@ -225,7 +198,7 @@ impl Autopilot {
         let z_follow = match self.phase {
             Phase::AlignHorizontally => cruise,
             Phase::Descend | Phase::AlignForLanding => c.approach_height_m,
-            Phase::Land => c.pad_height_m + c.leg_length_m - c.land_target_below_roof_m,
+            Phase::Land => self.touchdown_height_m - c.land_target_below_roof_m,
             _ => c.safe_height_m.max(cruise),
         };
         let prediction = self.tracker.prediction();
@@ -254,5 +227,15 @@ impl Autopilot {
             _ => self.target_point(),
         };
         self.mpc.update_positioning(target, 0.0)
+    }
+}
+
+impl Pilot for Autopilot {
+    fn update(&mut self, inputs: &PilotInputs) -> PilotOutput {
+        Autopilot::update(self, inputs)
+    }
+
+    fn car_tracker(&self) -> Option<&CarTracker> {
+        Some(&self.tracker)
     }
 }

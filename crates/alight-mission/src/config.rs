@@ -66,10 +66,6 @@ pub struct MissionConfig {
     pub reacquired_within_s: f64,
     /// Failsafe and ascend-and-repeat climb to this height, m.
     pub safe_height_m: f64,
-    /// Height of the landing pad above the ground, m.
-    pub pad_height_m: f64,
-    /// Distance from the UAV's centre of mass down to the bottom of its legs, m.
-    pub leg_length_m: f64,
 }
 
 impl Default for MissionConfig {
@@ -96,8 +92,6 @@ impl Default for MissionConfig {
             lost_after_s: 1.0,
             reacquired_within_s: 0.2,
             safe_height_m: 6.0,
-            pad_height_m: 1.5,
-            leg_length_m: 0.2,
         }
     }
 }
@@ -140,7 +134,6 @@ impl MissionConfig {
                 ("lost_after_s", self.lost_after_s),
                 ("reacquired_within_s", self.reacquired_within_s),
                 ("safe_height_m", self.safe_height_m),
-                ("leg_length_m", self.leg_length_m),
                 ("land_max_tilt_deg", self.land_max_tilt_deg),
             ],
             &mut out,
@@ -150,16 +143,9 @@ impl MissionConfig {
             &[
                 ("straight_lookahead_s", self.straight_lookahead_s),
                 ("land_target_below_roof_m", self.land_target_below_roof_m),
-                ("pad_height_m", self.pad_height_m),
             ],
             &mut out,
         );
-        if self.approach_height_m <= self.pad_height_m + self.leg_length_m + 0.5 {
-            out.push(format!(
-                "{prefix}.approach_height_m must be at least 0.5 m above the pad, got {}",
-                self.approach_height_m
-            ));
-        }
         if self.land_within_m >= self.abort_error_m {
             out.push(format!(
                 "{prefix}.land_within_m must be below {prefix}.abort_error_m"

@@ -1,13 +1,16 @@
 //! # alight-mission
 //!
-//! The landing mission (§5, DESIGN.md §3.6):
+//! The onboard stack's top: the landing mission (§5) and the configuration of the whole stack.
 //! - [`phase`]: the phases of Fig. 8;
 //! - [`machine`]: the state machine as a pure transition function, every threshold in
 //!   [`config::MissionConfig`];
 //! - [`approach`]: MPC set points from the car prediction, including the meeting point M (Fig. 9);
+//! - [`pilot`]: the [`Pilot`] trait, the seam where a simulator or a vehicle drives the stack;
 //! - [`autopilot`]: the [`Autopilot`] that runs estimator, predictor, state machine, MPC and SO(3)
 //!   controller at their rates from time-stamped inputs — the same code in simulation and on a
-//!   vehicle.
+//!   vehicle;
+//! - [`pilots`]: small pilots (hover, step, follow) that exercise parts of the stack;
+//! - [`stack`]: the stack's one configuration, [`StackConfig`].
 //!
 //! Frames: world ENU, m; heights are above the ground. Time: [`alight_msgs::Time`] arguments.
 
@@ -16,7 +19,12 @@ pub mod autopilot;
 pub mod config;
 pub mod machine;
 pub mod phase;
+pub mod pilot;
+pub mod pilots;
+pub mod stack;
 
-pub use autopilot::{Autopilot, AutopilotError, AutopilotInputs, AutopilotOutput};
+pub use autopilot::{Autopilot, AutopilotError};
 pub use config::{MissionConfig, SearchStrategy};
 pub use phase::Phase;
+pub use pilot::{Pilot, PilotInputs, PilotOutput};
+pub use stack::{AirframeConfig, PadConfig, RoadConfig, StackConfig, StackConfigError};

@@ -3,7 +3,7 @@
 //! Plain data that flows between the stages of the alight pipeline: time, UAV state, references,
 //! attitude commands, time-stamped trajectories and the car's ground truth.
 //!
-//! Conventions (DESIGN.md §2):
+//! Conventions:
 //! - world frame ENU (x east, y north, z up), metres, origin at the arena centre;
 //! - body frame FLU (x forward, y left, z up), thrust along +b3;
 //! - `q_wb` rotates body vectors into the world frame;
@@ -17,6 +17,7 @@ mod car;
 pub mod check;
 mod command;
 mod detection;
+pub mod history;
 mod reference;
 pub mod road;
 mod state;
@@ -26,6 +27,7 @@ mod trajectory;
 pub use car::CarState;
 pub use command::AttitudeCommand;
 pub use detection::PadDetection;
+pub use history::{Lookup, StateHistory};
 pub use reference::Reference;
 pub use state::UavState;
 pub use time::Time;

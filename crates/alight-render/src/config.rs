@@ -69,9 +69,12 @@ impl Default for RoadConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CarLookConfig {
-    /// Length of the box, m.
+    /// Length of the box, m. Not a configuration key: the world states the car's size once
+    /// (a scenario's `contact.car_length_m`) and sets it.
+    #[serde(skip)]
     pub length_m: f64,
-    /// Width of the box, m.
+    /// Width of the box, m (the world sets it, as the length).
+    #[serde(skip)]
     pub width_m: f64,
     /// Reflectance of the sides.
     pub side_albedo: f64,
@@ -95,7 +98,9 @@ impl Default for CarLookConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PatternConfig {
-    /// Side of the white square, m.
+    /// Side of the white square, m. Not a configuration key: the world states the pad's size
+    /// once (a scenario's `contact.pad_size_m`) and sets it.
+    #[serde(skip)]
     pub square_m: f64,
     /// Width of the black border inside the square, m.
     pub border_m: f64,

@@ -1,11 +1,12 @@
 //! The simulated multirotor: rigid body, emulated flight controller and motors, in the wind —
-//! stepped at the physics rate. Shared by the task trials and the mission trial, which differ
-//! only in what they do around each step (ground handling, contact, camera frames).
+//! stepped at the physics rate. The [`crate::world::World`] steps it and handles what happens
+//! around each step (ground, contact, camera frames).
 
 use crate::flight_controller::FlightController;
 use crate::rigid_body::{BodyInputs, RigidBody};
-use crate::scenario::Scenario;
-use crate::wind::Wind;
+use crate::vehicle::VehicleConfig;
+use crate::wind::{Wind, WindConfig};
+use alight_control::attitude::AttitudeGains;
 use alight_msgs::{AttitudeCommand, Time, UavState};
 
 /// The multirotor in its air.
@@ -20,15 +21,23 @@ pub struct Airframe {
 }
 
 impl Airframe {
-    /// From the scenario's vehicle, attitude gains and wind, at `state`, for the trial `seed`.
-    pub fn new(scenario: &Scenario, seed: u64, state: UavState) -> Self {
-        let period = Time::period_of_hz(scenario.physics_rate_hz);
+    /// The `vehicle` with the flight controller's `attitude` gains in `wind`, stepped at
+    /// `physics_rate_hz`, at `state`, for the trial `seed`.
+    pub fn new(
+        vehicle: &VehicleConfig,
+        attitude: &AttitudeGains,
+        wind: &WindConfig,
+        physics_rate_hz: f64,
+        seed: u64,
+        state: UavState,
+    ) -> Self {
+        let period = Time::period_of_hz(physics_rate_hz);
         let dt = period.as_secs_f64();
         Airframe {
-            body: RigidBody::new(&scenario.vehicle),
+            body: RigidBody::new(vehicle),
             state,
-            flight_controller: FlightController::new(&scenario.vehicle, &scenario.attitude),
-            wind: Wind::new(&scenario.wind, seed, dt),
+            flight_controller: FlightController::new(vehicle, attitude),
+            wind: Wind::new(wind, seed, dt),
             period,
             dt,
         }
@@ -49,9 +58,9 @@ impl Airframe {
         &mut self.state
     }
 
-    /// Flat ground at z = 0 holds the body (task trials; the mission handles its legs itself).
-    pub fn ground_contact(&mut self) {
-        self.body.ground_contact(&mut self.state);
+    /// The wind's velocity now, world frame, m/s.
+    pub fn wind_velocity(&self) -> alight_msgs::Vec3 {
+        self.wind.velocity()
     }
 
     /// Hand the flight controller a new attitude target.

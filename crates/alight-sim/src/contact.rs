@@ -1,4 +1,5 @@
-//! The car as a solid body, the rangefinder, and touchdown contact (DESIGN.md §4).
+//! The car as a solid body and touchdown contact: a landing on the roof within the limits, a
+//! fall off it, a crash into the ground or the car's side.
 
 use alight_msgs::{check, CarState, UavState, Vec3};
 use serde::{Deserialize, Serialize};
@@ -64,25 +65,6 @@ impl ContactConfig {
     }
 }
 
-/// The rangefinder (a down-facing laser along −b3).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RangefinderConfig {
-    /// Longest range with a return, m.
-    pub max_range_m: f64,
-    /// Mounting point below the centre of mass along −b3, m.
-    pub offset_m: f64,
-}
-
-impl Default for RangefinderConfig {
-    fn default() -> Self {
-        RangefinderConfig {
-            max_range_m: 14.0,
-            offset_m: 0.1,
-        }
-    }
-}
-
 /// Where a point lies relative to the car: along its heading and to its left, m.
 pub fn in_car_frame(car: &CarState, p: &Vec3) -> (f64, f64) {
     let (s, c) = car.heading.sin_cos();
@@ -94,29 +76,6 @@ pub fn in_car_frame(car: &CarState, p: &Vec3) -> (f64, f64) {
 pub fn over_roof(config: &ContactConfig, car: &CarState, p: &Vec3) -> bool {
     let (along, left) = in_car_frame(car, p);
     along.abs() <= config.car_length_m / 2.0 && left.abs() <= config.car_width_m / 2.0
-}
-
-/// The rangefinder's distance along −b3 to the roof or the ground, if within range.
-pub fn rangefinder(
-    config: &RangefinderConfig,
-    contact: &ContactConfig,
-    uav: &UavState,
-    car: &CarState,
-) -> Option<f64> {
-    let down = -(uav.q_wb * Vec3::z());
-    if down.z > -0.2 {
-        return None; // tilted past ≈ 78°: no return
-    }
-    let origin = uav.p_w + down * config.offset_m;
-    let roof_z = car.p_w.z;
-    if origin.z > roof_z {
-        let t = (origin.z - roof_z) / -down.z;
-        if over_roof(contact, car, &(origin + down * t)) {
-            return (t <= config.max_range_m).then_some(t);
-        }
-    }
-    let t = origin.z / -down.z;
-    (t >= 0.0 && t <= config.max_range_m).then_some(t)
 }
 
 /// A contact event of one physics step.
@@ -211,7 +170,6 @@ pub fn check_contact(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use alight_msgs::Quat;
 
     fn car() -> CarState {
         CarState {
@@ -221,19 +179,6 @@ mod tests {
             speed: 4.0,
             accel: 0.0,
         }
-    }
-
-    #[test]
-    fn rangefinder_sees_the_roof_or_the_ground() {
-        let c = car();
-        let (rf, ct) = (RangefinderConfig::default(), ContactConfig::default());
-        let above = UavState::at_rest(Vec3::new(10.5, 0.3, 4.1));
-        assert!((rangefinder(&rf, &ct, &above, &c).unwrap() - 2.5).abs() < 1e-9);
-        let beside = UavState::at_rest(Vec3::new(10.0, 3.0, 4.1));
-        assert!((rangefinder(&rf, &ct, &beside, &c).unwrap() - 4.0).abs() < 1e-9);
-        let mut tilted = beside;
-        tilted.q_wb = Quat::from_euler_angles(1.4, 0.0, 0.0);
-        assert!(rangefinder(&rf, &ct, &tilted, &c).is_none());
     }
 
     #[test]

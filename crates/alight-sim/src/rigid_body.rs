@@ -6,7 +6,7 @@
 //! drag depends on the air-relative velocity with the wind held over the step.
 
 use crate::vehicle::VehicleConfig;
-use alight_msgs::{Quat, UavState, Vec3, GRAVITY_MPS2};
+use alight_msgs::{UavState, Vec3, GRAVITY_MPS2};
 use nalgebra::{Quaternion, UnitQuaternion};
 
 /// Inputs held over one integration step.
@@ -109,18 +109,6 @@ impl RigidBody {
         state.omega_b = w0 + (k1.omega + (k2.omega + k3.omega) * 2.0 + k4.omega) * s;
         let q = q0 + (k1.q + (k2.q + k3.q) * 2.0 + k4.q) * s;
         state.q_wb = UnitQuaternion::from_quaternion(q);
-    }
-
-    /// Hold the body on flat ground at z = 0 (no penetration, no sliding below the surface).
-    pub fn ground_contact(&self, state: &mut UavState) {
-        if state.p_w.z < 0.0 {
-            state.p_w.z = 0.0;
-            if state.v_w.z < 0.0 {
-                state.v_w = Vec3::zeros();
-                state.omega_b = Vec3::zeros();
-                state.q_wb = Quat::from_axis_angle(&Vec3::z_axis(), state.heading());
-            }
-        }
     }
 }
 

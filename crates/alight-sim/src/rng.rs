@@ -13,10 +13,13 @@ pub enum Stream {
     CarStart = 2,
     /// The car driver's steering and speed noise.
     CarDriver = 3,
-    /// The camera stand-in: detection noise, dropouts, latency, false positives.
+    /// The camera stand-in: detection noise (pixel and attitude).
     Camera = 4,
-    /// The image renderer: ground textures, random distractors, sensor noise.
+    /// The image renderer: ground textures, random distractors, sensor noise (drawn inside
+    /// `alight-render`, which holds this number as `alight_render::rng::RENDER_STREAM`).
     Render = 5,
+    /// The faults injected into the detection stream: bursts, dropouts, latency, false positives.
+    CameraFaults = 6,
 }
 
 /// The random stream `id` of the trial with `seed`.
@@ -24,4 +27,20 @@ pub fn stream(seed: u64, id: Stream) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(id as u64);
     rng
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::Rng;
+
+    #[test]
+    fn the_renderer_draws_from_its_own_stream_number() {
+        assert_eq!(Stream::Render as u64, alight_render::rng::RENDER_STREAM);
+        let a: u64 = stream(7, Stream::Render).random();
+        let b: u64 = alight_render::rng::render_stream(7).random();
+        assert_eq!(a, b);
+        let c: u64 = stream(7, Stream::Camera).random();
+        assert_ne!(a, c);
+    }
 }

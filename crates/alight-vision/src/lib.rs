@@ -1,6 +1,7 @@
 //! # alight-vision
 //!
-//! Camera models and (later) the landing-pattern detector and localizer (DESIGN.md §3.1, paper §4).
+//! Camera models, the landing-pattern detector and localizer (paper §4), and the onboard
+//! perception component that runs them on time-stamped frames.
 //!
 //! - [`FisheyeCamera`]: the Kannala–Brandt fisheye model (OpenCV's `fisheye` model) with the
 //!   equidistant special case as [`Default`] (f = 233 px, c = (376, 240), 752 × 480, θ_max = 92.5°)
@@ -15,6 +16,9 @@
 //!   position with σ growing with range).
 //! - [`CameraMount`]: the down-facing camera's pose on the UAV; world point → camera frame, pixel →
 //!   world [`Ray`].
+//! - [`Perception`] (module [`perception`]): frame → detector → localizer → time-stamped
+//!   `PadDetection`, localising with the UAV state at the frame's exposure, interpolated from a
+//!   short history of states.
 //!
 //! Frames: camera frame x right, y down, z along the optical axis (OpenCV); pixels u right, v
 //! down, pixel centres at integer coordinates; body FLU; world ENU. Units: metres, radians,
@@ -28,6 +32,7 @@ pub mod detector;
 mod error;
 mod fisheye;
 mod mount;
+pub mod perception;
 mod table;
 
 pub use calibration::{CameraMatrix, FisheyeCalibration};
@@ -41,4 +46,5 @@ pub use fisheye::{
     DEFAULT_PRINCIPAL_POINT_PX, DEFAULT_WIDTH_PX, MBZIRC_DISTORTION, MBZIRC_MAX_THETA_D_RAD,
 };
 pub use mount::{CameraMount, Ray};
+pub use perception::{CameraConfig, FrameOutcome, Perception, PerceptionConfig, PerceptionStats};
 pub use table::UndistortionTable;

@@ -34,7 +34,9 @@ impl Default for PatternGeometry {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DetectorConfig {
-    /// Pattern geometry.
+    /// Pattern geometry. Not a configuration key: a stack states the pattern once, in its `[pad]`
+    /// table (what it believes about the pad), and builds the detector from it.
+    #[serde(skip)]
     pub pattern: PatternGeometry,
     /// Smallest threshold box, px (§4: 5).
     pub min_box_px: usize,

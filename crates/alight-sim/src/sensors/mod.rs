@@ -1,0 +1,25 @@
+//! What the world shows the stack: the rangefinder's reading and the camera's output (images from
+//! the renderer, or the stand-in's detections), and the faults that can be injected into any
+//! detection stream.
+//!
+//! - [`camera`]: the simulated camera's configuration (the `[camera]` table), the
+//!   [`DetectionSource`] trait every camera pipeline implements, and the frame it yields;
+//! - [`standin`]: the geometric camera stand-in (detections without images);
+//! - [`rendered`]: the rendered camera (images at the frame times, for the stack's perception);
+//! - [`faults`]: latency with jitter, dropouts (single and in bursts) and false positives, wrapped
+//!   around any [`DetectionSource`];
+//! - [`rangefinder`]: the down-facing laser.
+//!
+//! The flight controller's odometry and RTK of §7 come with the UAV state estimator.
+
+pub mod camera;
+pub mod faults;
+pub mod rangefinder;
+pub mod rendered;
+pub mod standin;
+
+pub use camera::{CameraSensorConfig, CameraSource, DetectionSource, FrameOutput};
+pub use faults::{Arrival, DetectionFaults, FaultConfig, FaultStats};
+pub use rangefinder::{rangefinder, RangefinderConfig};
+pub use rendered::RenderedCamera;
+pub use standin::CameraStandIn;
