@@ -1,7 +1,7 @@
 //! Simulator real-time factor: one `follow` trial (1 kHz physics + 100 Hz control, one thread).
 //! Real-time factor = simulated seconds / wall seconds; criterion reports the wall time per lap.
 
-use alight_sim::{Scenario, Trial};
+use alight_harness::{Scenario, Trial};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 

@@ -2,11 +2,11 @@
 //! distractors and structure shadows, by tilt, by height, without the car. The frames are the
 //! eval's own (seed 1), rendered on this thread; the detector runs between them as in the eval.
 //!
-//!     cargo run --release -p alight-sim --example eval_mix -- [FRAMES]
+//!     cargo run --release -p alight-harness --example eval_mix -- [FRAMES]
 //!
 //! Prints, per group: the number of frames, the median and the mean render time (ms).
 
-use alight_sim::eval_vision::{evaluate_vision_with, FrameRecord};
+use alight_harness::eval_vision::{evaluate_vision_with, FrameRecord};
 
 fn main() {
     let frames: u64 = match std::env::args().nth(1).map(|a| a.parse()) {

@@ -13,10 +13,10 @@
 //! (radius < 50 m), straights elsewhere.
 
 use crate::scenario::{FollowSetpoint, Scenario, Task};
-use crate::track::{wrap, Track, TrackKind};
-use crate::trial::{Trial, TrialError, TrialOptions};
+use crate::trial::{Trial, TrialError, CONTROL_PERIOD};
 use alight_estimation::car_estimator::{CarTracker, EstimatorKind};
 use alight_msgs::Time;
+use alight_sim::track::{wrap, Track, TrackKind};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -222,19 +222,19 @@ fn run_one(
             )
         })
         .collect();
-    let mut trial = Trial::with_options(&scenario, seed, &TrialOptions { perception: true })?;
+    let mut trial = Trial::new(&scenario, seed)?;
     let mut acc = [VariantAccumulator::default(); 4];
-    let pad = scenario.car.pad_height_m;
+    let pad = scenario.stack().pad.height_m;
     while !trial.is_done() {
         trial.step();
         // The detections handed over at the start of this period, and the time they were
         // handed over (the period's start).
-        let now = trial.time() - crate::trial::CONTROL_PERIOD;
+        let now = trial.time() - CONTROL_PERIOD;
         let height = trial.uav_state().p_w.z - pad;
-        let Some(car) = trial.car() else { break };
-        for frame in trial.arrived_detections() {
+        let car = trial.world().car();
+        for arrival in trial.arrived() {
             for t in trackers.iter_mut() {
-                t.handle(&frame.detection, height);
+                t.handle(&arrival.detection, height);
             }
         }
         let truth = car.interpolated_state(now);

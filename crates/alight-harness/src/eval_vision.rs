@@ -17,9 +17,9 @@
 //! ("1.5 m to 10 m") is read as the camera's range to the pad; the recall over heights 1.5–10 m
 //! at any range is reported beside it.
 
-use crate::render::{ArenaStructure, GroundKind, RenderConfig, RenderError, Renderer};
-use crate::rng::{stream, Stream};
 use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
+use alight_render::{ArenaStructure, GroundKind, RenderConfig, RenderError, Renderer};
+use alight_sim::rng::{stream, Stream};
 use alight_vision::detector::{localize, Attempt, Detector, DetectorConfig};
 use alight_vision::{CameraMount, FisheyeCamera};
 use rand::Rng;
@@ -636,7 +636,7 @@ mod tests {
             assert_eq!(structures, arena_structures(seed));
             assert_eq!(structures.len(), 3);
             let cfg = RenderConfig {
-                arena: crate::render::ArenaConfig { structures },
+                arena: alight_render::ArenaConfig { structures },
                 ..RenderConfig::default()
             };
             let r = Renderer::new(&cfg, &camera, &mount, None, seed).expect("valid");

@@ -1,1 +1,29 @@
-//! placeholder
+//! # alight-harness
+//!
+//! The experiment harness: the only library crate that links both the world (`alight-sim`) and
+//! the stack (`alight-mission` and what it builds on).
+//!
+//! - [`scenario`]: the TOML scenario, split into the stack's configuration, the world's and the
+//!   task's; built-in scenarios; the stack's beliefs and their overrides;
+//! - [`trial`]: one trial loop for every task, over the stack's [`alight_mission::Pilot`];
+//! - [`perceived`]: rendered images through the stack's perception, as a detection source;
+//! - [`monitor`]: the tasks' metrics;
+//! - [`oracle`]: a lower bound on the landing time;
+//! - [`report`], [`log`]: what a trial yields;
+//! - [`eval_estimation`], [`eval_vision`]: evaluations of components against ground truth.
+//!
+//! A trial is a pure function of scenario and seed ([`trial::run_trial`]).
+
+pub mod eval_estimation;
+pub mod eval_vision;
+pub mod log;
+pub mod monitor;
+pub mod oracle;
+pub mod perceived;
+pub mod report;
+pub mod scenario;
+pub mod trial;
+
+pub use report::{Outcome, TrialReport, SCHEMA_VERSION};
+pub use scenario::{Scenario, ScenarioError, Task};
+pub use trial::{run_trial, Trial, TrialError, TrialOptions};

@@ -1,4 +1,4 @@
-//! The oracle: a lower bound on the landing time (DESIGN.md §4).
+//! The oracle: a lower bound on the landing time.
 //!
 //! From the same start (at rest), with perfect knowledge of the car's future and the same
 //! per-axis speed and acceleration bounds as the MPC, the earliest time T at which the UAV could be
@@ -7,9 +7,9 @@
 //! displacement to the pad at T is within d(T). Matching the car's velocity, finding the car and
 //! descending onto it are all ignored, so no strategy can beat it.
 
-use crate::car::CarTrajectory;
 use alight_control::mpc::AxisBounds;
 use alight_msgs::{Time, Vec3};
+use alight_sim::car::CarTrajectory;
 
 /// The farthest distance in `t` from rest with speed bound `v` and acceleration bound `a`.
 pub fn reach(t: f64, v: f64, a: f64) -> f64 {

@@ -1,170 +1,130 @@
-//! A trial: (scenario, seed) → [`TrialResult`], a pure function.
+//! A trial: (scenario, seed) → [`TrialReport`], a pure function. One loop for every task: the
+//! world ([`World`]) and a [`Pilot`] of the stack — the [`Autopilot`] for the mission, the small
+//! pilots for hover, step and follow.
 //!
-//! Loop structure (all integer-nanosecond time): every control period (10 ms, 100 Hz) the MPC
-//! tracker produces a reference and the SO(3) controller an attitude command from the UAV state;
-//! then the physics runs `physics_rate_hz / 100` steps, each one flight-controller tick (attitude
-//! loop, mixer, motors), one wind step and one RK4 step of the rigid body. The controller sees the
-//! true state (the UAV state estimator of §7 comes with a later issue).
+//! Every control period (10 ms, 100 Hz), in integer-nanosecond time:
+//! 1. the state the stack believes (the true state, until the UAV state estimator of §7) is
+//!    recorded in perception's state history;
+//! 2. the detections that arrived by now are taken from the camera pipeline through the fault
+//!    injector: the stand-in's, or the rendered images through the stack's perception;
+//! 3. the pilot gets the time, the state, the detections and the rangefinder's reading, and
+//!    returns the attitude command (level and zero thrust once the motors are off);
+//! 4. the world runs the physics for one control period (contact checked at every physics step,
+//!    camera frames exposed at their times); a contact ends the trial.
 //!
 //! After [`Trial::new`] nothing allocates: [`Trial::step`] is the real-time loop.
 
-use crate::airframe::Airframe;
-use crate::camera_standin::{CameraStandIn, CameraStandInError, StandInFrame};
-use crate::car::CarTrajectory;
-use crate::scenario::FollowSetpoint;
-use crate::scenario::{Scenario, Task};
-use crate::track::{Track, TrackKind};
-use alight_control::mpc::{AxisBounds, MpcError, MpcSetpoint, MpcTracker, HORIZON_LEN};
-use alight_control::so3::{So3Controller, So3Error};
+use crate::log::{LogRow, TrialLog};
+use crate::monitor::Monitor;
+use crate::oracle::oracle_landing_time;
+use crate::perceived::PerceivedCamera;
+use crate::report::{Outcome, PhaseSpan, TrialReport, SCHEMA_VERSION};
+use crate::scenario::{FollowSetpoint, Scenario, Task};
 use alight_estimation::car_estimator::CarTracker;
-use alight_msgs::{Reference, Time, UavState, Vec3};
-use serde::Serialize;
+use alight_mission::pilots::{FollowPilot, FollowTarget, PositionPilot};
+use alight_mission::{Autopilot, AutopilotError, Phase, Pilot, PilotInputs, PilotOutput};
+use alight_msgs::{AttitudeCommand, CarState, PadDetection, Reference, Time, UavState, Vec3};
+use alight_sim::contact::{Contact, FallCause};
+use alight_sim::sensors::{Arrival, CameraSource, DetectionFaults};
+use alight_sim::{World, WorldCamera, WorldError};
+use alight_vision::{DetectorError, Perception};
 use std::collections::BTreeMap;
 
 /// The control period: the MPC's first step (Eq. 11, Δt = 0.01 s).
 pub const CONTROL_PERIOD: Time = Time::from_millis(10);
 
+/// Most detections handed to the pilot in one control period.
+pub const ARRIVALS_CAPACITY: usize = 16;
+
+/// Most phase changes recorded in `phase_sequence` (a trial changes phase a handful of times).
+pub const PHASE_SEQUENCE_CAPACITY: usize = 512;
+
 /// Why a trial could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum TrialError {
-    /// The MPC rejected its configuration.
+    /// The scenario's values are out of range.
+    #[error("{}", problems.join("; "))]
+    Invalid {
+        /// One message per problem, each naming its key.
+        problems: Vec<String>,
+    },
+    /// The world could not be built.
     #[error(transparent)]
-    Mpc(#[from] MpcError),
-    /// The controller rejected its configuration.
+    World(#[from] WorldError),
+    /// The pilot rejected its configuration.
     #[error(transparent)]
-    So3(#[from] So3Error),
-    /// The camera stand-in rejected its configuration.
-    #[error(transparent)]
-    Camera(#[from] CameraStandInError),
-    /// The renderer rejected its configuration.
+    Pilot(#[from] AutopilotError),
+    /// Perception rejected its configuration.
     #[error("vision: {0}")]
-    Render(crate::render::RenderError),
-    /// A mission scenario was given to the task trial (run it with `mission::MissionTrial`).
-    #[error("scenario task `mission` runs as a mission trial, not a task trial")]
-    MissionTask,
+    Perception(#[from] DetectorError),
+    /// The stack's camera calibration is unusable.
+    #[error("camera.intrinsics: {0}")]
+    Camera(String),
 }
 
-/// What a trial simulates beyond what its scenario needs.
-#[derive(Debug, Clone, Default)]
+/// What a trial keeps beyond its report.
+#[derive(Debug, Clone, Copy, Default)]
 pub struct TrialOptions {
-    /// Run the camera stand-in and the car tracker even when the MPC follows the true trajectory
-    /// (for evaluating the estimator on the same flight).
-    pub perception: bool,
+    /// Keep a row per control period ([`TrialLog`]).
+    pub log: bool,
 }
 
-/// Most detections handed over in one control period.
-pub const ARRIVALS_CAPACITY: usize = 8;
+/// How and when the trial ended; touchdown (error, relative speed) when landed.
+#[derive(Debug, Clone, Copy)]
+struct Ending {
+    outcome: Outcome,
+    at: Time,
+    touchdown: Option<(f64, f64)>,
+    fall: Option<FallCause>,
+}
 
-/// The car's perception in a follow trial: camera stand-in → car tracker (estimator + predictor).
-struct Perception {
-    camera: CameraStandIn,
-    tracker: CarTracker,
-    next_frame: Time,
-    pad_height_m: f64,
-    arrived: [Option<StandInFrame>; ARRIVALS_CAPACITY],
-    arrived_count: usize,
+/// Counters of the detection stream the pilot got.
+#[derive(Debug, Clone, Copy, Default)]
+struct StreamStats {
     false_positives: u64,
     false_positives_accepted: u64,
     false_positive_max_shift_m: f64,
-}
-
-impl Perception {
-    /// Hand the detections that have arrived by `now` to the tracker, then update it.
-    fn receive(&mut self, now: Time, uav: &UavState) {
-        self.arrived_count = 0;
-        let height = uav.p_w.z - self.pad_height_m;
-        while let Some(frame) = self.camera.poll(now) {
-            let accepted_before = self.tracker.estimator().stats().accepted;
-            let before = self.tracker.estimate(now);
-            self.tracker.handle(&frame.detection, height);
-            if frame.is_false_positive {
-                self.false_positives += 1;
-                if self.tracker.estimator().stats().accepted > accepted_before {
-                    self.false_positives_accepted += 1;
-                }
-                if let (Some(a), Some(b)) = (before, self.tracker.estimate(now)) {
-                    let shift = (a.p_w - b.p_w).xy().norm();
-                    self.false_positive_max_shift_m = self.false_positive_max_shift_m.max(shift);
-                }
-            }
-            if self.arrived_count < ARRIVALS_CAPACITY {
-                self.arrived[self.arrived_count] = Some(frame);
-                self.arrived_count += 1;
-            }
-        }
-        self.tracker.update(now);
-    }
-}
-
-/// Outcome of a trial: the metrics of its task.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct TrialResult {
-    /// Scenario name.
-    pub scenario: String,
-    /// Seed.
-    pub seed: u64,
-    /// Simulated time, s.
-    pub sim_time_s: f64,
-    /// Task metrics by name (`null` when undefined, e.g. a move that never settled).
-    pub metrics: BTreeMap<String, Option<f64>>,
-}
-
-/// Per-task bookkeeping, allocation-free.
-#[derive(Debug, Clone)]
-enum Monitor {
-    Hover {
-        target: Vec3,
-        settle: Time,
-        sum_sq: f64,
-        n: u64,
-    },
-    Step(StepMonitor),
-    Follow(FollowMonitor),
-}
-
-#[derive(Debug, Clone)]
-struct StepMonitor {
-    start: Vec3,
-    target: Vec3,
-    command_at: Time,
-    band: f64,
-    bounds: [AxisBounds; 3],
-    max_speed: f64,
-    max_accel: f64,
-    max_speed_ratio: f64,
-    max_accel_ratio: f64,
-    uav_max_speed: f64,
-    overshoot: f64,
-    last_outside: Option<Time>,
-}
-
-#[derive(Debug, Clone)]
-struct FollowMonitor {
-    altitude: f64,
-    within: f64,
-    counting: bool,
-    sum_sq: f64,
-    max: f64,
-    n: u64,
 }
 
 /// A running trial.
 pub struct Trial {
     name: String,
     seed: u64,
-    airframe: Airframe,
-    tracker: MpcTracker,
-    controller: So3Controller,
-    car: Option<CarTrajectory>,
-    perception: Option<Perception>,
-    follow_estimated: bool,
-    setpoint: MpcSetpoint,
-    offsets: [Time; HORIZON_LEN],
+    task: Task,
+    camera_source: CameraSource,
+    world: World,
+    pilot: Box<dyn Pilot>,
+    perception: Option<Box<Perception>>,
+    faults: DetectionFaults,
+    arrived: [Arrival; ARRIVALS_CAPACITY],
+    detections: [PadDetection; ARRIVALS_CAPACITY],
+    arrived_count: usize,
+    stream: StreamStats,
+    last_estimate: Option<CarState>,
+    last_output: Option<PilotOutput>,
     reference: Reference,
     monitor: Monitor,
+    phase_time: [Time; Phase::ALL.len()],
+    phase_sequence: Vec<(u8, Time)>,
+    phase_sequence_truncated: bool,
+    log: Option<TrialLog>,
+    start_p: Vec3,
+    touchdown_z: f64,
+    bounds: [alight_control::mpc::AxisBounds; 3],
+    belief_overrides: BTreeMap<String, f64>,
     t: Time,
     end: Time,
-    physics_steps: u32,
+    ending: Option<Ending>,
+}
+
+fn empty_detection() -> PadDetection {
+    PadDetection {
+        t_capture: Time::ZERO,
+        p_w: Vec3::zeros(),
+        pixel: [0.0; 2],
+        ring_diameter_px: 0.0,
+        sigma_m: 0.0,
+    }
 }
 
 impl Trial {
@@ -179,141 +139,152 @@ impl Trial {
         seed: u64,
         options: &TrialOptions,
     ) -> Result<Self, TrialError> {
-        let physics_period = Time::period_of_hz(scenario.physics_rate_hz);
-        let physics_steps = (CONTROL_PERIOD.as_nanos() / physics_period.as_nanos()) as u32;
-        let vehicle = &scenario.vehicle;
-        let mut tracker = MpcTracker::new(&scenario.mpc)?;
-        let controller = So3Controller::new(
-            &scenario.controller,
-            vehicle.mass_kg,
-            vehicle.max_thrust_n(),
-        )?;
-        let offsets = MpcTracker::horizon_offsets().map(Time::from_secs_f64);
-        let (state, reference, monitor, car, end) = match scenario.task {
-            Task::Mission => return Err(TrialError::MissionTask),
-            Task::Hover => {
-                let p = Vec3::from(scenario.hover.position_m);
-                let monitor = Monitor::Hover {
-                    target: p,
-                    settle: Time::from_secs_f64(scenario.hover.settle_s),
-                    sum_sq: 0.0,
-                    n: 0,
-                };
-                (
-                    UavState::at_rest(p),
-                    Reference::hold(p, 0.0),
-                    monitor,
-                    None,
-                    Time::from_secs_f64(scenario.hover.duration_s),
-                )
+        let problems = scenario.problems();
+        if !problems.is_empty() {
+            return Err(TrialError::Invalid { problems });
+        }
+        let stack = scenario.stack();
+        let world_config = scenario.world();
+        let leg = world_config.contact.leg_length_m;
+        let (start, end) = match scenario.task {
+            Task::Mission => {
+                let mut p = Vec3::from(scenario.arena.start_m);
+                p.z += leg;
+                (UavState::at_rest(p), scenario.arena.duration_s)
             }
-            Task::Step => {
-                let c = &scenario.step;
-                let start = Vec3::from(c.start_m);
-                let monitor = Monitor::Step(StepMonitor {
-                    start,
-                    target: Vec3::from(c.target_m),
-                    command_at: Time::from_secs_f64(c.command_at_s),
-                    band: c.settle_band_m,
-                    bounds: scenario.mpc.axis_bounds(),
-                    max_speed: 0.0,
-                    max_accel: 0.0,
-                    max_speed_ratio: 0.0,
-                    max_accel_ratio: 0.0,
-                    uav_max_speed: 0.0,
-                    overshoot: 0.0,
-                    last_outside: None,
-                });
-                (
-                    UavState::at_rest(start),
-                    Reference::hold(start, 0.0),
-                    monitor,
-                    None,
-                    Time::from_secs_f64(c.duration_s),
-                )
-            }
+            Task::Hover => (
+                UavState::at_rest(Vec3::from(scenario.hover.position_m)),
+                scenario.hover.duration_s,
+            ),
+            Task::Step => (
+                UavState::at_rest(Vec3::from(scenario.step.start_m)),
+                scenario.step.duration_s,
+            ),
             Task::Follow => {
-                let c = &scenario.follow;
-                // Lap time from the track length and the initial speed; open roads use duration_s.
-                let probe =
-                    CarTrajectory::simulate(&scenario.car, seed, Time::ZERO, CONTROL_PERIOD);
+                // Lap time from the track length and the initial speed; open roads use
+                // duration_s. The UAV is placed above the car once the world has driven it.
+                let f = &scenario.follow;
+                let track = world_config.track();
                 let speed = scenario.car.profile_speed_mps(0.0).max(0.1);
-                let duration = if probe.track().is_closed() {
-                    c.laps * probe.track().length() / speed
+                let duration = if track.is_closed() {
+                    f.laps * track.length() / speed
                 } else {
-                    c.duration_s
+                    f.duration_s
                 };
-                let end = Time::from_secs_f64(duration);
-                // The car is simulated past the end so the MPC horizon always has a future.
-                let horizon =
-                    Time::from_secs_f64(MpcTracker::horizon_offsets()[HORIZON_LEN - 1] + 1.0);
-                let car =
-                    CarTrajectory::simulate(&scenario.car, seed, end + horizon, CONTROL_PERIOD);
-                let c0 = car.state_at(Time::ZERO);
-                let p = Vec3::new(c0.p_w.x, c0.p_w.y, c.altitude_m);
+                (
+                    UavState::at_rest(Vec3::new(0.0, 0.0, f.altitude_m)),
+                    duration,
+                )
+            }
+        };
+        let end = Time::from_secs_f64(end);
+        let mut world = World::new(
+            &world_config,
+            seed,
+            start,
+            end,
+            CONTROL_PERIOD,
+            stack.pad.height_m,
+        )?;
+        let mut reference = Reference::hold(start.p_w, 0.0);
+        let pilot: Box<dyn Pilot> = match scenario.task {
+            Task::Mission => Box::new(Autopilot::new(&stack)?),
+            Task::Hover => Box::new(PositionPilot::hover(&stack, start.p_w)?),
+            Task::Step => Box::new(PositionPilot::step(
+                &stack,
+                start.p_w,
+                Vec3::from(scenario.step.target_m),
+                Time::from_secs_f64(scenario.step.command_at_s),
+            )?),
+            Task::Follow => {
+                let f = &scenario.follow;
+                let c0 = world.car_state(Time::ZERO);
+                let p = Vec3::new(c0.p_w.x, c0.p_w.y, f.altitude_m);
                 let mut state = UavState::at_rest(p);
-                let mut reference = Reference::hold(p, 0.0);
-                if c.flying_start {
+                reference = Reference::hold(p, 0.0);
+                if f.flying_start {
                     state.v_w = c0.v_w();
                     reference.v_w = c0.v_w();
                     reference.a_w = c0.a_w();
                 }
-                let monitor = Monitor::Follow(FollowMonitor {
-                    altitude: c.altitude_m,
-                    within: c.count_within_m,
-                    counting: false,
-                    sum_sq: 0.0,
-                    max: 0.0,
-                    n: 0,
-                });
-                (state, reference, monitor, Some(car), end)
+                world.place_uav(state);
+                let target = match f.setpoint {
+                    FollowSetpoint::Truth => FollowTarget::Truth(world.car().trajectory().clone()),
+                    FollowSetpoint::Estimated => {
+                        FollowTarget::Estimated(Box::new(FollowPilot::tracker(&stack)))
+                    }
+                };
+                Box::new(FollowPilot::new(&stack, target, f.altitude_m, &reference)?)
             }
         };
-        tracker.reset(&reference);
-        let perception = match &car {
-            Some(_)
-                if options.perception || scenario.follow.setpoint == FollowSetpoint::Estimated =>
-            {
-                let c = &scenario.car;
-                let road = c
-                    .known_in_advance
-                    .then(|| Track::of_kind(c.track, c.straight_length_m));
-                let regions = c.track == TrackKind::Mbzirc2017;
-                Some(Perception {
-                    camera: CameraStandIn::new(&scenario.camera, seed)?,
-                    tracker: CarTracker::new(&scenario.estimator_for_flight(), road, regions),
-                    next_frame: Time::ZERO,
-                    pad_height_m: c.pad_height_m,
-                    arrived: [None; ARRIVALS_CAPACITY],
-                    arrived_count: 0,
-                    false_positives: 0,
-                    false_positives_accepted: 0,
-                    false_positive_max_shift_m: 0.0,
-                })
+        let perception = match world_config.camera_source {
+            CameraSource::StandIn => None,
+            CameraSource::Rendered => {
+                let camera = stack
+                    .camera
+                    .intrinsics
+                    .to_camera()
+                    .map_err(|e| TrialError::Camera(e.to_string()))?;
+                Some(Box::new(Perception::new(
+                    &stack.vision,
+                    &camera,
+                    &stack.camera.mount,
+                    &stack.pad.pattern(),
+                    stack.pad.height_m,
+                    CONTROL_PERIOD,
+                )?))
             }
-            _ => None,
         };
-        let mut airframe = Airframe::new(scenario, seed, state);
-        airframe.set_command(alight_msgs::AttitudeCommand::level(
-            vehicle.mass_kg * alight_msgs::GRAVITY_MPS2,
-        ));
+        let (phase_names, ticks) = match scenario.task {
+            Task::Mission => (
+                Phase::ALL.iter().map(|p| p.name()).collect(),
+                scenario.arena.duration_s,
+            ),
+            task => (vec![task.name()], end.as_secs_f64()),
+        };
+        let log = options.log.then(|| TrialLog {
+            scenario: scenario.name.clone(),
+            seed,
+            phase_names,
+            rows: Vec::with_capacity((ticks * 100.0) as usize + 2),
+        });
+        let empty = Arrival {
+            detection: empty_detection(),
+            available_at: Time::ZERO,
+            is_false_positive: false,
+        };
         Ok(Trial {
             name: scenario.name.clone(),
             seed,
-            airframe,
-            tracker,
-            controller,
-            car,
+            task: scenario.task,
+            camera_source: world_config.camera_source,
+            start_p: world.uav_state().p_w,
+            touchdown_z: world_config.pad().height_m + leg,
+            bounds: stack.mpc.axis_bounds(),
+            world,
+            pilot,
             perception,
-            follow_estimated: scenario.task == Task::Follow
-                && scenario.follow.setpoint == FollowSetpoint::Estimated,
-            setpoint: MpcSetpoint::hold(reference.p_w, 0.0),
-            offsets,
+            faults: DetectionFaults::new(&world_config.camera.faults(), seed),
+            arrived: [empty; ARRIVALS_CAPACITY],
+            detections: [empty_detection(); ARRIVALS_CAPACITY],
+            arrived_count: 0,
+            stream: StreamStats::default(),
+            last_estimate: None,
+            last_output: None,
             reference,
-            monitor,
+            monitor: Monitor::new(scenario),
+            phase_time: [Time::ZERO; Phase::ALL.len()],
+            phase_sequence: Vec::with_capacity(PHASE_SEQUENCE_CAPACITY),
+            phase_sequence_truncated: false,
+            log,
+            belief_overrides: scenario
+                .belief_overrides()
+                .iter()
+                .map(|o| (o.key.to_string(), o.value))
+                .collect(),
             t: Time::ZERO,
             end,
-            physics_steps,
+            ending: None,
         })
     }
 
@@ -324,228 +295,305 @@ impl Trial {
 
     /// The UAV's true state.
     pub fn uav_state(&self) -> &UavState {
-        self.airframe.state()
+        self.world.uav_state()
     }
 
-    /// The reference the controller tracks (the MPC's virtual UAV).
+    /// The reference the controller tracked in the last period (the MPC's virtual UAV).
     pub fn reference(&self) -> &Reference {
         &self.reference
     }
 
-    /// The detections that arrived (after their latency) at the start of the last control period.
-    pub fn arrived_detections(&self) -> impl Iterator<Item = &StandInFrame> {
-        self.perception
-            .iter()
-            .flat_map(|p| p.arrived[..p.arrived_count].iter().flatten())
+    /// The detections that arrived at the start of the last control period, with their truth.
+    pub fn arrived(&self) -> &[Arrival] {
+        &self.arrived[..self.arrived_count]
     }
 
-    /// The car's motion over the trial (follow tasks).
-    pub fn car(&self) -> Option<&CarTrajectory> {
-        self.car.as_ref()
+    /// The world.
+    pub fn world(&self) -> &World {
+        &self.world
     }
 
-    /// The trial's own car tracker (follow tasks).
+    /// The pilot's car tracker, if it has one.
     pub fn car_tracker(&self) -> Option<&CarTracker> {
-        self.perception.as_ref().map(|p| &p.tracker)
+        self.pilot.car_tracker()
     }
 
-    /// Whether the trial has reached its end.
+    /// The pilot's output of the last period.
+    pub fn last_output(&self) -> Option<&PilotOutput> {
+        self.last_output.as_ref()
+    }
+
+    /// Whether the trial has ended.
     pub fn is_done(&self) -> bool {
-        self.t >= self.end
+        self.ending.is_some() || self.t >= self.end
     }
 
-    /// One control period: measure, control (MPC + SO(3)), then the physics steps. Allocation-free.
-    pub fn step(&mut self) {
-        self.observe();
-        if let Some(p) = &mut self.perception {
-            p.receive(self.t, self.airframe.state());
-        }
-        self.reference = match &self.monitor {
-            Monitor::Hover { target, .. } => self.tracker.update_positioning(*target, 0.0),
-            Monitor::Step(m) => {
-                let goal = if self.t >= m.command_at {
-                    m.target
-                } else {
-                    m.start
-                };
-                self.tracker.update_positioning(goal, 0.0)
-            }
-            Monitor::Follow(m) => {
-                let prediction = self.perception.as_ref().map(|p| p.tracker.prediction());
-                match (&self.car, prediction) {
-                    (_, Some(pred)) if self.follow_estimated && !pred.is_empty() => {
-                        // The same set point the Autopilot follows the car with.
-                        alight_mission::approach::follow_setpoint(
-                            self.t,
-                            pred,
-                            m.altitude,
-                            &self.offsets,
-                            &mut self.setpoint,
-                        );
-                    }
-                    (Some(car), _) if !self.follow_estimated => {
-                        let traj = car.trajectory();
-                        for k in 0..HORIZON_LEN {
-                            let s = traj.sample(self.t + self.offsets[k]);
-                            self.setpoint.p_w[k] = Vec3::new(s.p_w.x, s.p_w.y, m.altitude);
-                            self.setpoint.v_w[k] = Vec3::new(s.v_w.x, s.v_w.y, 0.0);
-                            self.setpoint.a_w[k] = Vec3::new(s.a_w.x, s.a_w.y, 0.0);
-                        }
-                    }
-                    _ => {
-                        // No prediction yet (or the car is lost): glide on at the reference's
-                        // velocity at the follow altitude.
-                        let r = &self.reference;
-                        for k in 0..HORIZON_LEN {
-                            let tau = self.offsets[k].as_secs_f64();
-                            let p = r.p_w + r.v_w * tau;
-                            self.setpoint.p_w[k] = Vec3::new(p.x, p.y, m.altitude);
-                            self.setpoint.v_w[k] = Vec3::new(r.v_w.x, r.v_w.y, 0.0);
-                            self.setpoint.a_w[k] = Vec3::zeros();
-                        }
-                    }
-                }
-                self.tracker.update_following(&self.setpoint)
+    /// Take the detections that arrived by now (steps 1–2 of the module docs).
+    fn receive(&mut self, state: &UavState) {
+        let t = self.t;
+        self.arrived_count = 0;
+        let (faults, arrived, count) =
+            (&mut self.faults, &mut self.arrived, &mut self.arrived_count);
+        let mut take = |a: Arrival| {
+            if *count < ARRIVALS_CAPACITY {
+                arrived[*count] = a;
+                *count += 1;
             }
         };
-        let dt_control = CONTROL_PERIOD.as_secs_f64();
-        let command = self
-            .controller
-            .update(self.airframe.state(), &self.reference, dt_control);
-        self.airframe.set_command(command);
-        let mut physics_t = self.t;
-        for _ in 0..self.physics_steps {
-            self.airframe.step();
-            self.airframe.ground_contact();
-            physics_t = physics_t + self.airframe.period();
-            if let (Some(p), Some(car)) = (&mut self.perception, &self.car) {
-                p.camera
-                    .capture_due(&mut p.next_frame, physics_t, self.airframe.state(), car);
+        match (self.world.camera_mut(), &mut self.perception) {
+            (WorldCamera::StandIn(camera), _) => {
+                while let Some(a) = faults.poll(camera.as_mut(), t) {
+                    take(a);
+                }
             }
+            (WorldCamera::Rendered(camera), Some(perception)) => {
+                perception.record_state(t, state);
+                let mut source = PerceivedCamera {
+                    camera: camera.as_mut(),
+                    perception: perception.as_mut(),
+                };
+                while let Some(a) = faults.poll(&mut source, t) {
+                    take(a);
+                }
+            }
+            (WorldCamera::Rendered(_), None) => {}
         }
-        self.t = self.t + CONTROL_PERIOD;
-    }
-
-    /// Update the task's metrics with the state at the current time.
-    fn observe(&mut self) {
-        let (t, p, v) = (self.t, self.airframe.state().p_w, self.airframe.state().v_w);
-        match &mut self.monitor {
-            Monitor::Hover {
-                target,
-                settle,
-                sum_sq,
-                n,
-            } => {
-                if t >= *settle {
-                    *sum_sq += (p - *target).norm_squared();
-                    *n += 1;
-                }
-            }
-            Monitor::Step(m) => {
-                let r = &self.reference;
-                m.max_speed = m.max_speed.max(r.v_w.norm());
-                m.max_accel = m.max_accel.max(r.a_w.norm());
-                for axis in 0..3 {
-                    let b = &m.bounds[axis];
-                    m.max_speed_ratio = m.max_speed_ratio.max(ratio(r.v_w[axis], b.v_min, b.v_max));
-                    m.max_accel_ratio = m.max_accel_ratio.max(ratio(r.a_w[axis], b.a_min, b.a_max));
-                }
-                m.uav_max_speed = m.uav_max_speed.max(v.norm());
-                if t >= m.command_at {
-                    let dir = (m.target - m.start).normalize();
-                    m.overshoot = m.overshoot.max((p - m.target).dot(&dir));
-                    if (p - m.target).norm() > m.band {
-                        m.last_outside = Some(t);
-                    }
-                }
-            }
-            Monitor::Follow(m) => {
-                if let Some(car) = &self.car {
-                    let c = car.state_at(t);
-                    let e = (p.xy() - c.p_w.xy()).norm();
-                    m.counting |= e <= m.within;
-                    if m.counting {
-                        m.sum_sq += e * e;
-                        m.max = m.max.max(e);
-                        m.n += 1;
-                    }
-                }
-            }
+        for (d, a) in self
+            .detections
+            .iter_mut()
+            .zip(&self.arrived[..self.arrived_count])
+        {
+            *d = a.detection;
         }
     }
 
-    /// Run to the end and report.
-    pub fn run(mut self) -> TrialResult {
+    /// One control period (module docs). Allocation-free.
+    pub fn step(&mut self) {
+        if self.is_done() {
+            return;
+        }
+        let t = self.t;
+        let state = *self.world.uav_state();
+        self.monitor
+            .observe(t, &state.p_w, &state.v_w, &self.reference, self.world.car());
+        self.receive(&state);
+        let range = self.world.rangefinder();
+        let out = self.pilot.update(&PilotInputs {
+            t,
+            uav: &state,
+            detections: &self.detections[..self.arrived_count],
+            range_m: range,
+        });
+        self.reference = out.reference;
+        self.account(&out);
+        if let Some(log) = &mut self.log {
+            let car = self.world.car_state(t);
+            let (p, v, r) = (state.p_w, state.v_w, out.reference.p_w);
+            log.rows.push(LogRow {
+                t_s: t.as_secs_f64(),
+                uav_p: [p.x, p.y, p.z],
+                uav_v: [v.x, v.y, v.z],
+                ref_p: [r.x, r.y, r.z],
+                car_p: [car.p_w.x, car.p_w.y, car.p_w.z],
+                car_heading: car.heading,
+                estimate_p: out.car_estimate.map(|e| [e.p_w.x, e.p_w.y]),
+                phase: out.phase.map_or(0, |ph| ph.index() as u8),
+                tracking_error_m: (p - car.p_w).xy().norm(),
+                range_m: range,
+            });
+        }
+        let command = if out.motors_on {
+            out.command
+        } else {
+            AttitudeCommand::level(0.0)
+        };
+        self.last_output = Some(out);
+        self.world.set_command(command);
+        if let Some(event) = self.world.advance() {
+            let (outcome, touchdown, fall) = match event.contact {
+                Contact::Landed {
+                    error_m,
+                    relative_speed_mps,
+                } => (Outcome::Landed, Some((error_m, relative_speed_mps)), None),
+                Contact::FellOff(cause) => (Outcome::FellOff, None, Some(cause)),
+                Contact::Crashed => (Outcome::Crashed, None, None),
+            };
+            self.ending = Some(Ending {
+                outcome,
+                at: event.at,
+                touchdown,
+                fall,
+            });
+        }
+        self.t = t + CONTROL_PERIOD;
+    }
+
+    /// Phases and the detection stream's counters after the pilot's output.
+    fn account(&mut self, out: &PilotOutput) {
+        if let Some(phase) = out.phase {
+            let i = phase.index();
+            self.phase_time[i] = self.phase_time[i] + CONTROL_PERIOD;
+            let changed = self
+                .phase_sequence
+                .last()
+                .is_none_or(|(last, _)| usize::from(*last) != i);
+            if changed {
+                if self.phase_sequence.len() < PHASE_SEQUENCE_CAPACITY {
+                    self.phase_sequence.push((i as u8, self.t));
+                } else {
+                    self.phase_sequence_truncated = true;
+                }
+            }
+        }
+        let mut fp_accepted = false;
+        for (i, a) in self.arrived[..self.arrived_count].iter().enumerate() {
+            if a.is_false_positive {
+                self.stream.false_positives += 1;
+                if i < 32 && out.accepted & (1 << i) != 0 {
+                    self.stream.false_positives_accepted += 1;
+                    fp_accepted = true;
+                }
+            }
+        }
+        if let (true, Some(before), Some(now)) = (fp_accepted, self.last_estimate, out.car_estimate)
+        {
+            let expected = before.p_w + before.v_w() * CONTROL_PERIOD.as_secs_f64();
+            let shift = (now.p_w - expected).xy().norm();
+            self.stream.false_positive_max_shift_m =
+                self.stream.false_positive_max_shift_m.max(shift);
+        }
+        self.last_estimate = out.car_estimate;
+    }
+
+    /// Run to the end; the report and the log (if kept).
+    pub fn run(mut self) -> (TrialReport, Option<TrialLog>) {
         while !self.is_done() {
             self.step();
         }
         self.finish()
     }
 
-    /// The metrics so far.
-    pub fn finish(mut self) -> TrialResult {
-        self.observe();
-        let mut metrics = BTreeMap::new();
-        let mut put = |k: &str, v: Option<f64>| {
-            metrics.insert(k.to_string(), v);
-        };
-        match &self.monitor {
-            Monitor::Hover { sum_sq, n, .. } => {
-                put("rms_error_m", (*n > 0).then(|| (sum_sq / *n as f64).sqrt()));
-            }
-            Monitor::Step(m) => {
-                put("max_speed_mps", Some(m.max_speed));
-                put("max_accel_mps2", Some(m.max_accel));
-                put("max_speed_ratio", Some(m.max_speed_ratio));
-                put("max_accel_ratio", Some(m.max_accel_ratio));
-                put("uav_max_speed_mps", Some(m.uav_max_speed));
-                put("overshoot_m", Some(m.overshoot.max(0.0)));
-                let settled = (self.airframe.state().p_w - m.target).norm() <= m.band;
-                let settle = match m.last_outside {
-                    _ if !settled => None,
-                    None => Some(0.0),
-                    Some(last) => Some((last + CONTROL_PERIOD - m.command_at).as_secs_f64()),
-                };
-                put("settle_time_s", settle);
-            }
-            Monitor::Follow(m) => {
-                put(
-                    "follow_rms_error_m",
-                    (m.n > 0).then(|| (m.sum_sq / m.n as f64).sqrt()),
-                );
-                put("follow_max_error_m", (m.n > 0).then_some(m.max));
-            }
+    /// The report so far.
+    pub fn finish(mut self) -> (TrialReport, Option<TrialLog>) {
+        let state = *self.world.uav_state();
+        if self.ending.is_none() {
+            self.monitor.observe(
+                self.t,
+                &state.p_w,
+                &state.v_w,
+                &self.reference,
+                self.world.car(),
+            );
         }
-        if let Some(p) = &self.perception {
-            let st = p.tracker.estimator().stats();
-            put("detections", Some(st.detections as f64));
-            put("detections_accepted", Some(st.accepted as f64));
-            put("detections_gated", Some(st.gated as f64));
-            put("track_initialisations", Some(st.initialisations as f64));
-            put("false_positives", Some(p.false_positives as f64));
+        let Ending {
+            outcome,
+            at,
+            touchdown,
+            fall,
+        } = self.ending.unwrap_or(Ending {
+            outcome: if self.task == Task::Mission {
+                Outcome::Timeout
+            } else {
+                Outcome::Completed
+            },
+            at: self.t,
+            touchdown: None,
+            fall: None,
+        });
+        let landed = outcome == Outcome::Landed;
+        let oracle = (self.task == Task::Mission)
+            .then(|| {
+                oracle_landing_time(
+                    self.world.car(),
+                    &self.start_p,
+                    &self.bounds,
+                    self.touchdown_z,
+                    self.end,
+                    Time::from_millis(50),
+                )
+            })
+            .flatten();
+        let phases: BTreeMap<String, f64> = Phase::ALL
+            .iter()
+            .zip(&self.phase_time)
+            .filter(|(_, t)| t.as_nanos() > 0)
+            .map(|(p, t)| (p.name().to_string(), t.as_secs_f64()))
+            .collect();
+        let mut phase_sequence: Vec<PhaseSpan> = Vec::with_capacity(self.phase_sequence.len());
+        for (k, (i, start)) in self.phase_sequence.iter().enumerate() {
+            let next = self.phase_sequence.get(k + 1).map_or(self.t, |(_, s)| *s);
+            phase_sequence.push(PhaseSpan {
+                phase: Phase::ALL[usize::from(*i)].name().to_string(),
+                start_s: start.as_secs_f64(),
+                duration_s: (next - *start).as_secs_f64(),
+            });
+        }
+        let mut metrics = BTreeMap::new();
+        self.monitor
+            .metrics(&state.p_w, CONTROL_PERIOD, &mut metrics);
+        let mut put = |k: &str, v: f64| {
+            metrics.insert(k.to_string(), Some(v));
+        };
+        if let Some(tracker) = self.pilot.car_tracker() {
+            let st = tracker.estimator().stats();
+            put("detections", st.detections as f64);
+            put("detections_accepted", st.accepted as f64);
+            put("detections_gated", st.gated as f64);
+            put("track_initialisations", st.initialisations as f64);
             put(
                 "false_positives_accepted",
-                Some(p.false_positives_accepted as f64),
+                self.stream.false_positives_accepted as f64,
             );
             put(
                 "false_positive_max_shift_m",
-                Some(p.false_positive_max_shift_m),
+                self.stream.false_positive_max_shift_m,
             );
         }
-        TrialResult {
+        put("false_positives", self.stream.false_positives as f64);
+        let f = self.faults.stats();
+        put("camera_frames", f.frames as f64);
+        put("camera_dropouts", f.dropped as f64);
+        if let Some(p) = &self.perception {
+            let s = p.stats();
+            put("perception_frames", s.frames as f64);
+            put("perception_detections", s.detections as f64);
+            put("perception_frames_too_old", s.too_old as f64);
+        }
+        if self.phase_sequence_truncated {
+            put("phase_sequence_truncated", 1.0);
+        }
+        let report = TrialReport {
+            schema_version: SCHEMA_VERSION,
             scenario: self.name,
             seed: self.seed,
-            sim_time_s: self.t.as_secs_f64(),
+            task: self.task.name().to_string(),
+            camera: self.camera_source.name().to_string(),
+            outcome,
+            landing_time_s: landed.then(|| at.as_secs_f64()),
+            touchdown_error_m: touchdown.map(|t| t.0),
+            touchdown_relative_speed_mps: touchdown.map(|t| t.1),
+            fall,
+            oracle_landing_time_s: oracle,
+            phases,
+            phase_sequence,
             metrics,
-        }
+            belief_overrides: self.belief_overrides,
+            sim_time_s: at.as_secs_f64(),
+            wall_time_s: 0.0,
+        };
+        (report, self.log)
     }
 }
 
-/// |x| over the bound on its side of zero.
-fn ratio(x: f64, lo: f64, hi: f64) -> f64 {
-    if x >= 0.0 {
-        x / hi
-    } else {
-        x / lo
-    }
+/// Run one trial and time it (what `alight sim` and `alight campaign` call): the report with its
+/// wall time, and the log if asked for.
+pub fn run_trial(
+    scenario: &Scenario,
+    seed: u64,
+    options: &TrialOptions,
+) -> Result<(TrialReport, Option<TrialLog>), TrialError> {
+    let start = std::time::Instant::now();
+    let (mut report, log) = Trial::with_options(scenario, seed, options)?.run();
+    report.wall_time_s = start.elapsed().as_secs_f64();
+    Ok((report, log))
 }

@@ -1,9 +1,11 @@
-//! The control loop allocates nothing after start-up (DESIGN.md §2): a counting global allocator
-//! watches `Trial::step` — MPC (both solvers), SO(3) controller, flight controller, physics.
+//! The control loop allocates nothing after start-up: a counting global allocator watches
+//! `Trial::step` — the pilot (estimator, predictor, state machine, MPC in both solvers, SO(3)),
+//! the detection stream (stand-in or rendered images through perception, faults), the flight
+//! controller, the physics, and the log when it is kept.
 #![allow(clippy::unwrap_used)]
 
 use alight_control::mpc::MpcSolverKind;
-use alight_sim::{Scenario, Trial};
+use alight_harness::{Scenario, Trial};
 
 #[path = "../../../tests-support/counting_alloc.rs"]
 mod counting_alloc;
@@ -24,10 +26,14 @@ fn allocations_in_steps(name: &str, solver: MpcSolverKind, steps: usize) -> usiz
     allocations() - before
 }
 
-fn allocations_in_mission(steps: usize) -> usize {
-    let scenario = Scenario::load("mbzirc2017").unwrap();
-    let mut trial = alight_sim::mission::MissionTrial::new(&scenario, 2, false).unwrap();
-    trial.step();
+fn allocations_in_mission(steps: usize, warm_up: usize, edit: impl FnOnce(&mut Scenario)) -> usize {
+    let mut scenario = Scenario::load("mbzirc2017").unwrap();
+    edit(&mut scenario);
+    let options = alight_harness::TrialOptions { log: true };
+    let mut trial = Trial::with_options(&scenario, 2, &options).unwrap();
+    for _ in 0..warm_up.max(1) {
+        trial.step();
+    }
     let before = allocations();
     for _ in 0..steps {
         if !trial.is_done() {
@@ -40,10 +46,20 @@ fn allocations_in_mission(steps: usize) -> usize {
 #[test]
 fn control_loop_does_not_allocate() {
     check_counter_sees_allocations();
-    let n = allocations_in_mission(3000);
+    let n = allocations_in_mission(3000, 1, |_| {});
     assert_eq!(
         n, 0,
-        "mission: {n} allocations in 3000 control periods (Autopilot + physics)"
+        "mission: {n} allocations in 3000 control periods (Autopilot + physics + log)"
+    );
+    // Rendered images through the stack's perception, on this thread (the detector's buffers
+    // have grown in the first seconds).
+    let n = allocations_in_mission(1000, 800, |s| {
+        s.vision.source = alight_sim::sensors::CameraSource::Rendered;
+        s.camera.dropout_burst_per_min = 30.0;
+    });
+    assert_eq!(
+        n, 0,
+        "rendered mission: {n} allocations in 1000 control periods"
     );
     for solver in [MpcSolverKind::Exact, MpcSolverKind::Sequential] {
         for (name, steps) in [

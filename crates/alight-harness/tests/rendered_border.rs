@@ -5,7 +5,7 @@
 //! the top or bottom border with the pattern's centre near it or beyond it.
 
 use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
-use alight_sim::render::{PatternTruth, RenderConfig, Renderer};
+use alight_render::{PatternTruth, RenderConfig, Renderer};
 use alight_vision::{CameraMount, Detector, DetectorConfig, FisheyeCamera};
 
 /// What a sweep of poses gave: frames rendered, detections at the pattern (within max(4 px,

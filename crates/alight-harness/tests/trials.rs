@@ -3,15 +3,15 @@
 #![allow(clippy::unwrap_used)]
 
 use alight_control::mpc::MpcSolverKind;
-use alight_sim::{Scenario, Trial, TrialResult};
+use alight_harness::{Scenario, Trial, TrialReport};
 
-fn run(name: &str, seed: u64, edit: impl FnOnce(&mut Scenario)) -> TrialResult {
+fn run(name: &str, seed: u64, edit: impl FnOnce(&mut Scenario)) -> TrialReport {
     let mut scenario = Scenario::load(name).unwrap();
     edit(&mut scenario);
-    Trial::new(&scenario, seed).unwrap().run()
+    Trial::new(&scenario, seed).unwrap().run().0
 }
 
-fn metric(r: &TrialResult, key: &str) -> f64 {
+fn metric(r: &TrialReport, key: &str) -> f64 {
     r.metrics[key].unwrap_or_else(|| panic!("{key} undefined in {r:?}"))
 }
 
@@ -28,7 +28,7 @@ fn same_scenario_and_seed_give_bit_identical_metrics() {
     assert_ne!(a.metrics, c.metrics, "another seed gives another trial");
 }
 
-fn serde_json_like(r: &TrialResult) -> String {
+fn serde_json_like(r: &TrialReport) -> String {
     format!("{:?}", r.metrics)
 }
 
@@ -81,7 +81,7 @@ fn follow_estimated_tracks_the_car_from_detections() {
 
 #[test]
 fn eval_estimation_ranks_the_variants_as_the_paper_found() {
-    use alight_sim::eval_estimation::evaluate_estimation;
+    use alight_harness::eval_estimation::evaluate_estimation;
     let mut scenario = Scenario::load("follow").unwrap();
     scenario.follow.laps = 1.0;
     let report = evaluate_estimation(&scenario, 1, 3, &[8.0]).unwrap();
@@ -103,7 +103,7 @@ fn eval_estimation_ranks_the_variants_as_the_paper_found() {
 
 #[test]
 fn eval_vision_detects_and_localizes_rendered_patterns() {
-    let r = alight_sim::eval_vision::evaluate_vision(60, 3).unwrap();
+    let r = alight_harness::eval_vision::evaluate_vision(60, 3).unwrap();
     assert_eq!(r.frames, 60);
     assert!(r.recall_full_view.unwrap() > 0.5, "{r:?}");
     assert!(r.false_positives_per_1000_frames < 50.0, "{r:?}");
@@ -113,7 +113,7 @@ fn eval_vision_detects_and_localizes_rendered_patterns() {
 
 #[test]
 fn eval_vision_with_parallel_rendering_sees_the_same_frames() {
-    use alight_sim::eval_vision::{evaluate_vision_on, TimeQuantiles};
+    use alight_harness::eval_vision::{evaluate_vision_on, TimeQuantiles};
     let camera = alight_vision::FisheyeCamera::default();
     let run = |parallel: bool| {
         let mut frames = Vec::new();
@@ -122,7 +122,7 @@ fn eval_vision_with_parallel_rendering_sees_the_same_frames() {
                 h.wrapping_mul(31).wrapping_add(b as u64 ^ i as u64)
             });
             // The one field that is not a function of the seed: the render time.
-            let rec = alight_sim::eval_vision::FrameRecord {
+            let rec = alight_harness::eval_vision::FrameRecord {
                 render_ms: 0.0,
                 ..rec.clone()
             };

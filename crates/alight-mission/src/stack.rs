@@ -14,6 +14,7 @@ use alight_control::so3::So3Config;
 use alight_estimation::car_estimator::CarEstimatorConfig;
 use alight_msgs::check;
 use alight_msgs::road::{Track, TrackKind};
+
 use alight_vision::{CameraConfig, PatternGeometry, PerceptionConfig};
 use serde::{Deserialize, Serialize};
 
@@ -117,8 +118,9 @@ impl RoadConfig {
     }
 }
 
-/// The whole stack's configuration (module docs).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// The whole stack's configuration (module docs). Its default: the paper's values, the road
+/// unknown.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct StackConfig {
     /// The landing mission's state machine and strategy.
@@ -140,22 +142,6 @@ pub struct StackConfig {
     /// The road, if known in advance (default: unknown, no track prior).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub road: Option<RoadConfig>,
-}
-
-impl Default for StackConfig {
-    fn default() -> Self {
-        StackConfig {
-            mission: MissionConfig::default(),
-            mpc: MpcConfig::default(),
-            controller: So3Config::default(),
-            estimator: CarEstimatorConfig::default(),
-            camera: CameraConfig::default(),
-            vision: PerceptionConfig::default(),
-            pad: PadConfig::default(),
-            airframe: AirframeConfig::default(),
-            road: None,
-        }
-    }
 }
 
 /// Why a stack configuration could not be loaded.
@@ -232,7 +218,10 @@ impl StackConfig {
         }
         let p = &self.pad;
         if !(0.0..=100.0).contains(&p.height_m) {
-            out.push(format!("pad.height_m must be in [0, 100], got {}", p.height_m));
+            out.push(format!(
+                "pad.height_m must be in [0, 100], got {}",
+                p.height_m
+            ));
         }
         check::positive(
             "pad",
@@ -245,7 +234,8 @@ impl StackConfig {
             ],
             &mut out,
         );
-        if p.ring_outer_diameter_m > p.square_side_m || 2.0 * p.ring_width_m >= p.ring_outer_diameter_m
+        if p.ring_outer_diameter_m > p.square_side_m
+            || 2.0 * p.ring_width_m >= p.ring_outer_diameter_m
         {
             out.push(format!(
                 "pad: the ring (outer diameter {} m, width {} m) must fit in the square ({} m) and \
@@ -312,7 +302,17 @@ mod tests {
         assert!(c.problems().is_empty(), "{:?}", c.problems());
         let text = c.to_toml();
         assert_eq!(StackConfig::from_toml(&text, "default").expect("valid"), c);
-        for table in ["[mission]", "[mpc]", "[controller]", "[estimator]", "[camera", "[vision", "[pad]", "[airframe]", "[road]"] {
+        for table in [
+            "[mission]",
+            "[mpc]",
+            "[controller]",
+            "[estimator]",
+            "[camera",
+            "[vision",
+            "[pad]",
+            "[airframe]",
+            "[road]",
+        ] {
             assert!(text.contains(table), "{table} missing from\n{text}");
         }
         let no_road = StackConfig {
@@ -321,13 +321,19 @@ mod tests {
         };
         let text = no_road.to_toml();
         assert!(!text.contains("[road]"));
-        assert_eq!(StackConfig::from_toml(&text, "t").expect("valid").road, None);
+        assert_eq!(
+            StackConfig::from_toml(&text, "t").expect("valid").road,
+            None
+        );
     }
 
     #[test]
     fn errors_name_the_key() {
         let e = StackConfig::from_toml("[pad]\nheight = 1.0\n", "f.toml").unwrap_err();
-        assert!(e.to_string().contains("height") && e.to_string().contains("f.toml"), "{e}");
+        assert!(
+            e.to_string().contains("height") && e.to_string().contains("f.toml"),
+            "{e}"
+        );
         let e = StackConfig::from_toml("[pad]\nheight_m = 3.4\n", "f.toml").unwrap_err();
         assert!(e.to_string().contains("mission.approach_height_m"), "{e}");
         let e = StackConfig::from_toml("[airframe]\nmax_thrust_n = 20.0\n", "f").unwrap_err();
@@ -336,7 +342,10 @@ mod tests {
         assert!(e.to_string().contains("vision.state_history_s"), "{e}");
         let e = StackConfig::from_toml("[vision.detector.pattern]\nsquare_side_m = 2\n", "f")
             .unwrap_err();
-        assert!(e.to_string().contains("pattern"), "the pattern is stated in [pad]: {e}");
+        assert!(
+            e.to_string().contains("pattern"),
+            "the pattern is stated in [pad]: {e}"
+        );
     }
 
     #[test]
@@ -346,9 +355,6 @@ mod tests {
             ..PadConfig::default()
         };
         assert_eq!(pad.pattern().ring_outer_diameter_m, 0.8);
-        assert_eq!(
-            PadConfig::from_pattern(pad.height_m, &pad.pattern()),
-            pad
-        );
+        assert_eq!(PadConfig::from_pattern(pad.height_m, &pad.pattern()), pad);
     }
 }

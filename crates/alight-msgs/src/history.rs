@@ -157,11 +157,10 @@ impl StateHistory {
 
 /// The state between `a` (s = 0) and `b` (s = 1).
 pub fn interpolate(a: &UavState, b: &UavState, s: f64) -> UavState {
-    let q_wb = a.q_wb.try_slerp(&b.q_wb, s, 1e-9).unwrap_or(if s < 0.5 {
-        a.q_wb
-    } else {
-        b.q_wb
-    });
+    let q_wb = a
+        .q_wb
+        .try_slerp(&b.q_wb, s, 1e-9)
+        .unwrap_or(if s < 0.5 { a.q_wb } else { b.q_wb });
     UavState {
         p_w: a.p_w.lerp(&b.p_w, s),
         v_w: a.v_w.lerp(&b.v_w, s),
@@ -199,7 +198,10 @@ mod tests {
         let mut h = StateHistory::new(8, Time::from_millis(20));
         assert_eq!(h.at(Time::ZERO), Lookup::Empty);
         for k in 0..20 {
-            h.push(Time::from_millis(10 * k), &state(0.01 * k as f64, 0.005 * k as f64));
+            h.push(
+                Time::from_millis(10 * k),
+                &state(0.01 * k as f64, 0.005 * k as f64),
+            );
         }
         assert_eq!(h.len(), 8);
         assert_eq!(h.oldest_time(), Some(Time::from_millis(120)));
@@ -211,7 +213,10 @@ mod tests {
         assert_relative_eq!(s.p_w.x, 0.153, epsilon = 1e-12);
         assert_relative_eq!(s.q_wb.euler_angles().2, 0.0765, epsilon = 1e-12);
         // Exactly on a stored state: that state.
-        assert_eq!(h.at(Time::from_millis(150)), Lookup::Found(state(0.01 * 15.0, 0.005 * 15.0)));
+        assert_eq!(
+            h.at(Time::from_millis(150)),
+            Lookup::Found(state(0.01 * 15.0, 0.005 * 15.0))
+        );
         // Past the newest (190 ms): extrapolated up to 20 ms, then too new.
         let Lookup::Found(s) = h.at(Time::from_millis(200)) else {
             panic!("within the extrapolation")
@@ -238,11 +243,7 @@ mod tests {
 
     #[test]
     fn covering_holds_the_span() {
-        let h = StateHistory::covering(
-            Time::from_millis(500),
-            Time::from_millis(10),
-            Time::ZERO,
-        );
+        let h = StateHistory::covering(Time::from_millis(500), Time::from_millis(10), Time::ZERO);
         assert!(h.capacity() >= 51);
     }
 }

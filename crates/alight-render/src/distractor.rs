@@ -722,11 +722,7 @@ mod tests {
             random_centre_x_m: 500.0,
             ..DistractorConfig::default()
         };
-        let d = Distractors::new(
-            &config,
-            &PatternConfig::default(),
-            &mut render_stream(1),
-        );
+        let d = Distractors::new(&config, &PatternConfig::default(), &mut render_stream(1));
         assert_eq!(d.len(), 52);
         let w = 0.001;
         assert!((d.shade(10.0, -3.0, w, 0.3) - 0.85).abs() < 1e-6);
@@ -762,11 +758,7 @@ mod tests {
                 }],
                 ..DistractorConfig::default()
             };
-            let d = Distractors::new(
-                &config,
-                &PatternConfig::default(),
-                &mut render_stream(3),
-            );
+            let d = Distractors::new(&config, &PatternConfig::default(), &mut render_stream(3));
             let mut rng = render_stream(4);
             for b in 0..400 {
                 // A batch around a random centre, of a random size and footprint.
@@ -838,11 +830,7 @@ mod tests {
             items: vec![at(-6000.0, -6000.0), at(6000.0, 6000.0), at(0.0, 0.0)],
             ..DistractorConfig::default()
         };
-        let d = Distractors::new(
-            &config,
-            &PatternConfig::default(),
-            &mut render_stream(1),
-        );
+        let d = Distractors::new(&config, &PatternConfig::default(), &mut render_stream(1));
         assert!(d.inv_cell < 1.0 / CELL, "larger bins");
         let w = 0.001;
         for (x, y) in [(-6000.0, -6000.0), (6000.0, 6000.0), (0.0, 0.0)] {

@@ -114,8 +114,7 @@ impl WorldConfig {
         out.extend(self.camera.problems());
         out.extend(self.contact.problems());
         let rf = &self.rangefinder;
-        if !(rf.max_range_m > 0.0 && rf.max_range_m <= 1000.0)
-            || !(0.0..=5.0).contains(&rf.offset_m)
+        if !(rf.max_range_m > 0.0 && rf.max_range_m <= 1000.0 && (0.0..=5.0).contains(&rf.offset_m))
         {
             out.push(
                 "rangefinder.max_range_m must be in (0, 1000] and rangefinder.offset_m in [0, 5]"
@@ -319,6 +318,13 @@ impl World {
     /// Whether the UAV has left the ground since the start.
     pub fn airborne(&self) -> bool {
         self.airborne
+    }
+
+    /// Put the UAV at `state` (before the first period: a task that starts in flight, above the
+    /// car the world has driven).
+    pub fn place_uav(&mut self, state: UavState) {
+        *self.airframe.state_mut() = state;
+        self.airborne = state.p_w.z > self.contact.leg_length_m + 0.5;
     }
 
     /// Hand the flight controller a new attitude target (held until the next).

@@ -134,7 +134,7 @@ impl Perception {
         );
         Ok(Perception {
             detector,
-            camera: camera.clone(),
+            camera: *camera,
             mount: *mount,
             localizer: LocalizerConfig {
                 ring_outer_diameter_m: pattern.ring_outer_diameter_m,
@@ -206,7 +206,12 @@ impl Perception {
     /// Where this localizer would put a pattern seen at `pixel` from `pose` (for false positives
     /// injected into the detection stream): the ray through the pixel met with the pad plane,
     /// with the σ of a detection there and the ring size a real pattern would have at that range.
-    pub fn localize_pixel(&self, t: Time, pose: &UavState, pixel: [f64; 2]) -> Option<PadDetection> {
+    pub fn localize_pixel(
+        &self,
+        t: Time,
+        pose: &UavState,
+        pixel: [f64; 2],
+    ) -> Option<PadDetection> {
         localize_pixel(
             &self.camera,
             &self.mount,
@@ -281,7 +286,10 @@ mod tests {
             p.record_state(Time::from_millis(10 * k), &s);
         }
         // The history covers 0.6 s back from 0.99 s.
-        assert_eq!(p.process(Time::from_millis(300), &image), FrameOutcome::TooOld);
+        assert_eq!(
+            p.process(Time::from_millis(300), &image),
+            FrameOutcome::TooOld
+        );
         match p.process(Time::from_millis(985), &image) {
             FrameOutcome::Processed { detection, pose } => {
                 assert!(detection.is_none(), "a grey frame has no pattern");
@@ -289,8 +297,14 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        assert_eq!(p.process(Time::from_millis(1001), &image), FrameOutcome::TooNew);
-        assert_eq!(p.process(Time::from_millis(985), &image[1..]), FrameOutcome::WrongSize);
+        assert_eq!(
+            p.process(Time::from_millis(1001), &image),
+            FrameOutcome::TooNew
+        );
+        assert_eq!(
+            p.process(Time::from_millis(985), &image[1..]),
+            FrameOutcome::WrongSize
+        );
         let st = *p.stats();
         assert_eq!(
             (st.frames, st.too_old, st.too_new, st.wrong_size),

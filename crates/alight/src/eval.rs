@@ -1,10 +1,10 @@
 //! `alight eval …`: component evaluations against ground truth.
 
 use crate::misses::MissWriter;
-use alight_sim::eval_estimation::{
+use alight_harness::eval_estimation::{
     evaluate_estimation, EstimationReport, VariantReport, HORIZONS_S, VARIANTS,
 };
-use alight_sim::Scenario;
+use alight_harness::Scenario;
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -131,7 +131,7 @@ pub fn vision(
         },
         None => None,
     };
-    let result = alight_sim::eval_vision::evaluate_vision_on(
+    let result = alight_harness::eval_vision::evaluate_vision_on(
         frames,
         seed,
         &camera,

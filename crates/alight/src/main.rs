@@ -2,25 +2,27 @@
 //!
 //! The command line of the alight stack.
 //!
-//! - `alight sim [--scenario NAME|FILE] [--seed N] [--json]` runs one simulated trial and prints a
-//!   readable summary (or one JSON object with `--json`).
-//! - `alight config` prints the full default scenario as TOML.
+//! - `alight sim [--scenario NAME|FILE] [--seed N] [--json] [--out DIR] [--camera SOURCE]` runs
+//!   one simulated trial of any scenario and prints a readable summary (or one JSON object).
+//! - `alight config [--scenario S] [--stack]` prints a scenario (default: the mission) with every
+//!   key, or the part of it a vehicle's stack needs.
+//! - `alight campaign`, `alight eval`, `alight detect`: see their `--help`.
 //!
 //! Exit codes: 0 success, 2 bad input (a malformed scenario, an unknown key, a value out of range).
 
 mod camera_file;
 mod campaign;
+mod config;
 mod detect;
 mod eval;
 mod json;
 mod misses;
-mod mission;
 mod output;
+mod sim;
 
-use alight_sim::{Scenario, Trial, TrialResult};
+use alight_harness::{Scenario, Task};
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
-use std::time::Instant;
 
 #[derive(Parser)]
 #[command(
@@ -48,7 +50,7 @@ enum Command {
         /// Print one JSON object instead of the summary.
         #[arg(long)]
         json: bool,
-        /// Write the trajectory log (CSV) and plots (PNG, SVG) of a mission into this directory.
+        /// Write the trajectory log (CSV) and plots (PNG, SVG) of the trial into this directory.
         #[arg(long)]
         out: Option<std::path::PathBuf>,
         /// Where detections come from: `stand-in` (the scenario's default) or `rendered`
@@ -56,8 +58,16 @@ enum Command {
         #[arg(long, value_name = "SOURCE", value_parser = ["stand-in", "rendered"])]
         camera: Option<String>,
     },
-    /// Print the full default configuration (every key with its default) as TOML.
-    Config,
+    /// Print a scenario with every key (default: the MBZIRC 2017 mission) as TOML; with
+    /// `--stack`, only the stack's configuration (what a vehicle needs, the beliefs resolved).
+    Config {
+        /// A built-in scenario name or a path to a TOML file.
+        #[arg(long, default_value = "mbzirc2017")]
+        scenario: String,
+        /// Print the stack's configuration only.
+        #[arg(long)]
+        stack: bool,
+    },
     /// Run many seeded mission trials in parallel (resumable, shardable) and summarise; or merge
     /// result files.
     Campaign(campaign::CampaignArgs),
@@ -125,7 +135,7 @@ fn main() -> ExitCode {
             json,
             out,
             camera,
-        } => sim(&scenario, seed, json, out.as_deref(), camera.as_deref()),
+        } => sim_cli(&scenario, seed, json, out.as_deref(), camera.as_deref()),
         Command::Campaign(args) => {
             if args.is_merge() {
                 return campaign::run_merge_cli(&args);
@@ -139,22 +149,25 @@ fn main() -> ExitCode {
                 }
             };
             set_camera(&mut scenario, args.camera.as_deref());
-            if scenario.task != alight_sim::Task::Mission {
+            if scenario.task != Task::Mission {
                 eprintln!(
-                    "error: campaigns run mission scenarios; `{}` is a `{:?}` task",
-                    scenario.name, scenario.task
+                    "error: campaigns run mission scenarios; `{}` is a `{}` task (run it with \
+                     `alight sim`)",
+                    scenario.name,
+                    scenario.task.name()
                 );
                 return ExitCode::from(2);
             }
-            let run =
-                |seed| alight_sim::mission::run_mission(&scenario, seed).map_err(|e| e.to_string());
+            let options = alight_harness::TrialOptions::default();
+            let run = |seed| {
+                alight_harness::run_trial(&scenario, seed, &options)
+                    .map(|(report, _)| report)
+                    .map_err(|e| e.to_string())
+            };
             campaign::run_campaign_cli(&args, &run, &scenario.name)
         }
         Command::Detect(args) => detect::run(&args),
-        Command::Config => {
-            print!("{}", Scenario::default_toml());
-            ExitCode::SUCCESS
-        }
+        Command::Config { scenario, stack } => config::print(&scenario, stack),
         Command::Eval {
             what:
                 EvalCommand::Vision {
@@ -188,7 +201,7 @@ fn main() -> ExitCode {
 
 /// Apply `--camera SOURCE` to a scenario.
 fn set_camera(scenario: &mut Scenario, camera: Option<&str>) {
-    use alight_sim::rendered_camera::CameraSource;
+    use alight_sim::sensors::CameraSource;
     match camera {
         Some("rendered") => scenario.vision.source = CameraSource::Rendered,
         Some("stand-in") => scenario.vision.source = CameraSource::StandIn,
@@ -196,7 +209,7 @@ fn set_camera(scenario: &mut Scenario, camera: Option<&str>) {
     }
 }
 
-fn sim(
+fn sim_cli(
     scenario: &str,
     seed: u64,
     json: bool,
@@ -213,71 +226,5 @@ fn sim(
     set_camera(&mut scenario, camera);
     // One trial: its frames may use both cores (the same images).
     scenario.vision.parallel_render = true;
-    if scenario.task == alight_sim::Task::Mission {
-        return mission::sim_mission(&scenario, seed, json, out);
-    }
-    if out.is_some() {
-        eprintln!(
-            "error: --out writes the log of a mission; scenario {} is a `{:?}` task",
-            scenario.name, scenario.task
-        );
-        return ExitCode::from(2);
-    }
-    let start = Instant::now();
-    let result = match Trial::new(&scenario, seed) {
-        Ok(trial) => trial.run(),
-        Err(e) => {
-            eprintln!("error: scenario {}: {e}", scenario.name);
-            return ExitCode::from(2);
-        }
-    };
-    let wall_time_s = start.elapsed().as_secs_f64();
-    if json {
-        if !crate::json::print_line(&SimReport::of(&result, wall_time_s)) {
-            return ExitCode::FAILURE;
-        }
-    } else {
-        print_summary(&result, wall_time_s);
-    }
-    ExitCode::SUCCESS
-}
-
-#[derive(serde::Serialize)]
-struct SimReport<'a> {
-    scenario: &'a str,
-    seed: u64,
-    sim_time_s: f64,
-    wall_time_s: f64,
-    metrics: &'a std::collections::BTreeMap<String, Option<f64>>,
-}
-
-impl<'a> SimReport<'a> {
-    fn of(result: &'a TrialResult, wall_time_s: f64) -> Self {
-        SimReport {
-            scenario: &result.scenario,
-            seed: result.seed,
-            sim_time_s: result.sim_time_s,
-            wall_time_s,
-            metrics: &result.metrics,
-        }
-    }
-}
-
-fn print_summary(result: &TrialResult, wall_time_s: f64) {
-    println!(
-        "alight sim — scenario `{}`, seed {}",
-        result.scenario, result.seed
-    );
-    println!(
-        "  simulated {:.1} s in {:.3} s wall ({:.0}× real time)",
-        result.sim_time_s,
-        wall_time_s,
-        result.sim_time_s / wall_time_s.max(1e-9)
-    );
-    for (name, value) in &result.metrics {
-        match value {
-            Some(v) => println!("  {name:<28} {v:>10.4}"),
-            None => println!("  {name:<28} {:>10}", "—"),
-        }
-    }
+    sim::sim(&scenario, seed, json, out)
 }

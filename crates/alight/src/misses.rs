@@ -1,7 +1,7 @@
 //! `alight eval vision --misses DIR`: every missed or wrongly detected frame as a PNG, and one
 //! CSV row per such frame with what was drawn and the detector's diagnosis (`misses.csv`).
 
-use alight_sim::eval_vision::{FrameRecord, Outcome};
+use alight_harness::eval_vision::{FrameRecord, Outcome};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};

@@ -3,7 +3,7 @@
 #![allow(clippy::unwrap_used)]
 
 use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
-use alight_sim::render::{RenderConfig, Renderer};
+use alight_render::{RenderConfig, Renderer};
 use alight_vision::{CameraMount, FisheyeCamera};
 use std::process::Command;
 

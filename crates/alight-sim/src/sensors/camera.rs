@@ -122,7 +122,7 @@ impl CameraSensorConfig {
         }
         // Frames in flight: ⌈latency_max · rate⌉ + 1, each with up to 2 detections.
         let in_flight = (self.latency_max_s * self.rate_hz).ceil() + 1.0;
-        if !(2.0 * in_flight <= QUEUE_CAPACITY as f64) {
+        if 2.0 * in_flight > QUEUE_CAPACITY as f64 || in_flight.is_nan() {
             out.push(format!(
                 "camera.latency_max_s × camera.rate_hz must be ≤ {}, got {} × {} (the detection \
                  queue holds {QUEUE_CAPACITY} detections)",

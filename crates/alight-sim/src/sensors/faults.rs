@@ -321,7 +321,10 @@ mod tests {
         let true_ones = out.len() as f64 - fp;
         // 4 standard errors.
         assert!((true_ones / frames - 0.95).abs() < 4.0 * (0.05 * 0.95 / frames).sqrt());
-        assert!((fp / frames - 0.01).abs() < 4.0 * (0.01 * 0.99 / frames).sqrt(), "{fp}");
+        assert!(
+            (fp / frames - 0.01).abs() < 4.0 * (0.01 * 0.99 / frames).sqrt(),
+            "{fp}"
+        );
         assert!(out
             .iter()
             .filter(|(_, a)| a.is_false_positive)
@@ -357,7 +360,9 @@ mod tests {
     fn no_faults_pass_everything_at_its_exposure() {
         let (out, stats) = run(&FaultConfig::none(30.0), 1, 10);
         assert_eq!(out.len() as u64, stats.frames);
-        assert!(out.iter().all(|(_, a)| a.available_at == a.detection.t_capture));
+        assert!(out
+            .iter()
+            .all(|(_, a)| a.available_at == a.detection.t_capture));
     }
 
     #[test]

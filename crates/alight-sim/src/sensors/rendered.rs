@@ -3,9 +3,9 @@
 //! to take them (`alight sim --camera rendered`). The world supplies images, never detections.
 
 use crate::car::CarTrajectory;
+use alight_msgs::road::Track;
 use alight_msgs::{Time, UavState};
 use alight_render::{RenderConfig, RenderError, Renderer};
-use alight_msgs::road::Track;
 use alight_vision::{CameraMount, FisheyeCamera};
 
 /// Images that can wait to be taken (at 93 fps, two arrive within a 10 ms control period).

@@ -88,7 +88,9 @@ impl CameraStandIn {
     ) -> Result<Self, CameraStandInError> {
         let mut problems = config.problems();
         if !(ring_diameter_m > 0.0 && ring_diameter_m.is_finite()) {
-            problems.push(format!("the ring's diameter must be > 0, got {ring_diameter_m}"));
+            problems.push(format!(
+                "the ring's diameter must be > 0, got {ring_diameter_m}"
+            ));
         }
         if !assumed_pad_height_m.is_finite() {
             problems.push(format!(
@@ -145,22 +147,24 @@ impl CameraStandIn {
             q_wb: Quat::from_scaled_axis(att) * uav.q_wb,
             ..*uav
         };
-        let detection = self.visible_pattern(uav, car).and_then(|(pixel, diameter)| {
-            let cfg = &self.config;
-            let sigma_px = cfg.pixel_noise_std_px + cfg.pixel_noise_per_diameter * diameter;
-            let noisy = [
-                pixel[0] + sigma_px * noise[0],
-                pixel[1] + sigma_px * noise[1],
-            ];
-            self.localize(noisy, &pose, sigma_px)
-                .map(|(p_w, sigma_m, _)| PadDetection {
-                    t_capture: t,
-                    p_w,
-                    pixel: noisy,
-                    ring_diameter_px: diameter,
-                    sigma_m,
-                })
-        });
+        let detection = self
+            .visible_pattern(uav, car)
+            .and_then(|(pixel, diameter)| {
+                let cfg = &self.config;
+                let sigma_px = cfg.pixel_noise_std_px + cfg.pixel_noise_per_diameter * diameter;
+                let noisy = [
+                    pixel[0] + sigma_px * noise[0],
+                    pixel[1] + sigma_px * noise[1],
+                ];
+                self.localize(noisy, &pose, sigma_px)
+                    .map(|(p_w, sigma_m, _)| PadDetection {
+                        t_capture: t,
+                        p_w,
+                        pixel: noisy,
+                        ring_diameter_px: diameter,
+                        sigma_m,
+                    })
+            });
         let frame = StandInFrame {
             output: FrameOutput {
                 t_exposure: t,
@@ -220,7 +224,9 @@ impl CameraStandIn {
         sigma_px: f64,
     ) -> Option<(Vec3, f64, f64)> {
         let d_c = self.camera.unproject(pixel)?;
-        let ray = self.mount.camera_ray_to_world_at(&pose.p_w, &pose.q_wb, &d_c);
+        let ray = self
+            .mount
+            .camera_ray_to_world_at(&pose.p_w, &pose.q_wb, &d_c);
         let p_w = ray.intersect_horizontal_plane(self.assumed_pad_height_m)?;
         let range = (p_w - ray.origin_w).norm();
         let theta = d_c.z.clamp(-1.0, 1.0).acos();
@@ -246,7 +252,8 @@ impl CameraStandIn {
 
     /// The oldest frame waiting, with its truth, if exposed by `now`.
     pub fn next_frame_with_truth(&mut self, now: Time) -> Option<StandInFrame> {
-        let frame = self.frames[self.head].filter(|f| self.len > 0 && f.output.t_exposure <= now)?;
+        let frame =
+            self.frames[self.head].filter(|f| self.len > 0 && f.output.t_exposure <= now)?;
         self.frames[self.head] = None;
         self.head = (self.head + 1) % FRAME_CAPACITY;
         self.len -= 1;
@@ -332,7 +339,9 @@ mod tests {
         let p = bad.problems();
         assert!(p.contains(&"camera.rate_hz must be in (0, 93], got 120".to_string()));
         assert!(p.iter().any(|s| s.starts_with("camera.latency_max_s")));
-        assert!(p.iter().any(|s| s.starts_with("camera.dropout_probability")));
+        assert!(p
+            .iter()
+            .any(|s| s.starts_with("camera.dropout_probability")));
         assert!(CameraStandIn::new(&bad, 1.0, 1.5, 1).is_err());
         assert!(CameraStandIn::new(&CameraSensorConfig::default(), 0.0, 1.5, 1).is_err());
         let mut cal = CameraSensorConfig::default();
@@ -457,8 +466,16 @@ mod tests {
         let uav = UavState::at_rest(Vec3::new(0.5, 0.0, 6.5));
         let mut right = standin(3);
         let mut wrong = CameraStandIn::new(&CameraSensorConfig::default(), 1.0, 1.2, 3).unwrap();
-        let a = right.capture(Time::ZERO, &uav, &car).output.detection.unwrap();
-        let b = wrong.capture(Time::ZERO, &uav, &car).output.detection.unwrap();
+        let a = right
+            .capture(Time::ZERO, &uav, &car)
+            .output
+            .detection
+            .unwrap();
+        let b = wrong
+            .capture(Time::ZERO, &uav, &car)
+            .output
+            .detection
+            .unwrap();
         assert!((a.p_w.z - 1.5).abs() < 1e-12 && (b.p_w.z - 1.2).abs() < 1e-12);
         // The ray through the pad, followed 0.3 m further down, lands farther out.
         assert!(b.p_w.x.abs() > a.p_w.x.abs() + 0.02, "{a:?} {b:?}");

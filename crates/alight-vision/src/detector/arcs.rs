@@ -53,6 +53,17 @@ pub(crate) struct ArcScratch {
     near: Vec<[f64; 2]>,
 }
 
+impl ArcScratch {
+    /// Buffers for the border points of a `w × h` frame's longest contours.
+    pub(crate) fn for_frame(w: usize, h: usize) -> Self {
+        let n = (w + h) * 8;
+        ArcScratch {
+            inliers: Vec::with_capacity(n),
+            near: Vec::with_capacity(n),
+        }
+    }
+}
+
 fn as_f64(p: &Point<i32>) -> [f64; 2] {
     [f64::from(p.x), f64::from(p.y)]
 }

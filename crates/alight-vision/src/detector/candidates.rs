@@ -48,6 +48,19 @@ pub(crate) struct CandidateScratch {
     partial: Vec<(Ellipse, usize)>,
 }
 
+impl CandidateScratch {
+    /// Buffers for a `w × h` frame with up to [`super::contours::RESERVED_BORDERS`] borders.
+    pub(crate) fn for_frame(w: usize, h: usize) -> Self {
+        let borders = super::contours::RESERVED_BORDERS;
+        CandidateScratch {
+            arcs: ArcScratch::for_frame(w, h),
+            order: Vec::with_capacity(borders),
+            fits: Vec::with_capacity(borders),
+            partial: Vec::with_capacity(1024),
+        }
+    }
+}
+
 /// The grey image and the pattern's proportions the verification needs.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Verifier<'a> {

@@ -51,7 +51,20 @@ const DIRS: [(isize, isize); 8] = [
     (1, -1),
 ];
 
+/// Borders reserved at construction (a busier frame grows the buffers once).
+pub const RESERVED_BORDERS: usize = 16_384;
+
 impl Contours {
+    /// Buffers reserved for a `w × h` frame: the labels, border points for a quarter of its
+    /// pixels, [`RESERVED_BORDERS`] borders.
+    pub fn for_frame(w: usize, h: usize) -> Self {
+        Contours {
+            labels: Vec::with_capacity((w + 2) * (h + 2)),
+            points: Vec::with_capacity(w * h / 4),
+            spans: Vec::with_capacity(RESERVED_BORDERS),
+        }
+    }
+
     /// Number of borders.
     pub fn len(&self) -> usize {
         self.spans.len()

@@ -22,6 +22,21 @@ pub(crate) struct Scratch {
     pub lines: Vec<Line>,
 }
 
+impl Scratch {
+    /// Buffers reserved for regions up to a whole `w × h` frame.
+    pub(crate) fn for_frame(w: usize, h: usize) -> Self {
+        let n = w * h;
+        Scratch {
+            roi: Vec::with_capacity(n),
+            roi2: Vec::with_capacity(n),
+            stack: Vec::with_capacity(n),
+            points: Vec::with_capacity(n / 4),
+            acc: Vec::with_capacity(super::lines::accumulator_len(w, h)),
+            lines: Vec::with_capacity(256),
+        }
+    }
+}
+
 /// Result of a confirmation: the pattern centre (pixels) and a confidence in [0, 1].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Confirmed {

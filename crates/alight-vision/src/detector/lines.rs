@@ -52,6 +52,12 @@ impl Line {
 /// Number of θ bins of the Hough transform (2° each).
 const N_THETA: usize = 90;
 
+/// The accumulator length for the largest region of a `w × h` frame at one-pixel resolution.
+pub(crate) fn accumulator_len(w: usize, h: usize) -> usize {
+    let r_max = (w as f64).hypot(h as f64);
+    N_THETA * ((2.0 * r_max).ceil() as usize + 3).min(1 << 16)
+}
+
 /// Find up to `max_lines` lines in `points`, strongest first, each with at least `min_votes`
 /// inliers within `band` of it. The inliers of each line found are removed from `points` before
 /// the next search. `acc` is the reusable accumulator; `out` receives the lines.

@@ -12,7 +12,10 @@
 //! pairs of parallel borders ([`Regime::Large`], also with the ring clipped by the image border).
 //!
 //! The frame buffers (integral image, binary image, contours, scratch) are owned by [`Detector`]
-//! and reused: after the first frames have grown them, a frame allocates nothing.
+//! and reused. [`Detector::new`] reserves them for the frame size (the regions and stacks of the
+//! confirmation stages for a whole frame; contours, fits and candidates for busy frames of many
+//! thousand borders), so a frame allocates nothing; only a frame busier than that grows a buffer,
+//! once.
 
 mod arcs;
 mod candidates;
@@ -114,11 +117,11 @@ impl Detector {
             height: h,
             integral: vec![0; (w + 1) * (h + 1)],
             binary: GrayImage::new(width, height),
-            scratch: Scratch::default(),
-            candidate_scratch: CandidateScratch::default(),
-            candidates: Vec::with_capacity(64),
-            attempts: Vec::with_capacity(cfg.max_candidates),
-            contours: Contours::default(),
+            scratch: Scratch::for_frame(w, h),
+            candidate_scratch: CandidateScratch::for_frame(w, h),
+            candidates: Vec::with_capacity(256),
+            attempts: Vec::with_capacity(cfg.max_candidates.max(64)),
+            contours: Contours::for_frame(w, h),
             rays: None,
             last_box_px: cfg.default_box_px,
         })

@@ -9,7 +9,7 @@
 
 use super::results::{read_results, same_result, Tail};
 use super::CampaignError;
-use alight_sim::report::MissionReport;
+use alight_harness::report::TrialReport;
 use std::collections::BTreeMap;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, PartialEq)]
 pub struct Merged {
     /// The results, one per seed, sorted by seed.
-    pub reports: Vec<MissionReport>,
+    pub reports: Vec<TrialReport>,
     /// Their lines as read (same order).
     pub lines: Vec<String>,
     /// Later results of a seed identical to the kept one.
@@ -30,7 +30,7 @@ pub struct Merged {
 }
 
 /// A kept result: file, line, report, line text.
-type Kept = (PathBuf, usize, MissionReport, String);
+type Kept = (PathBuf, usize, TrialReport, String);
 
 /// Merges `paths` (see the module docs).
 pub fn merge_files(paths: &[PathBuf]) -> Result<Merged, CampaignError> {
@@ -150,7 +150,7 @@ mod tests {
         }
     }
 
-    fn lines(reports: &[MissionReport]) -> String {
+    fn lines(reports: &[TrialReport]) -> String {
         reports
             .iter()
             .map(|r| serde_json::to_string(r).unwrap() + "\n")

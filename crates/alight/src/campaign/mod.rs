@@ -2,7 +2,7 @@
 //! finishes (resumable, shardable across an array job), and a deterministic summary.
 //!
 //! - [`args`]: the flags ([`CampaignArgs`], embedded in the CLI as `Campaign(CampaignArgs)`).
-//! - [`runner`]: the engine, generic over the trial function `seed → MissionReport or error`.
+//! - [`runner`]: the engine, generic over the trial function `seed → TrialReport or error`.
 //! - [`results`]: the results file (`results.jsonl`): strict reading, whole-line appends, repair
 //!   of a tail cut short by a crash.
 //! - [`merge`]: the union of result files of shards.
@@ -20,7 +20,7 @@ pub mod summary;
 
 pub use args::{CampaignArgs, Shard};
 
-use alight_sim::report::MissionReport;
+use alight_harness::report::TrialReport;
 use runner::{run_campaign, write_summary, Plan};
 use std::fmt;
 use std::io::Write as _;
@@ -29,7 +29,7 @@ use std::process::ExitCode;
 use summary::Summary;
 
 /// A trial function: seed → the trial's report, or an error message (recorded, never fatal).
-pub type TrialFn<'a> = dyn Fn(u64) -> Result<MissionReport, String> + Sync + 'a;
+pub type TrialFn<'a> = dyn Fn(u64) -> Result<TrialReport, String> + Sync + 'a;
 
 /// A campaign that cannot run, or a merge that cannot be done: bad arguments or an unusable file
 /// (exit code 2). The message names the file and line where there is one.
@@ -231,7 +231,7 @@ fn merge_cli(args: &CampaignArgs) -> u8 {
 /// Fakes for the tests: a deterministic trial function and temporary directories.
 #[cfg(test)]
 pub(crate) mod testing {
-    use alight_sim::report::{MissionReport, Outcome};
+    use alight_harness::report::{Outcome, TrialReport};
     use std::collections::BTreeMap;
     use std::path::{Path, PathBuf};
     use std::sync::atomic::{AtomicU64, Ordering};
@@ -244,7 +244,7 @@ pub(crate) mod testing {
     }
 
     /// A deterministic report for (scenario, seed): outcome and times from a hash of the seed.
-    pub fn fake_report(scenario: &str, seed: u64) -> MissionReport {
+    pub fn fake_report(scenario: &str, seed: u64) -> TrialReport {
         let h = mix(seed);
         let outcome = match h % 10 {
             0..=6 => Outcome::Landed,
@@ -261,9 +261,12 @@ pub(crate) mod testing {
         if landed {
             phases.insert("descend".to_string(), 4.0 + u(4));
         }
-        MissionReport {
+        TrialReport {
+            schema_version: alight_harness::SCHEMA_VERSION,
             scenario: scenario.to_string(),
             seed,
+            task: "mission".to_string(),
+            camera: "stand-in".to_string(),
             outcome,
             landing_time_s: landed.then_some(landing),
             touchdown_error_m: landed.then(|| 0.4 * u(5)),
@@ -271,6 +274,9 @@ pub(crate) mod testing {
             fall: None,
             oracle_landing_time_s: ((h >> 8) & 3 != 0).then(|| landing * (0.3 + 0.5 * u(7))),
             phases,
+            phase_sequence: Vec::new(),
+            metrics: BTreeMap::new(),
+            belief_overrides: BTreeMap::new(),
             sim_time_s: if landed { landing } else { 900.0 },
             wall_time_s: 0.5,
         }
@@ -279,9 +285,9 @@ pub(crate) mod testing {
     static CALLS: AtomicU64 = AtomicU64::new(0);
 
     /// The fake trial of scenario `fake`; its wall time differs at every call.
-    pub fn fake_trial(seed: u64) -> Result<MissionReport, String> {
+    pub fn fake_trial(seed: u64) -> Result<TrialReport, String> {
         let n = CALLS.fetch_add(1, Ordering::Relaxed);
-        Ok(MissionReport {
+        Ok(TrialReport {
             wall_time_s: 0.25 + (n % 1000) as f64 / 1000.0,
             ..fake_report("fake", seed)
         })

@@ -1,4 +1,4 @@
-//! Results files: one `MissionReport` as one JSON line per trial (`results.jsonl`).
+//! Results files: one `TrialReport` as one JSON line per trial (`results.jsonl`).
 //!
 //! Reading is strict in the middle and lenient at the end: a line that is not a trial result is an
 //! error naming the file and the line, except an unterminated last line (a crash mid-write), which
@@ -7,7 +7,7 @@
 //! unterminated tail that *is* a result is kept and terminated with a newline.
 
 use super::CampaignError;
-use alight_sim::report::MissionReport;
+use alight_harness::report::TrialReport;
 use std::fs::{File, OpenOptions};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -18,7 +18,7 @@ pub struct Record {
     /// 1-based line number in the file.
     pub line: usize,
     /// The trial.
-    pub report: MissionReport,
+    pub report: TrialReport,
     /// The line as it is in the file (without the newline and surrounding whitespace). Copied
     /// as it is by a merge, so that a result's numbers are always parsed from the text first
     /// written (serde_json's float parsing is not guaranteed to round-trip every last bit).
@@ -80,7 +80,7 @@ pub fn parse_results(path: &Path, bytes: &[u8]) -> Result<Loaded, CampaignError>
                 if text.is_empty() {
                     Ok(None)
                 } else {
-                    serde_json::from_str::<MissionReport>(text)
+                    serde_json::from_str::<TrialReport>(text)
                         .map(|r| Some((r, text.to_string())))
                         .map_err(|e| e.to_string())
                 }
@@ -197,7 +197,7 @@ impl Appender {
 }
 
 /// Whether two reports are the same result: equal in every field but the wall-clock time.
-pub fn same_result(a: &MissionReport, b: &MissionReport) -> bool {
+pub fn same_result(a: &TrialReport, b: &TrialReport) -> bool {
     let mut b = b.clone();
     b.wall_time_s = a.wall_time_s;
     *a == b

@@ -6,7 +6,7 @@ use super::args::Shard;
 use super::results::{read_results, same_result, Appender, Loaded, Tail};
 use super::summary::Summary;
 use super::CampaignError;
-use alight_sim::report::MissionReport;
+use alight_harness::report::TrialReport;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -114,8 +114,8 @@ fn resumable(
     path: &Path,
     loaded: &Loaded,
     warnings: &mut Vec<String>,
-) -> BTreeMap<u64, MissionReport> {
-    let mut done: BTreeMap<u64, (usize, MissionReport)> = BTreeMap::new();
+) -> BTreeMap<u64, TrialReport> {
+    let mut done: BTreeMap<u64, (usize, TrialReport)> = BTreeMap::new();
     let mut foreign = 0usize;
     for rec in &loaded.records {
         let r = &rec.report;
@@ -155,7 +155,7 @@ fn resumable(
 
 struct Shared {
     appender: Appender,
-    reports: Vec<MissionReport>,
+    reports: Vec<TrialReport>,
     failures: Vec<TrialFailure>,
 }
 
@@ -172,9 +172,9 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 /// Runs one trial: never panics; checks that the report is the one asked for; returns its JSON
 /// line and the report as read back from that line (so that a fresh result and a resumed one are
 /// the same bits).
-fn one_trial<F>(plan: &Plan, seed: u64, run_trial: &F) -> Result<(String, MissionReport), String>
+fn one_trial<F>(plan: &Plan, seed: u64, run_trial: &F) -> Result<(String, TrialReport), String>
 where
-    F: Fn(u64) -> Result<MissionReport, String> + Sync + ?Sized,
+    F: Fn(u64) -> Result<TrialReport, String> + Sync + ?Sized,
 {
     let report = match catch_unwind(AssertUnwindSafe(|| run_trial(seed))) {
         Ok(Ok(r)) => r,
@@ -212,7 +212,7 @@ fn progress_bar(plan: &Plan, len: u64, done: u64) -> ProgressBar {
 /// 2); trial errors are in [`Run::failures`].
 pub fn run_campaign<F>(plan: &Plan, run_trial: &F) -> Result<Run, CampaignError>
 where
-    F: Fn(u64) -> Result<MissionReport, String> + Sync + ?Sized,
+    F: Fn(u64) -> Result<TrialReport, String> + Sync + ?Sized,
 {
     let start = Instant::now();
     if plan.jobs == 0 {
@@ -302,7 +302,7 @@ where
     let ran = shared.reports.len();
     let mut failures = shared.failures;
     failures.sort_by_key(|f| f.seed);
-    let mut reports: Vec<MissionReport> = done.into_values().chain(shared.reports).collect();
+    let mut reports: Vec<TrialReport> = done.into_values().chain(shared.reports).collect();
     reports.sort_by_key(|r| r.seed);
     let errored: Vec<u64> = failures.iter().map(|f| f.seed).collect();
     let mut summary = Summary::compute(Some(&plan.scenario), &reports, &errored);
@@ -390,16 +390,16 @@ mod tests {
         assert_eq!(r1.summary.trials, 40);
         assert!(r1.summary.outcomes.landed > 0 && !r1.summary.failed_trials.is_empty());
         assert_eq!(r1.summary.deterministic(), r2.summary.deterministic());
-        let no_wall = |rs: &[MissionReport]| -> Vec<MissionReport> {
+        let no_wall = |rs: &[TrialReport]| -> Vec<TrialReport> {
             rs.iter()
-                .map(|r| MissionReport {
+                .map(|r| TrialReport {
                     wall_time_s: 0.0,
                     ..r.clone()
                 })
                 .collect()
         };
         let from_file = |d: &TempDir| {
-            let mut rs: Vec<MissionReport> = read_results(&d.path().join("results.jsonl"))
+            let mut rs: Vec<TrialReport> = read_results(&d.path().join("results.jsonl"))
                 .unwrap()
                 .records
                 .into_iter()

@@ -7,7 +7,7 @@
 //! x⌊h⌋ + (h − ⌊h⌋)·(x⌊h⌋₊₁ − x⌊h⌋). The median is p = 0.5 (the mean of the two middle values when
 //! n is even). A statistic over no values is `null`.
 
-use alight_sim::report::{MissionReport, Outcome};
+use alight_harness::report::{Outcome, TrialReport};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -23,6 +23,9 @@ pub struct Outcomes {
     pub crashed: usize,
     /// No landing within the time limit.
     pub timeout: usize,
+    /// Tasks that flew to their end.
+    #[serde(default)]
+    pub completed: usize,
 }
 
 impl Outcomes {
@@ -32,6 +35,7 @@ impl Outcomes {
             Outcome::FellOff => self.fell_off += 1,
             Outcome::Crashed => self.crashed += 1,
             Outcome::Timeout => self.timeout += 1,
+            Outcome::Completed => self.completed += 1,
         }
     }
 
@@ -41,6 +45,7 @@ impl Outcomes {
             Outcome::FellOff => self.fell_off,
             Outcome::Crashed => self.crashed,
             Outcome::Timeout => self.timeout,
+            Outcome::Completed => self.completed,
         }
     }
 }
@@ -99,6 +104,9 @@ pub struct RatioStats {
 /// are an interface: add, never rename.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
+    /// The writer's JSON schema version (`alight_harness::SCHEMA_VERSION`; 1 before the field).
+    #[serde(default = "schema_v1")]
+    pub schema_version: u32,
     /// Scenario name (`null` when there are no results, e.g. merging empty files).
     pub scenario: Option<String>,
     /// Trials with a result (errored trials are not counted here but in `errors`).
@@ -129,8 +137,15 @@ pub struct Summary {
     pub errored_seeds: Vec<u64>,
     /// Sum of the trials' wall-clock times, s (not deterministic).
     pub trial_wall_time_s_total: f64,
+    /// Median of the trials' wall-clock times, s (`null` with no trials; not deterministic).
+    #[serde(default)]
+    pub trial_wall_time_s_median: Option<f64>,
     /// Wall-clock time of this command, s (`null` for a merge; not deterministic).
     pub wall_time_s: Option<f64>,
+}
+
+fn schema_v1() -> u32 {
+    1
 }
 
 /// The p-quantile (p in [0, 1]) of ascending `sorted` values by linear interpolation between closest
@@ -170,10 +185,10 @@ impl Summary {
     /// errored. `scenario` names the campaign when there are no reports.
     pub fn compute(
         scenario: Option<&str>,
-        reports: &[MissionReport],
+        reports: &[TrialReport],
         errored_seeds: &[u64],
     ) -> Summary {
-        let mut reports: Vec<&MissionReport> = reports.iter().collect();
+        let mut reports: Vec<&TrialReport> = reports.iter().collect();
         reports.sort_by_key(|r| r.seed);
         let mut outcomes = Outcomes::default();
         let mut fall_causes = FallCauses::default();
@@ -186,7 +201,7 @@ impl Summary {
                 fall_causes.too_tilted += usize::from(f.too_tilted);
             }
         }
-        let landed: Vec<&MissionReport> = reports
+        let landed: Vec<&TrialReport> = reports
             .iter()
             .copied()
             .filter(|r| r.outcome == Outcome::Landed)
@@ -213,7 +228,9 @@ impl Summary {
         let mut errored: Vec<u64> = errored_seeds.to_vec();
         errored.sort_unstable();
         errored.dedup();
+        let walls = sorted_finite(reports.iter().map(|r| r.wall_time_s));
         Summary {
+            schema_version: alight_harness::SCHEMA_VERSION,
             scenario: reports
                 .first()
                 .map(|r| r.scenario.clone())
@@ -246,6 +263,7 @@ impl Summary {
             errors: errored.len(),
             errored_seeds: errored,
             trial_wall_time_s_total: reports.iter().map(|r| r.wall_time_s).sum(),
+            trial_wall_time_s_median: percentile(&walls, 0.5),
             wall_time_s: None,
         }
     }
@@ -256,6 +274,7 @@ impl Summary {
     pub fn deterministic(&self) -> Summary {
         Summary {
             trial_wall_time_s_total: 0.0,
+            trial_wall_time_s_median: None,
             wall_time_s: None,
             ..self.clone()
         }
@@ -277,6 +296,9 @@ impl Summary {
         let _ = writeln!(s, "  {:<10} {:>7} {:>7}", "outcome", "trials", "share");
         for o in Outcome::ALL {
             let n = self.outcomes.get(o);
+            if o == Outcome::Completed && n == 0 {
+                continue; // a task's outcome: only shown when there are some
+            }
             let share = if self.trials > 0 {
                 format!("{:.1}%", 100.0 * n as f64 / self.trials as f64)
             } else {
@@ -346,8 +368,19 @@ impl Summary {
             ""
         );
         if !self.phases_mean_s.is_empty() {
-            let _ = writeln!(s, "  mean time per trial by phase, s");
-            for (phase, t) in &self.phases_mean_s {
+            let _ = writeln!(
+                s,
+                "  mean time per trial by phase (in the state machine's order), s"
+            );
+            let order = |name: &str| {
+                alight_mission::Phase::ALL
+                    .iter()
+                    .position(|p| p.name() == name)
+                    .unwrap_or(usize::MAX)
+            };
+            let mut phases: Vec<(&String, &f64)> = self.phases_mean_s.iter().collect();
+            phases.sort_by_key(|(name, _)| order(name));
+            for (phase, t) in phases {
                 let _ = writeln!(s, "    {phase:<30} {t:>9.3}");
             }
         }
@@ -358,8 +391,10 @@ impl Summary {
             Some(w) => {
                 let _ = writeln!(
                     s,
-                    "  wall time {w:.1} s ({:.1} s of trials)",
-                    self.trial_wall_time_s_total
+                    "  wall time {w:.1} s ({:.1} s of trials run now or before, median {} a trial)",
+                    self.trial_wall_time_s_total,
+                    self.trial_wall_time_s_median
+                        .map_or_else(|| "—".to_string(), |m| format!("{m:.3} s"))
                 );
             }
             None => {
@@ -405,8 +440,8 @@ mod tests {
         assert!((p95 - 10.5).abs() < 1e-12, "{p95}");
     }
 
-    fn report(seed: u64, outcome: Outcome, t: Option<f64>, oracle: Option<f64>) -> MissionReport {
-        MissionReport {
+    fn report(seed: u64, outcome: Outcome, t: Option<f64>, oracle: Option<f64>) -> TrialReport {
+        TrialReport {
             outcome,
             landing_time_s: t,
             touchdown_error_m: t.map(|t| t / 100.0),
@@ -424,7 +459,7 @@ mod tests {
             report(2, Outcome::Crashed, None, Some(5.0)),
             report(3, Outcome::Landed, Some(30.0), None),
             report(5, Outcome::Timeout, None, None),
-            MissionReport {
+            TrialReport {
                 fall: Some(alight_sim::contact::FallCause {
                     error_m: 0.2,
                     horizontal_speed_mps: 0.3,
@@ -457,7 +492,8 @@ mod tests {
                 landed: 3,
                 fell_off: 1,
                 crashed: 1,
-                timeout: 1
+                timeout: 1,
+                completed: 0
             }
         );
         assert_eq!(s.landing_time_s.min, Some(10.0));

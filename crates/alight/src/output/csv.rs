@@ -7,7 +7,7 @@
 //! [`TrialLog::phase_names`] (`phase_N` for an index with no name).
 
 use super::{create_parent_dir, OutputError};
-use alight_sim::log::{LogRow, TrialLog};
+use alight_harness::log::{LogRow, TrialLog};
 use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{BufWriter, Write};

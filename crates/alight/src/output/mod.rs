@@ -13,8 +13,8 @@ pub mod plots;
 pub use csv::write_log_csv;
 pub use plots::write_plots;
 
+use alight_harness::log::TrialLog;
 use alight_msgs::road::Track;
-use alight_sim::log::TrialLog;
 use std::path::{Path, PathBuf};
 
 /// File name of the CSV log inside the output directory.
@@ -114,8 +114,8 @@ mod tests {
 /// Shared by the tests of the output modules: a synthetic trial and temporary directories.
 #[cfg(test)]
 pub(crate) mod test_support {
+    use alight_harness::log::{LogRow, TrialLog};
     use alight_msgs::road::Track;
-    use alight_sim::log::{LogRow, TrialLog};
     use std::path::{Path, PathBuf};
 
     /// The phase names, as the mission's state machine names them.

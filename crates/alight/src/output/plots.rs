@@ -13,8 +13,8 @@
 //! right of the chart, so it never hides data.
 
 use super::{create_dir, OutputError};
+use alight_harness::log::{LogRow, TrialLog};
 use alight_msgs::road::Track;
-use alight_sim::log::{LogRow, TrialLog};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};

@@ -1,0 +1,54 @@
+//! The scenarios shipped with alight: the files in `scenarios/`, embedded at build time.
+
+/// The scenarios shipped with alight (the files in `scenarios/`, embedded at build time).
+pub const BUILTIN: &[(&str, &str)] = &[
+    ("hover", include_str!("../../../../scenarios/hover.toml")),
+    ("step", include_str!("../../../../scenarios/step.toml")),
+    ("follow", include_str!("../../../../scenarios/follow.toml")),
+    (
+        "follow-wind",
+        include_str!("../../../../scenarios/follow-wind.toml"),
+    ),
+    (
+        "follow-estimated",
+        include_str!("../../../../scenarios/follow-estimated.toml"),
+    ),
+    (
+        "spline-road",
+        include_str!("../../../../scenarios/spline-road.toml"),
+    ),
+    (
+        "mbzirc2017",
+        include_str!("../../../../scenarios/mbzirc2017.toml"),
+    ),
+    (
+        "mbzirc2017-wind",
+        include_str!("../../../../scenarios/mbzirc2017-wind.toml"),
+    ),
+    (
+        "mbzirc2017-gantry",
+        include_str!("../../../../scenarios/mbzirc2017-gantry.toml"),
+    ),
+    (
+        "mbzirc2017-baseline",
+        include_str!("../../../../scenarios/mbzirc2017-baseline.toml"),
+    ),
+    (
+        "straight-road-50kmh",
+        include_str!("../../../../scenarios/straight-road-50kmh.toml"),
+    ),
+    (
+        "unknown-road",
+        include_str!("../../../../scenarios/unknown-road.toml"),
+    ),
+];
+
+/// Names of the built-in scenarios.
+pub fn names() -> Vec<&'static str> {
+    BUILTIN.iter().map(|(n, _)| *n).collect()
+}
+
+/// The text of the built-in scenario `name`.
+pub fn text(name: &str) -> Option<&'static str> {
+    BUILTIN.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+}
