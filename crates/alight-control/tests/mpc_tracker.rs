@@ -319,69 +319,26 @@ fn config_rejects_bad_fields_and_round_trips() {
     );
     assert!(MpcTracker::new(&c).is_err());
     let json = r#"{"solver": "sequential", "horizontal_max_speed_mps": 5.0}"#;
-    let c: MpcConfig = serde_json_like(json);
+    let c: MpcConfig = serde_json::from_str(json).unwrap();
     assert_eq!(c.solver, MpcSolverKind::Sequential);
     assert_eq!(c.horizontal_max_speed_mps, 5.0);
-    assert_eq!(c.jerk_weight, 500.0);
-}
-
-/// Minimal deserialisation through serde's value-free path: use the `serde::de::value` module so
-/// the test needs no format crate.
-fn serde_json_like(_: &str) -> MpcConfig {
-    use serde::de::value::{MapDeserializer, StrDeserializer};
-    use serde::de::IntoDeserializer;
-    use serde::Deserialize;
-    #[derive(Clone)]
-    enum V {
-        S(&'static str),
-        F(f64),
-    }
-    impl<'de> IntoDeserializer<'de, serde::de::value::Error> for V {
-        type Deserializer = VDe;
-        fn into_deserializer(self) -> VDe {
-            VDe(self)
-        }
-    }
-    struct VDe(V);
-    impl<'de> serde::Deserializer<'de> for VDe {
-        type Error = serde::de::value::Error;
-        fn deserialize_any<W: serde::de::Visitor<'de>>(
-            self,
-            w: W,
-        ) -> Result<W::Value, Self::Error> {
-            match self.0 {
-                V::S(s) => StrDeserializer::<Self::Error>::new(s).deserialize_any(w),
-                V::F(f) => w.visit_f64(f),
-            }
-        }
-        fn deserialize_enum<W: serde::de::Visitor<'de>>(
-            self,
-            n: &'static str,
-            v: &'static [&'static str],
-            w: W,
-        ) -> Result<W::Value, Self::Error> {
-            match self.0 {
-                V::S(s) => StrDeserializer::<Self::Error>::new(s).deserialize_enum(n, v, w),
-                V::F(_) => Err(serde::de::Error::custom("expected a string")),
-            }
-        }
-        serde::forward_to_deserialize_any! {
-            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf option
-            unit unit_struct newtype_struct seq tuple tuple_struct map struct identifier ignored_any
-        }
-    }
-    let entries = vec![
-        ("solver", V::S("sequential")),
-        ("horizontal_max_speed_mps", V::F(5.0)),
-    ];
-    MpcConfig::deserialize(MapDeserializer::<_, serde::de::value::Error>::new(
-        entries.into_iter(),
-    ))
-    .unwrap()
+    assert_eq!(c.jerk_weight, MpcConfig::default().jerk_weight);
+    // Every field survives a round trip; unknown and ill-typed fields are errors that name them.
+    let custom = MpcConfig {
+        solver: MpcSolverKind::Sequential,
+        horizontal_max_accel_mps2: 2.5,
+        ..MpcConfig::default()
+    };
+    let back: MpcConfig = serde_json::from_str(&serde_json::to_string(&custom).unwrap()).unwrap();
+    assert_eq!(back, custom);
+    let e = serde_json::from_str::<MpcConfig>(r#"{"jerk_weigth": 1.0}"#).unwrap_err();
+    assert!(e.to_string().contains("jerk_weigth"), "{e}");
+    let e = serde_json::from_str::<MpcConfig>(r#"{"solver": "fast"}"#).unwrap_err();
+    assert!(e.to_string().contains("fast"), "{e}");
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, rng_algorithm: proptest::test_runner::RngAlgorithm::ChaCha, rng_seed: proptest::test_runner::RngSeed::Fixed(0x7ac_0001), ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: Some(Box::new(proptest::test_runner::FileFailurePersistence::SourceParallel("proptest-regressions"))), rng_algorithm: proptest::test_runner::RngAlgorithm::ChaCha, rng_seed: proptest::test_runner::RngSeed::Fixed(0x7ac_0001), ..ProptestConfig::default() })]
 
     /// Exact mode: every predicted state of x_1..x_40 respects the bounds, from random states
     /// within the bounds toward random far setpoints.

@@ -11,7 +11,9 @@ type V6 = SVector<f64, 6>;
 fn config(cases: u32) -> Config {
     Config {
         cases,
-        failure_persistence: None,
+        failure_persistence: Some(Box::new(
+            proptest::test_runner::FileFailurePersistence::SourceParallel("proptest-regressions"),
+        )),
         rng_algorithm: RngAlgorithm::ChaCha,
         rng_seed: RngSeed::Fixed(0xc401_e5c1),
         ..Config::default()

@@ -8,7 +8,9 @@ use proptest::test_runner::{Config, RngAlgorithm, RngSeed};
 fn config(cases: u32) -> Config {
     Config {
         cases,
-        failure_persistence: None,
+        failure_persistence: Some(Box::new(
+            proptest::test_runner::FileFailurePersistence::SourceParallel("proptest-regressions"),
+        )),
         rng_algorithm: RngAlgorithm::ChaCha,
         rng_seed: RngSeed::Fixed(0x1cf_0001),
         ..Config::default()

@@ -56,11 +56,91 @@ pub fn oracle_landing_time(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use alight_control::mpc::MpcConfig;
+    use alight_sim::car::{CarConfig, CarStart, SpeedStep};
+
+    /// The time a double integrator starting at rest needs to cover `d` with speed bound `v` and
+    /// acceleration bound `a`, by integrating full acceleration and then the coast in small steps
+    /// (independent of [`reach`]'s closed form).
+    fn simulated_time_to(d: f64, v: f64, a: f64) -> f64 {
+        let dt = 1e-5;
+        let (mut x, mut speed, mut t) = (0.0f64, 0.0f64, 0.0f64);
+        while x < d {
+            let next = (speed + a * dt).min(v);
+            x += 0.5 * (speed + next) * dt;
+            speed = next;
+            t += dt;
+        }
+        t
+    }
 
     #[test]
-    fn reach_is_the_trapezoid() {
-        assert!((reach(2.0, 7.0, 1.65) - 3.3).abs() < 1e-12);
-        let t_acc = 7.0 / 1.65;
-        assert!((reach(t_acc + 1.0, 7.0, 1.65) - (0.5 * 7.0 * t_acc + 7.0)).abs() < 1e-12);
+    fn reach_agrees_with_a_simulated_double_integrator() {
+        for (v, a) in [(7.0, 1.65), (2.0, 1.0), (1.0, 2.0)] {
+            for d in [0.5, 3.0, 12.0, 40.0] {
+                let t = simulated_time_to(d, v, a);
+                assert!(
+                    (reach(t, v, a) - d).abs() < 1e-3,
+                    "v {v} a {a} d {d}: t {t}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_oracle_of_a_parked_car_is_its_slowest_axis() {
+        let config = CarConfig {
+            speed_profile: vec![SpeedStep {
+                from_s: 0.0,
+                speed_kmh: 0.0,
+            }],
+            start: CarStart::Fixed,
+            start_arclength_m: 20.0,
+            ..CarConfig::default()
+        };
+        let car =
+            CarTrajectory::simulate(&config, 1, Time::from_secs_f64(60.0), Time::from_millis(10));
+        let pad = car.state_at(Time::ZERO).p_w;
+        let start = Vec3::new(0.0, -25.0, 0.2);
+        let bounds = MpcConfig::default().axis_bounds();
+        let touch_z = pad.z + 0.2;
+        let d = Vec3::new(pad.x - start.x, pad.y - start.y, touch_z - start.z);
+        let expected = (0..3)
+            .map(|i| {
+                let b = &bounds[i];
+                let (v, a) = if d[i] >= 0.0 {
+                    (b.v_max, b.a_max)
+                } else {
+                    (-b.v_min, -b.a_min)
+                };
+                simulated_time_to(d[i].abs(), v, a)
+            })
+            .fold(0.0, f64::max);
+        let step = Time::from_millis(50);
+        let oracle = oracle_landing_time(
+            &car,
+            &start,
+            &bounds,
+            touch_z,
+            Time::from_secs_f64(60.0),
+            step,
+        )
+        .expect("reachable");
+        assert!(
+            oracle >= expected - 1e-9 && oracle < expected + 0.05 + 1e-9,
+            "oracle {oracle} s, slowest axis {expected} s"
+        );
+        // A limit before that: no landing time.
+        assert_eq!(
+            oracle_landing_time(
+                &car,
+                &start,
+                &bounds,
+                touch_z,
+                Time::from_secs_f64(expected - 0.1),
+                step
+            ),
+            None
+        );
     }
 }

@@ -103,11 +103,18 @@ fn eval_estimation_ranks_the_variants_as_the_paper_found() {
 
 #[test]
 fn eval_vision_detects_and_localizes_rendered_patterns() {
-    let r = alight_harness::eval_vision::evaluate_vision(60, 3).unwrap();
-    assert_eq!(r.frames, 60);
-    assert!(r.recall_full_view.unwrap() > 0.5, "{r:?}");
-    assert!(r.false_positives_per_1000_frames < 50.0, "{r:?}");
-    assert!(r.localization_error_rel.median.unwrap() < 0.02, "{r:?}");
+    // 500 frames of the eval's mix (seed 3): its documented figures (docs/results.md: 99.3 %
+    // full view at 1.5–10 m, ≤ 0.6 false positives per 1000 frames, 0.13 % localization error)
+    // with margins for the sample's size.
+    let r = alight_harness::eval_vision::evaluate_vision(500, 3).unwrap();
+    assert_eq!(r.frames, 500);
+    println!(
+        "recall {:?}, fp/1000 {}, localization {:?}",
+        r.recall_full_view, r.false_positives_per_1000_frames, r.localization_error_rel
+    );
+    assert!(r.recall_full_view.unwrap() >= 0.96, "{r:?}");
+    assert!(r.false_positives_per_1000_frames <= 4.0, "{r:?}");
+    assert!(r.localization_error_rel.median.unwrap() < 0.004, "{r:?}");
     assert_eq!(r.by_height.len(), 7);
 }
 

@@ -66,3 +66,119 @@ pub fn meeting_point_setpoint(
     }
     true
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alight_control::mpc::MpcTracker;
+    use alight_estimation::car_model::CarLikeState;
+    use alight_estimation::car_model::CarProcessNoise;
+    use alight_estimation::predictor::{CarPredictor, PredictionStart, PredictorConfig};
+    use nalgebra::SMatrix;
+
+    /// A car driving east along y = 0 at 4 m/s, at x = 0 at t = 10 s, predicted without a prior.
+    fn prediction() -> CarPrediction {
+        let mut p = CarPredictor::new(
+            &PredictorConfig::default(),
+            &CarProcessNoise::default(),
+            None,
+            false,
+            1.5,
+        );
+        let t = Time::from_secs_f64(10.0);
+        let q = CarLikeState::from([0.0, 0.0, 0.0, 0.0, 4.0, 0.0]);
+        p.predict(
+            t,
+            &PredictionStart::CarLike {
+                t,
+                q,
+                p: SMatrix::zeros(),
+            },
+        );
+        p.prediction().clone()
+    }
+
+    fn offsets() -> [Time; HORIZON_LEN] {
+        MpcTracker::horizon_offsets().map(Time::from_secs_f64)
+    }
+
+    #[test]
+    fn following_puts_the_set_point_on_the_prediction_at_the_height() {
+        let (pred, now) = (prediction(), Time::from_secs_f64(10.0));
+        let mut out = MpcSetpoint::hold(Vec3::zeros(), 0.0);
+        assert!(follow_setpoint(now, &pred, 6.0, &offsets(), &mut out));
+        for (k, o) in offsets().iter().enumerate() {
+            let tau = o.as_secs_f64();
+            assert!(
+                (out.p_w[k] - Vec3::new(4.0 * tau, 0.0, 6.0)).norm() < 1e-6,
+                "{k}"
+            );
+            assert!((out.v_w[k] - Vec3::new(4.0, 0.0, 0.0)).norm() < 1e-6);
+            assert_eq!(out.v_w[k].z, 0.0);
+        }
+        let empty = CarPredictor::new(
+            &PredictorConfig::default(),
+            &CarProcessNoise::default(),
+            None,
+            false,
+            1.5,
+        );
+        assert!(!follow_setpoint(
+            now,
+            empty.prediction(),
+            6.0,
+            &offsets(),
+            &mut out
+        ));
+    }
+
+    #[test]
+    fn the_meeting_point_is_on_the_prediction_and_reached_with_the_car() {
+        let (pred, now) = (prediction(), Time::from_secs_f64(10.0));
+        // The UAV 20 m ahead of the car and 3 m to the side: M is the road point beside it,
+        // which the car reaches in 5 s.
+        let uav = Vec3::new(20.0, 3.0, 5.0);
+        let mut out = MpcSetpoint::hold(Vec3::zeros(), 0.0);
+        assert!(meeting_point_setpoint(
+            now,
+            &uav,
+            &pred,
+            5.0,
+            &offsets(),
+            &mut out
+        ));
+        let m = Vec3::new(20.0, 0.0, 5.0);
+        for (k, o) in offsets().iter().enumerate() {
+            let tau = o.as_secs_f64();
+            if tau < 5.0 {
+                // On the straight line from U to M, timed to arrive with the car.
+                let expected = uav + (m - uav) * (tau / 5.0);
+                assert!(
+                    (out.p_w[k] - expected).norm() < 1e-6,
+                    "{k}: {:?}",
+                    out.p_w[k]
+                );
+                assert!((out.v_w[k] - (m - uav) / 5.0).norm() < 1e-6);
+            } else {
+                // From M on, the prediction itself.
+                assert!(
+                    (out.p_w[k] - Vec3::new(4.0 * tau, 0.0, 5.0)).norm() < 1e-6,
+                    "{k}"
+                );
+            }
+        }
+        // The car already past the UAV (M is the prediction's first point): the prediction.
+        let behind = Vec3::new(-15.0, 2.0, 5.0);
+        let mut follow = MpcSetpoint::hold(Vec3::zeros(), 0.0);
+        assert!(meeting_point_setpoint(
+            now,
+            &behind,
+            &pred,
+            5.0,
+            &offsets(),
+            &mut out
+        ));
+        assert!(follow_setpoint(now, &pred, 5.0, &offsets(), &mut follow));
+        assert_eq!(out.p_w, follow.p_w);
+    }
+}

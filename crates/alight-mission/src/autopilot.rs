@@ -82,6 +82,12 @@ impl Autopilot {
         self.phase
     }
 
+    /// The SO(3) controller's integral terms (world, body), m/s²: what it has learnt of the
+    /// disturbances (wind, imbalance).
+    pub fn integral_terms(&self) -> (Vec3, Vec3) {
+        self.controller.integral_terms()
+    }
+
     /// The car tracker.
     pub fn car_tracker(&self) -> &CarTracker {
         &self.tracker

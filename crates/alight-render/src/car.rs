@@ -125,7 +125,7 @@ impl Scene {
     /// the image circle, `rad.len()` of them): the radiance and class of those that hit it are
     /// written to `rad` and `ids`; the indices of those that miss go to `miss`, their number is
     /// returned. The same values as [`Scene::car`].
-    #[inline]
+    #[inline(always)]
     pub fn car_batch(
         &self,
         f: &Frame,
@@ -210,7 +210,7 @@ impl Scene {
     /// and on a roof-only tile every ray enters ≥ 1 mm inside the roof's edges, a margin in the
     /// squared distance far above f32 rounding at the heights where such tiles occur.) Writes
     /// nothing without a car.
-    #[inline]
+    #[inline(always)]
     pub fn roof_batch(&self, f: &Frame, [x, y, z, alpha]: [&[f32]; 4], rad: &mut [f32]) {
         let n = rad.len().min(BATCH);
         let Some(car) = &f.car else {

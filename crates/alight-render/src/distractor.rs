@@ -137,14 +137,14 @@ impl Shape {
 impl Shape {
     /// [`Shape::shade`] over points `x`, `y` with footprints `w`, updating the reflectances `a`
     /// in place: one loop per kind, so that each vectorises. The same values.
-    #[inline]
+    #[inline(always)]
     fn shade_many(&self, x: &[f32], y: &[f32], w: &[f32], a: &mut [f32]) {
         self.shade_where(x, y, w, a, |_| true);
     }
 
     /// [`Shape::shade_many`] of the points whose bin (column `cells.0[k]`, row `cells.1[k]`)
     /// lists the shape; the others are left as they are.
-    #[inline]
+    #[inline(always)]
     fn shade_listed(
         &self,
         x: &[f32],
@@ -452,7 +452,7 @@ impl Distractors {
     /// [`Distractors::shade`] for points that all lie in bin `b` (see
     /// [`Distractors::single_bin`]), updating the reflectances `a` in place: the bin's shapes in
     /// its order, each over all the points. The same values.
-    #[inline]
+    #[inline(always)]
     pub fn shade_bin(&self, b: usize, x: &[f32], y: &[f32], w: &[f32], a: &mut [f32]) {
         let (Some(&s), Some(&e)) = (self.starts.get(b), self.starts.get(b + 1)) else {
             return;
@@ -529,7 +529,7 @@ impl Distractors {
     /// `one_bin`, the points share a bin, which lists every shape of the mask; otherwise each
     /// shape is painted on the points whose bin lists it (found in `cells`). The same values.
     #[allow(clippy::too_many_arguments)] // A batch's lanes and their scratch.
-    #[inline]
+    #[inline(always)]
     pub fn shade_shapes(
         &self,
         mask: u64,
@@ -593,7 +593,7 @@ impl Distractors {
     /// found by a scan when there are at most [`MAX_SCANNED`], from the bins the points span
     /// otherwise; when those list more than [`MAX_LISTED`], the points are shaded one by one.
     /// The same values on every path.
-    #[inline]
+    #[inline(always)]
     pub fn shade_batch(
         &self,
         x: &[f32],
@@ -612,14 +612,18 @@ impl Distractors {
         };
         let cells = (&cells.i[..n], &cells.j[..n]);
         let extent = Extent::of(x, y, w);
-        let paint = |shape: &Shape, a: &mut [f32]| {
-            if shape.listed_in(cols, rows) && !shape.misses(&extent) {
-                shape.shade_listed(x, y, w, cells, a);
-            }
+        let batch = Batch {
+            x,
+            y,
+            w,
+            cells,
+            cols,
+            rows,
+            extent: &extent,
         };
         if self.shapes.len() <= MAX_SCANNED {
             for shape in &self.shapes {
-                paint(shape, a);
+                batch.paint(shape, a);
             }
             return;
         }
@@ -627,7 +631,7 @@ impl Distractors {
             Some((shapes, count)) => {
                 for &s in &shapes[..count] {
                     if let Some(shape) = self.shapes.get(s as usize) {
-                        paint(shape, a);
+                        batch.paint(shape, a);
                     }
                 }
             }
@@ -642,6 +646,7 @@ impl Distractors {
     /// The shapes listed by the bins of columns `cols` and rows `rows` (first, last; in the grid), in
     /// ascending order without repeats, with their count; `None` when more than
     /// [`MAX_LISTED`].
+    #[inline(always)]
     fn listed_shapes(
         &self,
         cols: (i32, i32),
@@ -670,7 +675,7 @@ impl Distractors {
     }
 
     /// Reflectance at (x, y) over a ground of reflectance `ground`, footprint `w`.
-    #[inline]
+    #[inline(always)]
     pub fn shade(&self, x: f32, y: f32, w: f32, ground: f32) -> f32 {
         if self.shapes.is_empty() {
             return ground;
@@ -689,6 +694,27 @@ impl Distractors {
             a = self.shapes[k as usize].shade(x, y, w, a);
         }
         a
+    }
+}
+
+/// A batch of ground points being painted by [`Distractors::shade_batch`].
+struct Batch<'a> {
+    x: &'a [f32],
+    y: &'a [f32],
+    w: &'a [f32],
+    cells: (&'a [i32], &'a [i32]),
+    cols: (i32, i32),
+    rows: (i32, i32),
+    extent: &'a Extent,
+}
+
+impl Batch<'_> {
+    /// Paint `shape` over the batch's points whose bins list it, if it can reach them.
+    #[inline(always)]
+    fn paint(&self, shape: &Shape, a: &mut [f32]) {
+        if shape.listed_in(self.cols, self.rows) && !shape.misses(self.extent) {
+            shape.shade_listed(self.x, self.y, self.w, self.cells, a);
+        }
     }
 }
 

@@ -32,6 +32,7 @@ impl Film {
     /// Develop `radiance` with the per-pixel `vignette` factors and `gain` into `out` (all the
     /// same length; pixel indices from `first`), the noise keyed by `key` (a hash of the seed and
     /// the frame time) and the pixel index, so any split of an image develops the same.
+    #[inline(always)] // into the pass compiled for the CPU's instruction set (`isa`)
     pub fn develop(
         &self,
         radiance: &[f32],

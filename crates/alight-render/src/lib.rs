@@ -57,6 +57,7 @@ mod distractor;
 mod fastmath;
 mod film;
 mod frame;
+pub mod isa;
 mod lane;
 mod noise;
 mod occupancy;
@@ -522,11 +523,11 @@ impl Renderer {
         };
         let band = |(c, (rad, out)): (usize, (&mut [f32], &mut [u8])), s: &mut TraceScratch| {
             let first = c * band_len;
-            if let Some(tracer) = &tracer {
-                tracer.supersample_rows(rays, ids, c * DEVELOP_ROWS, rad, s);
-            }
             let vignette = &rays.vignette[first..first + rad.len()];
-            film.develop(rad, vignette, gain, key, first, out);
+            if let Some(tracer) = &tracer {
+                supersample_pass(tracer, rays, ids, c * DEVELOP_ROWS, rad, s);
+            }
+            develop_pass(film, rad, vignette, gain, key, first, out);
         };
         let scratch = &mut self.ws.scratch;
         if parallel {
@@ -556,14 +557,7 @@ impl Renderer {
         };
         // Each band decides its tiles' work, then traces them.
         let band = |((band, works), (rad, ids)): BandJob<'_>, s: &mut TraceScratch| {
-            for (work, tile) in works.iter_mut().zip(band) {
-                *work = if culling {
-                    tile.work(f, scene)
-                } else {
-                    TileWork::Full
-                };
-            }
-            tracer.band(tiles, band, works, rad, ids, s);
+            trace_band_pass(&tracer, tiles, band, works, rad, ids, s, culling);
         };
         let parallel = self.in_parallel();
         let scratch = &mut self.ws.scratch;
@@ -606,7 +600,7 @@ impl Renderer {
         };
         let rows = DEVELOP_ROWS * w;
         let band = |(c, rad): (usize, &mut [f32]), s: &mut TraceScratch| {
-            tracer.supersample_rows(rays, ids, c * DEVELOP_ROWS, rad, s)
+            supersample_pass(&tracer, rays, ids, c * DEVELOP_ROWS, rad, s);
         };
         let parallel = self.in_parallel();
         let scratch = &mut self.ws.scratch;
@@ -706,4 +700,91 @@ impl Renderer {
             in_view_fraction,
         })
     }
+}
+
+isa::multiversion! {
+    /// A band of tiles: each tile's work this frame (`culling`: decided from its ray cone, else
+    /// everything), then the tiles traced ([`Tracer::band`]).
+    fn trace_band_pass(
+        tracer: &Tracer<'_>,
+        tiles: &Tiles,
+        band: &[Tile],
+        works: &mut [TileWork],
+        rad: &mut [f32],
+        ids: &mut [u8],
+        s: &mut TraceScratch,
+        culling: bool,
+    ) => trace_band_body;
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)] // trace_band_pass's body
+fn trace_band_body(
+    tracer: &Tracer<'_>,
+    tiles: &Tiles,
+    band: &[Tile],
+    works: &mut [TileWork],
+    rad: &mut [f32],
+    ids: &mut [u8],
+    s: &mut TraceScratch,
+    culling: bool,
+) {
+    for (work, tile) in works.iter_mut().zip(band) {
+        *work = if culling {
+            tile.work(tracer.frame, tracer.scene)
+        } else {
+            TileWork::Full
+        };
+    }
+    tracer.band(tiles, band, works, rad, ids, s);
+}
+
+isa::multiversion! {
+    /// A band's silhouette edges re-rendered ([`Tracer::supersample_rows`]).
+    fn supersample_pass(
+        tracer: &Tracer<'_>,
+        rays: &Rays,
+        ids: &[u8],
+        j0: usize,
+        rad: &mut [f32],
+        s: &mut TraceScratch,
+    ) => supersample_body;
+}
+
+#[inline(always)]
+fn supersample_body(
+    tracer: &Tracer<'_>,
+    rays: &Rays,
+    ids: &[u8],
+    j0: usize,
+    rad: &mut [f32],
+    s: &mut TraceScratch,
+) {
+    tracer.supersample_rows(rays, ids, j0, rad, s);
+}
+
+isa::multiversion! {
+    /// A band developed ([`Film::develop`]).
+    fn develop_pass(
+        film: &Film,
+        rad: &[f32],
+        vignette: &[f32],
+        gain: f32,
+        key: u64,
+        first: usize,
+        out: &mut [u8],
+    ) => develop_body;
+}
+
+#[inline(always)]
+fn develop_body(
+    film: &Film,
+    rad: &[f32],
+    vignette: &[f32],
+    gain: f32,
+    key: u64,
+    first: usize,
+    out: &mut [u8],
+) {
+    film.develop(rad, vignette, gain, key, first, out);
 }

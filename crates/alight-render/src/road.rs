@@ -180,7 +180,7 @@ impl RoadField {
     }
 
     /// Distance from the centre line at (x, y), m; `None` when farther than the stamped radius.
-    #[inline]
+    #[inline(always)]
     pub fn distance(&self, x: f32, y: f32) -> Option<f32> {
         let gx = (x - self.x0) * (1.0 / H);
         let gy = (y - self.y0) * (1.0 / H);
@@ -212,6 +212,7 @@ impl RoadField {
     /// in `s`: `ok[k]` tells whether `dist[k]` holds a distance. The same values, computed in
     /// passes that vectorise (grid positions, far tests, interpolation) around the block and
     /// node reads.
+    #[inline(always)]
     pub fn distance_batch(
         &self,
         x: &[f32],

@@ -146,6 +146,7 @@ impl Scene {
     /// (`[x, y, z, alpha]`, all inside the image circle; `out.len()` of them) at once, working
     /// in `s`: the car in batches of [`BATCH`], the rays that miss it and point down in one
     /// ground batch (all parts), the rest sky. The same values as one by one.
+    #[inline(always)]
     pub fn trace_batch<const N: usize>(
         &self,
         f: &Frame,
@@ -182,7 +183,7 @@ impl Scene {
     /// [`Scene::ground_batch`] of the rays `which` (at most [`MAX_BATCH`]) of a batch
     /// (`rays`): gathered into `s`, shaded in one batch, their radiance written to `out` at
     /// their places.
-    #[inline]
+    #[inline(always)]
     pub fn ground_gathered(
         &self,
         f: &Frame,
@@ -273,9 +274,21 @@ impl Scene {
     /// point down from a camera above the ground, working in `s`. The same values, computed in
     /// passes that vectorise (ray–plane intersections, texture positions, lighting) with the
     /// parts that need lookups per point (road, distractors, shadows) run only when `parts`
-    /// asks for them.
-    #[inline]
+    /// asks for them. Compiled for the CPU's instruction set ([`crate::isa`]).
     pub fn ground_batch(
+        &self,
+        f: &Frame,
+        parts: GroundParts,
+        rays: [&[f32]; 4],
+        out: &mut [f32],
+        s: &mut GroundScratch,
+    ) {
+        ground_batch_pass(self, f, parts, rays, out, s);
+    }
+
+    /// The body of [`Scene::ground_batch`].
+    #[inline(always)]
+    fn ground_batch_body(
         &self,
         f: &Frame,
         parts: GroundParts,
@@ -453,4 +466,16 @@ pub struct GatherScratch {
     lanes: [Lane<f32>; 4],
     radiance: Lane<f32>,
     pub(super) ground: GroundScratch,
+}
+
+crate::isa::multiversion! {
+    /// [`Scene::ground_batch`] on the CPU's instruction set.
+    fn ground_batch_pass(
+        scene: &Scene,
+        f: &Frame,
+        parts: GroundParts,
+        rays: [&[f32]; 4],
+        out: &mut [f32],
+        s: &mut GroundScratch,
+    ) => Scene::ground_batch_body;
 }

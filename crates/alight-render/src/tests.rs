@@ -863,6 +863,31 @@ fn image_hash(img: &[u8]) -> u64 {
 /// images on purpose, record the new hashes (the failure message prints them).
 #[test]
 fn images_match_their_recorded_hashes() {
+    // On every instruction-set level this CPU runs (the frame passes are compiled for each).
+    let mut levels = 0;
+    for isa in crate::isa::Isa::ALL {
+        if crate::isa::Isa::choose(isa) {
+            levels += 1;
+            let hashes = recorded_scene_hashes();
+            assert_eq!(hashes, RECORDED, "{}: hashes {hashes:x?}", isa.name());
+        }
+    }
+    crate::isa::Isa::choose(crate::isa::Isa::best());
+    assert!(levels >= 1);
+}
+
+/// The hashes of the five recorded frames, rendered on every level.
+const RECORDED: [u64; 5] = [
+    0x5d3b_fabb_93c5_5dfb,
+    0x5c36_8b20_dcf2_ac67,
+    0x3b76_48ef_bec9_62b4,
+    0xb15f_fc91_2f14_fb76,
+    0x6cfe_b261_02b7_3faf,
+];
+
+/// Five frames that exercise the renderer's paths: the default scene from 8 m and 2 m, the
+/// gantry's shadows with distractors, motion blur on sand, a tilted view just above the roof.
+fn recorded_scene_hashes() -> Vec<u64> {
     let track = Track::mbzirc2017();
     let p = track.point(8.0);
     let car = car_on_track(&track, 8.0);
@@ -923,14 +948,7 @@ fn images_match_their_recorded_hashes() {
         &low,
         Some(&car_at(0.0, 0.0, 0.3)),
     )));
-    let recorded: [u64; 5] = [
-        0x5d3b_fabb_93c5_5dfb,
-        0x5c36_8b20_dcf2_ac67,
-        0x3b76_48ef_bec9_62b4,
-        0xb15f_fc91_2f14_fb76,
-        0x6cfe_b261_02b7_3faf,
-    ];
-    assert_eq!(hashes, recorded, "hashes {hashes:x?}");
+    hashes
 }
 
 #[test]

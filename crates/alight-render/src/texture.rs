@@ -306,7 +306,7 @@ impl GroundTexture {
     /// [`GroundTexture::albedo`] for up to [`MAX_BATCH`] points at once (`out.len()` of them;
     /// the inputs at least as long), working in `s`: the same values, computed in passes that
     /// vectorise (positions, blends, combination) around the texel reads.
-    #[inline]
+    #[inline(always)]
     pub fn albedo_batch(
         &self,
         x: &[f32],

@@ -154,7 +154,7 @@ impl Tiles {
 
 impl Tile {
     /// What the tile needs in frame `f` of `scene`.
-    #[inline]
+    #[inline(always)]
     pub fn work(&self, f: &Frame, scene: &Scene) -> TileWork {
         if !self.any_valid {
             return TileWork::Outside;

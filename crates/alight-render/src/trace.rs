@@ -37,6 +37,7 @@ impl Tracer<'_> {
     /// radiance and class rows (`rad` and `ids`, from the band's first image row), working in
     /// `scratch`.
     #[allow(clippy::too_many_arguments)] // The band, its buffers and its scratch.
+    #[inline(always)] // into the pass compiled for the CPU's instruction set (`isa`)
     pub fn band(
         &self,
         tiles: &Tiles,
@@ -58,6 +59,7 @@ impl Tracer<'_> {
     /// their sub-sample rays interpolated [`EDGE_CHUNK`] pixels at a time (a tight loop, so
     /// that the reads of the rays, which are rarely in cache, overlap), then traced in batches
     /// of [`EDGE_RAYS`].
+    #[inline(always)] // into the pass compiled for the CPU's instruction set (`isa`)
     pub fn supersample_rows(
         &self,
         rays: &Rays,
@@ -107,6 +109,7 @@ impl Tracer<'_> {
 /// Trace one band of tiles (a row of them, `works` their work this frame) into the band's
 /// radiance and class rows (`rad` and `ids`, from the band's first image row, `width` a row).
 #[allow(clippy::too_many_arguments)] // The private body of Tracer::band.
+#[inline(always)]
 fn trace_band(
     scene: &Scene,
     f: &Frame,
@@ -257,7 +260,7 @@ fn inside_circle(
 
 /// Trace the pixels of one row of a tile outside the image circle or that sees only the car's
 /// roof: camera-frame rays `[x, y, z, alpha]`, the tile's `work`.
-#[inline]
+#[inline(always)]
 fn trace_span(
     scene: &Scene,
     f: &Frame,
@@ -283,6 +286,7 @@ fn trace_span(
 
 /// [`Scene::car_batch`] for rays some of which may be outside the image circle: one by one,
 /// those outside set to black.
+#[inline(always)]
 fn car_one_by_one(
     scene: &Scene,
     f: &Frame,
@@ -310,6 +314,7 @@ fn car_one_by_one(
 /// differs from a 4-neighbour's, for re-rendering with 2 × 2 samples; `ids` holds the whole
 /// image's classes. The row is scanned in spans of [`EDGE_SPAN`] with a test that vectorises;
 /// only the edge pixels of a span are visited.
+#[inline(always)]
 fn find_edges(ids: &[u8], w: usize, j: usize, found: &mut Vec<u32>) {
     let mut i0 = 1;
     while i0 < w - 1 {
@@ -340,7 +345,7 @@ fn find_edges(ids: &[u8], w: usize, j: usize, found: &mut Vec<u32>) {
 /// the classes of their left, right, upper and lower neighbours (slices as long as `centre`):
 /// bit k for the k-th. A full span is tested with a fixed trip count, so that the test
 /// vectorises over the whole span at once.
-#[inline]
+#[inline(always)]
 fn span_edges(centre: &[u8], neighbours: [&[u8]; 4]) -> u32 {
     const _: () = assert!(EDGE_SPAN <= 32);
     let full = <&[u8; EDGE_SPAN]>::try_from(centre);
@@ -416,6 +421,7 @@ impl EdgeScratch {
 /// [`EDGE_CHUNK`], not on the image border) whose four neighbours are inside the image circle,
 /// interpolated from the neighbours' rays, written to `lanes` (four per pixel) and their
 /// pixels to `at`; returns how many pixels.
+#[inline(always)]
 fn subsample_rays(
     rays: &Rays,
     w: usize,

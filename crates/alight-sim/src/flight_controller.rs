@@ -32,13 +32,23 @@ impl FlightController {
         self.command = command;
     }
 
-    /// One flight-controller tick: attitude loop, mixer, motors. Returns the thrust and moments the
-    /// rotors produce over this tick.
-    pub fn step(&mut self, state: &UavState, dt: f64) -> (f64, Vec3) {
+    /// The rotor thrusts the attitude loop (Eq. 16) and the mixer (Eq. 15) command in `state`.
+    pub fn rotor_commands(&self, state: &UavState) -> RotorThrusts {
         let moments = self.attitude.moments(state, &self.command);
-        let rotor_cmd: RotorThrusts = self.mixer.mix(self.command.thrust_n, &moments);
-        self.motors.step(&rotor_cmd, dt);
-        let w = self.mixer.wrench(self.motors.thrusts());
+        self.mixer.mix(self.command.thrust_n, &moments)
+    }
+
+    /// The collective thrust and body moments of the rotor thrusts `f`.
+    pub fn wrench(&self, f: &RotorThrusts) -> (f64, Vec3) {
+        let w = self.mixer.wrench(f);
         (w[0], Vec3::new(w[1], w[2], w[3]))
+    }
+
+    /// One flight-controller tick: attitude loop, mixer, motors. Returns the thrust and moments the
+    /// rotors produce on average over this tick.
+    pub fn step(&mut self, state: &UavState, dt: f64) -> (f64, Vec3) {
+        let rotor_cmd = self.rotor_commands(state);
+        let mean = self.motors.step(&rotor_cmd, dt);
+        self.wrench(&mean)
     }
 }

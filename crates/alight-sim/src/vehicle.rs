@@ -139,12 +139,29 @@ impl Motors {
     }
 
     /// Advance by `dt` toward `command` (exact solution of the first-order lag for a command held
-    /// over the step).
-    pub fn step(&mut self, command: &RotorThrusts, dt: f64) {
+    /// over the step) and return each rotor's thrust averaged over the step, which is what the
+    /// rigid body should be pushed with over it: with f(t) = c + (f₀ − c)·e^(−t/τ),
+    /// f̄ = c + (f₀ − c)·(τ/dt)·(1 − e^(−dt/τ)). (Holding the thrust reached at the step's end
+    /// instead leads the true thrust by half a step: a first-order error.)
+    pub fn step(&mut self, command: &RotorThrusts, dt: f64) -> RotorThrusts {
         let alpha = 1.0 - (-dt / self.time_constant_s).exp();
+        let mean_factor = if dt > 0.0 {
+            alpha * self.time_constant_s / dt
+        } else {
+            1.0
+        };
         let fmax = self.max_rotor_thrust_n;
-        for (f, c) in self.thrust_n.iter_mut().zip(command.iter()) {
-            *f += alpha * (c.clamp(0.0, fmax) - *f);
+        let mut mean = RotorThrusts::zeros();
+        for ((f, c), m) in self
+            .thrust_n
+            .iter_mut()
+            .zip(command.iter())
+            .zip(mean.iter_mut())
+        {
+            let c = c.clamp(0.0, fmax);
+            *m = c + (*f - c) * mean_factor;
+            *f += alpha * (c - *f);
         }
+        mean
     }
 }

@@ -322,7 +322,7 @@ fn bad_serde_calibrations_are_errors_naming_the_key() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: None, rng_algorithm: proptest::test_runner::RngAlgorithm::ChaCha, rng_seed: proptest::test_runner::RngSeed::Fixed(0xca3_0001), ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: Some(Box::new(proptest::test_runner::FileFailurePersistence::SourceParallel("proptest-regressions"))), rng_algorithm: proptest::test_runner::RngAlgorithm::ChaCha, rng_seed: proptest::test_runner::RngSeed::Fixed(0xca3_0001), ..ProptestConfig::default() })]
 
     #[test]
     fn prop_yaml_parser_never_panics(text in "[a-z_:!\\[\\], .0-9\n -]{0,200}") {

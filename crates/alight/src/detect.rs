@@ -184,7 +184,7 @@ pub fn run(args: &DetectArgs) -> ExitCode {
                     error: Some(e.clone()),
                 },
             };
-            if !crate::json::print_line(&line) {
+            if !crate::json::print_versioned(&line) {
                 return ExitCode::FAILURE;
             }
         } else {

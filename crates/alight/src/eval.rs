@@ -35,7 +35,7 @@ pub fn estimation(
         }
     };
     if json {
-        if !crate::json::print_line(&report) {
+        if !crate::json::print_versioned(&report) {
             return ExitCode::FAILURE;
         }
     } else {
@@ -156,7 +156,7 @@ pub fn vision(
         }
     };
     if json {
-        return if crate::json::print_line(&report) {
+        return if crate::json::print_versioned(&report) {
             ExitCode::SUCCESS
         } else {
             ExitCode::FAILURE

@@ -1,16 +1,16 @@
-//! The trajectory log as CSV (schema: `docs/log.md`).
+//! The trajectory log as CSV (schema: `docs/log.md`), written with the `csv` crate.
 //!
-//! One header line, then one line per [`LogRow`]. Numbers are written in Rust's shortest
-//! round-trip form (`f64` → text → `f64` is exact), so the file carries the full precision of
-//! the log; a non-finite value is written `NaN`, `inf` or `-inf`. An absent value (no estimate,
-//! no rangefinder return) is an empty cell. The phase is written as its name from
-//! [`TrialLog::phase_names`] (`phase_N` for an index with no name).
+//! One header line, then one line per [`LogRow`]. Numbers are written in the shortest form that
+//! reads back to the same `f64` (`ryu`: `0.1`, `1.0`, `3.58e-23`), so the file carries the full
+//! precision of the log; a non-finite value is written `NaN`, `inf` or `-inf`. An absent value
+//! (no estimate, no rangefinder return) is an empty cell. The phase is written as its name from
+//! [`TrialLog::phase_names`] (`phase_N` for an index with no name); text cells are quoted
+//! (RFC 4180) only when they must be.
 
 use super::{create_parent_dir, OutputError};
 use alight_harness::log::{LogRow, TrialLog};
-use std::fmt::Write as _;
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use serde::Serialize;
+use std::borrow::Cow;
 use std::path::Path;
 
 /// The CSV columns, in order (the header line). Units are part of the names.
@@ -36,6 +36,60 @@ pub const COLUMNS: [&str; 19] = [
     "range_m",
 ];
 
+/// One line of the file, field by field in [`COLUMNS`] order.
+#[derive(Serialize)]
+struct Line<'a> {
+    t_s: f64,
+    uav_x_m: f64,
+    uav_y_m: f64,
+    uav_z_m: f64,
+    uav_vx_mps: f64,
+    uav_vy_mps: f64,
+    uav_vz_mps: f64,
+    ref_x_m: f64,
+    ref_y_m: f64,
+    ref_z_m: f64,
+    car_x_m: f64,
+    car_y_m: f64,
+    car_z_m: f64,
+    car_heading_rad: f64,
+    est_x_m: Option<f64>,
+    est_y_m: Option<f64>,
+    phase: Cow<'a, str>,
+    tracking_error_m: f64,
+    range_m: Option<f64>,
+}
+
+impl<'a> Line<'a> {
+    fn of(row: &LogRow, phase_names: &[&'a str]) -> Self {
+        let phase = match phase_names.get(usize::from(row.phase)) {
+            Some(name) => Cow::Borrowed(*name),
+            None => Cow::Owned(format!("phase_{}", row.phase)),
+        };
+        Line {
+            t_s: row.t_s,
+            uav_x_m: row.uav_p[0],
+            uav_y_m: row.uav_p[1],
+            uav_z_m: row.uav_p[2],
+            uav_vx_mps: row.uav_v[0],
+            uav_vy_mps: row.uav_v[1],
+            uav_vz_mps: row.uav_v[2],
+            ref_x_m: row.ref_p[0],
+            ref_y_m: row.ref_p[1],
+            ref_z_m: row.ref_p[2],
+            car_x_m: row.car_p[0],
+            car_y_m: row.car_p[1],
+            car_z_m: row.car_p[2],
+            car_heading_rad: row.car_heading,
+            est_x_m: row.estimate_p.map(|e| e[0]),
+            est_y_m: row.estimate_p.map(|e| e[1]),
+            phase,
+            tracking_error_m: row.tracking_error_m,
+            range_m: row.range_m,
+        }
+    }
+}
+
 /// Writes `log` as CSV to `path` (creating its parent directory if needed), replacing any file
 /// there. An empty log gives a file with the header line only.
 ///
@@ -48,66 +102,18 @@ pub fn write_log_csv(log: &TrialLog, path: &Path) -> Result<(), OutputError> {
         path: path.to_path_buf(),
         source,
     };
-    let file = File::create(path).map_err(write_err)?;
-    let mut out = BufWriter::new(file);
-    let mut line = COLUMNS.join(",");
-    line.push('\n');
-    out.write_all(line.as_bytes()).map_err(write_err)?;
+    let csv_err = |e: csv::Error| write_err(std::io::Error::other(e.to_string()));
+    let mut out = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_path(path)
+        .map_err(csv_err)?;
+    out.write_record(COLUMNS).map_err(csv_err)?;
     for row in &log.rows {
-        line.clear();
-        format_row(&mut line, row, &log.phase_names);
-        out.write_all(line.as_bytes()).map_err(write_err)?;
+        out.serialize(Line::of(row, &log.phase_names))
+            .map_err(csv_err)?;
     }
     out.flush().map_err(write_err)?;
     Ok(())
-}
-
-/// Appends one CSV line (with its newline) for `row` to `line`.
-fn format_row(line: &mut String, row: &LogRow, phase_names: &[&str]) {
-    let mut cells: Vec<Option<f64>> = Vec::with_capacity(16);
-    cells.push(Some(row.t_s));
-    cells.extend(row.uav_p.iter().map(|v| Some(*v)));
-    cells.extend(row.uav_v.iter().map(|v| Some(*v)));
-    cells.extend(row.ref_p.iter().map(|v| Some(*v)));
-    cells.extend(row.car_p.iter().map(|v| Some(*v)));
-    cells.push(Some(row.car_heading));
-    cells.push(row.estimate_p.map(|e| e[0]));
-    cells.push(row.estimate_p.map(|e| e[1]));
-    for cell in cells {
-        push_number(line, cell);
-        line.push(',');
-    }
-    match phase_names.get(usize::from(row.phase)) {
-        Some(name) => push_text(line, name),
-        None => {
-            // Writing to a String cannot fail.
-            let _ = write!(line, "phase_{}", row.phase);
-        }
-    }
-    line.push(',');
-    push_number(line, Some(row.tracking_error_m));
-    line.push(',');
-    push_number(line, row.range_m);
-    line.push('\n');
-}
-
-/// Appends a number in shortest round-trip form, or nothing for `None`.
-fn push_number(line: &mut String, value: Option<f64>) {
-    if let Some(v) = value {
-        // Writing to a String cannot fail.
-        let _ = write!(line, "{v}");
-    }
-}
-
-/// Appends a text cell, quoted (RFC 4180) only when it holds a comma, a quote or a line break.
-fn push_text(line: &mut String, text: &str) {
-    if text.contains([',', '"', '\n', '\r']) {
-        line.push('"');
-        line.push_str(&text.replace('"', "\"\""));
-        line.push('"');
-    } else {
-        line.push_str(text);
-    }
 }
 
 #[cfg(test)]
@@ -176,11 +182,30 @@ mod tests {
         write_log_csv(&log, &path).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         let expected = format!(
-            "0.5,1,-2.25,3,0,0.1,-0.5,1,-2,3.5,10,0,1.5,{},,,{},9.25,1.5",
+            "0.5,1.0,-2.25,3.0,0.0,0.1,-0.5,1.0,-2.0,3.5,10.0,0.0,1.5,{},,,{},9.25,1.5",
             std::f64::consts::FRAC_PI_2,
             log.phase_names[2]
         );
         assert_eq!(text.lines().nth(1).unwrap(), expected);
+    }
+
+    #[test]
+    fn tiny_and_huge_numbers_have_exponents_and_read_back() {
+        let dir = TestDir::new("csv_exponents");
+        let mut log = synthetic_log();
+        log.rows.truncate(1);
+        log.rows[0].uav_v = [3.5817e-23, -1.25e300, f64::NAN];
+        log.rows[0].range_m = Some(f64::INFINITY);
+        let path = dir.path().join("e.csv");
+        write_log_csv(&log, &path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let line = text.lines().nth(1).unwrap();
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells[4], "3.5817e-23");
+        assert_eq!(cells[5].parse::<f64>().unwrap(), -1.25e300);
+        assert!(cells[5].len() < 12, "{}", cells[5]);
+        assert_eq!(cells[6], "NaN");
+        assert_eq!(cells[18], "inf");
     }
 
     #[test]
@@ -202,9 +227,15 @@ mod tests {
 
     #[test]
     fn quoting_of_text_cells() {
-        let mut s = String::new();
-        push_text(&mut s, "a,b\"c");
-        assert_eq!(s, "\"a,b\"\"c\"");
+        let dir = TestDir::new("csv_quoting");
+        let mut log = synthetic_log();
+        log.rows.truncate(1);
+        log.rows[0].phase = 0;
+        log.phase_names = vec!["a,b\"c"];
+        let path = dir.path().join("q.csv");
+        write_log_csv(&log, &path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains(",\"a,b\"\"c\","), "{text}");
     }
 
     #[test]
