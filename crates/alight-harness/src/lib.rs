@@ -10,11 +10,13 @@
 //! - [`monitor`]: the tasks' metrics;
 //! - [`oracle`]: a lower bound on the landing time;
 //! - [`report`], [`log`]: what a trial yields;
-//! - [`eval_estimation`], [`eval_vision`]: evaluations of components against ground truth.
+//! - [`eval_estimation`], [`eval_vision`]: evaluations of components against ground truth;
+//! - [`eval_tick`]: the cost of the stack's tick, call by call.
 //!
 //! A trial is a pure function of scenario and seed ([`trial::run_trial`]).
 
 pub mod eval_estimation;
+pub mod eval_tick;
 pub mod eval_vision;
 pub mod log;
 pub mod monitor;

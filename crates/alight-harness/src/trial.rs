@@ -67,6 +67,9 @@ pub enum TrialError {
 pub struct TrialOptions {
     /// Keep a row per control period ([`TrialLog`]).
     pub log: bool,
+    /// Time every call of the pilot's `update` (wall clock, around the call: the pilot itself
+    /// reads no clock), kept in [`Trial::pilot_call_times`].
+    pub time_pilot: bool,
 }
 
 /// How and when the trial ended; touchdown (error, relative speed) when landed.
@@ -108,6 +111,7 @@ pub struct Trial {
     phase_sequence: Vec<(u8, Time)>,
     phase_sequence_truncated: bool,
     log: Option<TrialLog>,
+    pilot_times: Option<Vec<(u8, u32)>>,
     start_p: Vec3,
     touchdown_z: f64,
     bounds: [alight_control::mpc::AxisBounds; 3],
@@ -277,6 +281,9 @@ impl Trial {
             phase_sequence: Vec::with_capacity(PHASE_SEQUENCE_CAPACITY),
             phase_sequence_truncated: false,
             log,
+            pilot_times: options
+                .time_pilot
+                .then(|| Vec::with_capacity((ticks * 100.0) as usize + 2)),
             belief_overrides: scenario
                 .belief_overrides()
                 .iter()
@@ -316,6 +323,12 @@ impl Trial {
     /// The pilot's car tracker, if it has one.
     pub fn car_tracker(&self) -> Option<&CarTracker> {
         self.pilot.car_tracker()
+    }
+
+    /// With [`TrialOptions::time_pilot`]: every call of the pilot's `update` so far, as (the phase
+    /// index after the call, its wall time in ns).
+    pub fn pilot_call_times(&self) -> &[(u8, u32)] {
+        self.pilot_times.as_deref().unwrap_or(&[])
     }
 
     /// The pilot's output of the last period.
@@ -378,12 +391,24 @@ impl Trial {
             .observe(t, &state.p_w, &state.v_w, &self.reference, self.world.car());
         self.receive(&state);
         let range = self.world.rangefinder();
-        let out = self.pilot.update(&PilotInputs {
+        let inputs = PilotInputs {
             t,
             uav: &state,
             detections: &self.detections[..self.arrived_count],
             range_m: range,
-        });
+        };
+        let out = match &mut self.pilot_times {
+            None => self.pilot.update(&inputs),
+            Some(times) => {
+                let start = std::time::Instant::now();
+                let out = self.pilot.update(&inputs);
+                let ns = u32::try_from(start.elapsed().as_nanos()).unwrap_or(u32::MAX);
+                if times.len() < times.capacity() {
+                    times.push((out.phase.map_or(0, |p| p.index() as u8), ns));
+                }
+                out
+            }
+        };
         self.reference = out.reference;
         self.account(&out);
         if let Some(log) = &mut self.log {

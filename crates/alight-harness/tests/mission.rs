@@ -54,7 +54,15 @@ fn a_mission_is_a_pure_function_of_scenario_and_seed() {
     let a = mission(&scenario, 9);
     let b = mission(&scenario, 9);
     assert_eq!(a, b);
-    let (c, log) = run_trial(&scenario, 9, &TrialOptions { log: true }).unwrap();
+    let (c, log) = run_trial(
+        &scenario,
+        9,
+        &TrialOptions {
+            log: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert!(c.wall_time_s > 0.0);
     assert_eq!(
         a,
@@ -72,7 +80,15 @@ fn a_mission_is_a_pure_function_of_scenario_and_seed() {
 #[test]
 fn the_baseline_waits_at_the_crossing_and_lands_on_a_straight() {
     let scenario = Scenario::load("mbzirc2017-baseline").unwrap();
-    let (r, log) = run_trial(&scenario, 2, &TrialOptions { log: true }).unwrap();
+    let (r, log) = run_trial(
+        &scenario,
+        2,
+        &TrialOptions {
+            log: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert_eq!(r.outcome, Outcome::Landed, "{r:?}");
     assert!(r.phases.get("wait").copied().unwrap_or(0.0) > 0.0, "{r:?}");
     // On a straight: the car's heading did not turn over the descent (the land phase).

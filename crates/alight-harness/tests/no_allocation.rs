@@ -29,7 +29,10 @@ fn allocations_in_steps(name: &str, solver: MpcSolverKind, steps: usize) -> usiz
 fn allocations_in_mission(steps: usize, warm_up: usize, edit: impl FnOnce(&mut Scenario)) -> usize {
     let mut scenario = Scenario::load("mbzirc2017").unwrap();
     edit(&mut scenario);
-    let options = alight_harness::TrialOptions { log: true };
+    let options = alight_harness::TrialOptions {
+        log: true,
+        ..Default::default()
+    };
     let mut trial = Trial::with_options(&scenario, 2, &options).unwrap();
     for _ in 0..warm_up.max(1) {
         trial.step();

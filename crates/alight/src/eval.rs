@@ -245,3 +245,55 @@ pub fn vision(
     }
     ExitCode::SUCCESS
 }
+
+/// `alight eval tick-cost`.
+pub fn tick_cost(scenario: &str, seeds: u64, seed0: u64, json: bool) -> ExitCode {
+    let scenario = match Scenario::load(scenario) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if seeds == 0 || seeds > 100_000 {
+        eprintln!("error: --seeds must be in 1..=100000");
+        return ExitCode::from(2);
+    }
+    let report = match alight_harness::eval_tick::evaluate_tick_cost(&scenario, seeds, seed0) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: scenario {}: {e}", scenario.name);
+            return ExitCode::from(2);
+        }
+    };
+    if json {
+        return if crate::json::print_versioned(&report) {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::FAILURE
+        };
+    }
+    println!(
+        "alight eval tick-cost — scenario `{}`, {} missions, one thread",
+        report.scenario, report.seeds
+    );
+    println!(
+        "  {:<22} {:>9} {:>10} {:>10} {:>10} {:>10}",
+        "phase", "calls", "median µs", "p99 µs", "p99.9 µs", "max µs"
+    );
+    let row = |name: &str, c: &alight_harness::eval_tick::CallTimes| {
+        println!(
+            "  {name:<22} {:>9} {:>10.2} {:>10.2} {:>10.2} {:>10.1}",
+            c.calls, c.median_us, c.p99_us, c.p999_us, c.max_us
+        );
+    };
+    if let Some(all) = &report.all {
+        row("all", all);
+    }
+    for phase in alight_mission::Phase::ALL {
+        if let Some(c) = report.by_phase.get(phase.name()) {
+            row(phase.name(), c);
+        }
+    }
+    ExitCode::SUCCESS
+}

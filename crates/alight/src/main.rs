@@ -124,6 +124,22 @@ enum EvalCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The cost of the stack's tick (`Autopilot::update`: estimator, predictor, state machine,
+    /// MPC, SO(3)), call by call over whole missions: median, p99, maximum.
+    TickCost {
+        /// A mission scenario.
+        #[arg(long, default_value = "mbzirc2017")]
+        scenario: String,
+        /// Missions to fly (one after another, one thread).
+        #[arg(long, default_value_t = 20)]
+        seeds: u64,
+        /// First seed.
+        #[arg(long, default_value_t = 1)]
+        seed0: u64,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -196,6 +212,15 @@ fn main() -> ExitCode {
                     json,
                 },
         } => eval::estimation(&scenario, seeds, seed0, &altitudes, json),
+        Command::Eval {
+            what:
+                EvalCommand::TickCost {
+                    scenario,
+                    seeds,
+                    seed0,
+                    json,
+                },
+        } => eval::tick_cost(&scenario, seeds, seed0, json),
     }
 }
 

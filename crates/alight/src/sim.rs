@@ -8,7 +8,10 @@ use std::process::ExitCode;
 
 /// Run one trial and report it.
 pub fn sim(scenario: &Scenario, seed: u64, json: bool, out: Option<&Path>) -> ExitCode {
-    let options = TrialOptions { log: out.is_some() };
+    let options = TrialOptions {
+        log: out.is_some(),
+        ..TrialOptions::default()
+    };
     let (report, log) = match run_trial(scenario, seed, &options) {
         Ok(r) => r,
         Err(e) => {
