@@ -1,6 +1,6 @@
 //! # alight-control
 //!
-//! The control half of the pipeline (DESIGN.md §3.4–3.5):
+//! The control half of the pipeline:
 //! - [`mpc`]: the MPC trajectory tracker of §8 (Eq. 10–13) with the paper's sequential closed-form
 //!   solver (Algorithm 1) and an exact constrained solver; it integrates its own "virtual UAV" at
 //!   100 Hz and outputs a feasible [`alight_msgs::Reference`];

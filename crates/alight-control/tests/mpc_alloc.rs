@@ -1,4 +1,4 @@
-//! The tracker's 100 Hz update allocates nothing (DESIGN.md §2), in both solver modes and in the
+//! The tracker's 100 Hz update allocates nothing, in both solver modes and in the
 //! fallback path.
 #![allow(unsafe_code, clippy::unwrap_used, missing_docs)]
 

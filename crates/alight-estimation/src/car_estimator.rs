@@ -66,10 +66,16 @@ pub struct CarEstimatorConfig {
     pub max_car_speed_mps: f64,
     /// The confirmation waits until the fitted velocity's σ is below this, m/s.
     pub confirm_max_velocity_sigma_mps: f64,
-    /// Height of the pad above the ground, m.
+    /// Height of the pad above the ground, m. Not a configuration key: a stack states the pad
+    /// once (its `[pad]` table) and sets it here.
+    #[serde(skip, default = "default_pad_height_m")]
     pub pad_height_m: f64,
     /// The predictor.
     pub predictor: PredictorConfig,
+}
+
+fn default_pad_height_m() -> f64 {
+    1.5
 }
 
 impl Default for CarEstimatorConfig {

@@ -1,6 +1,6 @@
 //! # alight-estimation
 //!
-//! The UAV's knowledge of the car (§6, DESIGN.md §3.2):
+//! The UAV's knowledge of the car (§6):
 //! - [`filters`]: generic, allocation-free linear and unscented Kalman filters;
 //! - [`car_model`]: the car-like model (Eq. 3) and the linear constant-acceleration model (Eq. 1–2);
 //! - [`car_estimator`]: LKF or UKF car estimator fed by pad detections (world frame), with height-

@@ -207,7 +207,10 @@ fn run_one(
     let mut trackers: Vec<CarTracker> = VARIANTS
         .iter()
         .map(|&(_, kind, curvature, snap)| {
+            // The scenario's estimator as the stack flies it on the believed pad, without the
+            // rules' speed profile (the variants compare the filters and the shape prior).
             let mut cfg = scenario.estimator.clone();
+            cfg.pad_height_m = scenario.stack().pad.height_m;
             cfg.kind = kind;
             cfg.predictor.prior.curvature = curvature;
             cfg.predictor.prior.snap = snap;

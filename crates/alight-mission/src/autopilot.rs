@@ -52,16 +52,11 @@ pub struct Autopilot {
 impl Autopilot {
     /// The pipeline of `stack`.
     pub fn new(stack: &StackConfig) -> Result<Self, AutopilotError> {
-        let road = stack.road.as_ref();
         Ok(Autopilot {
             config: stack.mission.clone(),
             pad_height_m: stack.pad.height_m,
             touchdown_height_m: stack.touchdown_height_m(),
-            tracker: CarTracker::new(
-                &stack.estimator,
-                road.map(|r| r.track()),
-                road.is_some_and(|r| r.has_regions()),
-            ),
+            tracker: stack.car_tracker(),
             mpc: MpcTracker::new(&stack.mpc)?,
             controller: So3Controller::new(
                 &stack.controller,

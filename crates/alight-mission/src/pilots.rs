@@ -139,14 +139,9 @@ impl FollowPilot {
         })
     }
 
-    /// A car tracker for the estimated target, from the stack's estimator and road.
+    /// A car tracker for the estimated target, from the stack's estimator, pad and road.
     pub fn tracker(stack: &StackConfig) -> CarTracker {
-        let road = stack.road.as_ref();
-        CarTracker::new(
-            &stack.estimator,
-            road.map(|r| r.track()),
-            road.is_some_and(|r| r.has_regions()),
-        )
+        stack.car_tracker()
     }
 
     /// Fill the set point from the target; false if it has nothing to follow yet.

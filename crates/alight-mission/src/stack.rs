@@ -280,6 +280,25 @@ impl StackConfig {
         out
     }
 
+    /// The car tracker (estimator and predictor) of this stack: its estimator configuration on
+    /// the pad's height, with the road's prior when the road is known.
+    pub fn car_tracker(&self) -> alight_estimation::car_estimator::CarTracker {
+        let road = self.road.as_ref();
+        alight_estimation::car_estimator::CarTracker::new(
+            &self.estimator_on_pad(),
+            road.map(|r| r.track()),
+            road.is_some_and(|r| r.has_regions()),
+        )
+    }
+
+    /// The estimator configuration with the pad's height (`[pad]`) filled in.
+    pub fn estimator_on_pad(&self) -> CarEstimatorConfig {
+        CarEstimatorConfig {
+            pad_height_m: self.pad.height_m,
+            ..self.estimator.clone()
+        }
+    }
+
     /// The height of the UAV's centre of mass above the ground with its legs on the pad, m.
     pub fn touchdown_height_m(&self) -> f64 {
         self.pad.height_m + self.airframe.leg_length_m

@@ -7,7 +7,7 @@
 //! linearly. The same table serves the simulator (ground truth for the car's driver) and the
 //! estimator's track prior (§6.3–6.4), which is why it lives with the plain data.
 //!
-//! The MBZIRC 2017 track (DESIGN.md §4): a figure 8 of two circles of radius 16 m centred at
+//! The MBZIRC 2017 track (the rules): a figure 8 of two circles of radius 16 m centred at
 //! (±23, 0), joined by two straights through the origin tangent to both circles. Each straight is
 //! 2·√(23² − 16²) ≈ 33.0 m, each arc sweeps 360° − 2·acos(16/23) ≈ 268° (≈ 74.9 m); a lap ≈ 216 m.
 

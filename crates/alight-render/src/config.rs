@@ -94,7 +94,7 @@ impl Default for CarLookConfig {
     }
 }
 
-/// The MBZIRC 2017 landing pattern (DESIGN.md §3.1): black on white.
+/// The MBZIRC 2017 landing pattern (paper §4): black on white.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PatternConfig {

@@ -1,7 +1,7 @@
 //! # alight-render
 //!
 //! Fisheye image renderer: the 8-bit grayscale image the down-facing camera would see
-//! (DESIGN.md §3.1, §4), a pure function of (config, seed, time, UAV state, car state).
+//! (paper §4), a pure function of (config, seed, time, UAV state, car state).
 //!
 //! Scene (world ENU, metres):
 //! - the ground plane z = 0 with a procedural texture ([`GroundKind`]), the track's road (a grey

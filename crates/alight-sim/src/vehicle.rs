@@ -33,7 +33,7 @@ pub struct VehicleConfig {
 
 impl Default for VehicleConfig {
     fn default() -> Self {
-        // F550 with E310 propulsion, ~3 kg with payload (DESIGN.md §4).
+        // F550 with E310 propulsion, ~3 kg with payload (the paper team's airframe).
         VehicleConfig {
             mass_kg: 3.0,
             inertia_kgm2: [0.06, 0.06, 0.11],

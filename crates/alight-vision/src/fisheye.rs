@@ -14,7 +14,7 @@
 use crate::CameraError;
 use nalgebra::{UnitVector3, Vector3};
 
-/// Default focal length (both axes), pixels: 752 px across 185°, i.e. 376 px / 92.5° (§4, DESIGN §3.1).
+/// Default focal length (both axes), pixels: 752 px across 185°, i.e. 376 px / 92.5° (§4).
 pub const DEFAULT_FOCAL_PX: f64 = 233.0;
 /// Default image width, pixels (mvBlueFOX-MLC200w).
 pub const DEFAULT_WIDTH_PX: u32 = 752;
@@ -25,7 +25,7 @@ pub const DEFAULT_PRINCIPAL_POINT_PX: [f64; 2] = [376.0, 240.0];
 /// Default largest angle from the optical axis, degrees: half of the lens's 185° field of view.
 /// With f = 233 px the image circle then has radius 233 · 1.6144 ≈ 376 px = half the image width.
 pub const DEFAULT_MAX_HALF_ANGLE_DEG: f64 = 92.5;
-/// The MBZIRC 2017 team's fisheye calibration, k1..k4 (DESIGN §3.1).
+/// The MBZIRC 2017 team's fisheye calibration, k1..k4 (the paper's §4 and its team's published calibration).
 pub const MBZIRC_DISTORTION: [f64; 4] = [-0.0448, 0.0686053, -0.072277, 0.027011955];
 /// The distorted angle θ_d (rad) up to which the MBZIRC calibration is valid.
 pub const MBZIRC_MAX_THETA_D_RAD: f64 = 1.55;

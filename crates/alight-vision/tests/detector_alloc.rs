@@ -1,4 +1,4 @@
-//! The detector allocates nothing per frame once its buffers have grown (DESIGN.md §2: the loop
+//! The detector allocates nothing per frame once its buffers have grown (the loop
 //! allocates nothing after start-up): a counting global allocator watches `detect` on frames it
 //! has seen once, in all three regimes and on a frame without the pattern.
 #![allow(clippy::unwrap_used)]

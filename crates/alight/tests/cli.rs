@@ -200,3 +200,94 @@ fn eval_vision_through_another_camera() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/camera.toml"));
 }
+
+#[test]
+fn every_scenario_takes_the_rendered_camera_and_out() {
+    // A task scenario (following the predicted car) through rendered images and the stack's
+    // perception, with the trajectory log: the same report as a mission's.
+    let short = scenario_file(
+        "short-follow-estimated.toml",
+        "task = \"follow\"\n[follow]\nlaps = 0.1\nsetpoint = \"estimated\"\n",
+    );
+    let dir = std::env::temp_dir().join(format!("alight-cli-rendered-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = alight(&[
+        "sim",
+        "--scenario",
+        &short,
+        "--camera",
+        "rendered",
+        "--json",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["schema_version"], 2);
+    assert_eq!(v["camera"], "rendered");
+    assert_eq!(v["task"], "follow");
+    assert_eq!(v["outcome"], "completed");
+    assert!(
+        v["metrics"]["perception_frames"].as_f64().unwrap() > 50.0,
+        "{v}"
+    );
+    assert!(v["metrics"]["follow_rms_error_m"].as_f64().is_some(), "{v}");
+    let csv = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    assert!(
+        csv.lines().nth(1).unwrap().contains(",follow,"),
+        "{csv:.300}"
+    );
+    assert!(dir.join("top_view.png").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_stack_config_and_a_belief_set_against_the_world() {
+    let out = alight(&["config", "--stack"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(text.contains("[pad]") && text.contains("[airframe]") && text.contains("[road]"));
+    assert!(
+        !text.contains("[wind]") && !text.contains("[vehicle]"),
+        "{text}"
+    );
+    let wrong = scenario_file("wrong-pad.toml", "[pad]\nheight_m = 1.3\n");
+    let out = alight(&["config", "--scenario", &wrong]);
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        text.contains("pad.height_m = 1.3 (world: car.pad_height_m = 1.5)"),
+        "{text}"
+    );
+    let out = alight(&["sim", "--scenario", &wrong, "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["belief_overrides"]["pad.height_m"], 1.3, "{v}");
+    // A fact stated twice, the old way: exit 2, naming where it lives now.
+    let twice = scenario_file("twice.toml", "[mission]\npad_height_m = 1.2\n");
+    let out = alight(&["sim", "--scenario", &twice]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("car.pad_height_m") && err.contains("pad.height_m"),
+        "{err}"
+    );
+}
+
+#[test]
+fn eval_tick_cost_reports_percentiles() {
+    let out = alight(&["eval", "tick-cost", "--seeds", "1", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["schema_version"], 2);
+    let all = &v["all"];
+    assert!(all["calls"].as_u64().unwrap() > 1000, "{v}");
+    assert!(all["p99_us"].as_f64().unwrap() >= all["median_us"].as_f64().unwrap());
+    assert!(v["by_phase"]["land"]["calls"].as_u64().is_some(), "{v}");
+}

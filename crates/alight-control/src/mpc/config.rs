@@ -1,4 +1,4 @@
-//! Configuration of the MPC tracker (DESIGN.md §3.4; paper §8, Eq. 12 and the team's bounds).
+//! Configuration of the MPC tracker (paper §8, Eq. 12 and the team's bounds).
 
 use super::error::MpcError;
 use super::problem::MpcProblem;

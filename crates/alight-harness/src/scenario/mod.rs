@@ -454,6 +454,7 @@ mod tests {
         let s = Scenario::from_toml("[car]\npad_height_m = 1.2\n", "t").expect("valid");
         assert_eq!(s.world().pad().height_m, 1.2);
         assert_eq!(s.stack().pad.height_m, 1.2, "the belief follows the world");
+        assert_eq!(s.stack().estimator_on_pad().pad_height_m, 1.2);
         assert!(s.belief_overrides().is_empty());
         let s = Scenario::from_toml("[contact]\nleg_length_m = 0.3\npad_size_m = 1.4\n", "t")
             .expect("valid");
@@ -475,6 +476,11 @@ mod tests {
         // The old second statements say where the fact lives now.
         for (text, key) in [
             ("[mission]\npad_height_m = 1.2\n", "mission.pad_height_m"),
+            (
+                "[estimator]\npad_height_m = 1.2\n",
+                "estimator.pad_height_m",
+            ),
+            ("[camera]\npad_height_m = 1.2\n", "camera.pad_height_m"),
             ("[camera]\npad_size_m = 1.2\n", "camera.pad_size_m"),
             (
                 "[vision.render.pattern]\nsquare_m = 1.2\n",

@@ -25,6 +25,11 @@ pub const MOVED_KEYS: &[(&str, &str)] = &[
          `pad.height_m`",
     ),
     (
+        "estimator.pad_height_m",
+        "the pad's height is stated once, as `car.pad_height_m`; the stack's belief is \
+         `pad.height_m`",
+    ),
+    (
         "mission.leg_length_m",
         "the landing gear is stated once, as `contact.leg_length_m`; the stack's belief is \
          `airframe.leg_length_m`",

@@ -1,4 +1,4 @@
-//! Landing-pattern detector (paper §4, DESIGN.md §3.1).
+//! Landing-pattern detector (paper §4).
 //!
 //! In: an 8-bit grayscale frame (row-major, `width × height` bytes), the height of the camera
 //! above the pad if known (m), and the [`FisheyeCamera`]. Out: [`Detection`] (pattern centre in
