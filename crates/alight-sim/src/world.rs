@@ -195,6 +195,8 @@ pub struct World {
     t: Time,
     physics_steps: u32,
     airborne: bool,
+    /// The roof's height (the pad's, `car.pad_height_m`).
+    roof_z: f64,
 }
 
 impl World {
@@ -267,6 +269,7 @@ impl World {
             next_frame: Time::ZERO,
             t: Time::ZERO,
             physics_steps,
+            roof_z: config.car.pad_height_m,
         })
     }
 
@@ -341,20 +344,25 @@ impl World {
             let previous_leg_z = self.airframe.state().p_w.z - leg;
             self.airframe.step();
             physics_t = physics_t + self.airframe.period();
-            let car = self.car.interpolated_state(physics_t);
-            if let Some(contact) = check_contact(
-                &self.contact,
-                self.airframe.state(),
-                previous_leg_z,
-                &car,
-                &car.v_w(),
-                self.airborne,
-            ) {
-                self.t = physics_t;
-                return Some(ContactEvent {
-                    at: physics_t,
-                    contact,
-                });
+            // Legs more than a millimetre above the roof and the ground touch nothing (the test
+            // `check_contact` makes first), so the car need not be sampled.
+            let leg_z = self.airframe.state().p_w.z - leg;
+            if leg_z <= self.roof_z.max(0.0) + 1e-3 {
+                let car = self.car.interpolated_state(physics_t);
+                if let Some(contact) = check_contact(
+                    &self.contact,
+                    self.airframe.state(),
+                    previous_leg_z,
+                    &car,
+                    &car.v_w(),
+                    self.airborne,
+                ) {
+                    self.t = physics_t;
+                    return Some(ContactEvent {
+                        at: physics_t,
+                        contact,
+                    });
+                }
             }
             // The ground holds the UAV before take-off (legs on the ground).
             let state = self.airframe.state_mut();
