@@ -13,7 +13,9 @@
 //! a camera): the simulator supplies images, never detections. [`Perception::process`]
 //! allocates nothing.
 
-use crate::detector::{localize_with, pad_detection, Detector, DetectorConfig, DetectorError};
+use crate::detector::{
+    localize_with, on_pad_plane, pad_detection, Detector, DetectorConfig, DetectorError,
+};
 use crate::{CameraMount, FisheyeCalibration, FisheyeCamera, LocalizerConfig, PatternGeometry};
 use alight_msgs::{Lookup, PadDetection, StateHistory, Time, UavState};
 use serde::{Deserialize, Serialize};
@@ -212,51 +214,18 @@ impl Perception {
         pose: &UavState,
         pixel: [f64; 2],
     ) -> Option<PadDetection> {
-        localize_pixel(
-            &self.camera,
-            &self.mount,
-            &self.localizer,
-            pose,
+        let l = &self.localizer;
+        let on = on_pad_plane(l, &self.camera, &self.mount, pose, pixel, self.pad_height_m)?;
+        let sigma_m = on.sigma_m.max(l.min_sigma_m);
+        let ring_diameter_px = l.ring_outer_diameter_m / (on.range_m * on.rad_per_px).max(1e-9);
+        (sigma_m.is_finite() && on.range_m.is_finite()).then_some(PadDetection {
+            t_capture: t,
+            p_w: on.p_w,
             pixel,
-            self.pad_height_m,
-            t,
-        )
+            ring_diameter_px,
+            sigma_m,
+        })
     }
-}
-
-/// The pattern seen at `pixel` from `pose` on the plane z = `pad_height_m`, as the localizer
-/// would report it (see [`Perception::localize_pixel`]); `None` if the ray misses the plane.
-pub fn localize_pixel(
-    camera: &FisheyeCamera,
-    mount: &CameraMount,
-    localizer: &LocalizerConfig,
-    pose: &UavState,
-    pixel: [f64; 2],
-    pad_height_m: f64,
-    t: Time,
-) -> Option<PadDetection> {
-    let ray = mount.pixel_to_world_ray(camera, pose, pixel)?;
-    let p_w = ray.intersect_horizontal_plane(pad_height_m)?;
-    let range = (p_w - ray.origin_w).norm();
-    let r0 = camera.unproject(pixel)?;
-    let du = if pixel[0] + 1.0 < f64::from(camera.width()) {
-        1.0
-    } else {
-        -1.0
-    };
-    let r1 = camera.unproject([pixel[0] + du, pixel[1]])?;
-    let rad_per_px = r0.dot(&r1).clamp(-1.0, 1.0).acos().max(1e-6);
-    let sigma_ang = localizer.pixel_sigma_px * rad_per_px + localizer.attitude_sigma_rad;
-    let cos_inc = ray.dir_w.z.abs().max(0.1);
-    let sigma_m = (range * sigma_ang / cos_inc).max(localizer.min_sigma_m);
-    let ring_diameter_px = localizer.ring_outer_diameter_m / (range * rad_per_px).max(1e-9);
-    (sigma_m.is_finite() && range.is_finite()).then_some(PadDetection {
-        t_capture: t,
-        p_w,
-        pixel,
-        ring_diameter_px,
-        sigma_m,
-    })
 }
 
 #[cfg(test)]

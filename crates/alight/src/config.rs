@@ -6,12 +6,9 @@ use std::process::ExitCode;
 /// Print the scenario `name` (every key) or, with `stack`, the stack's configuration; the
 /// stack's beliefs the scenario sets against the world are listed first as comments.
 pub fn print(name: &str, stack: bool) -> ExitCode {
-    let scenario = match Scenario::load(name) {
+    let scenario = match crate::load_scenario(name) {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     print!("{}", text(&scenario, stack));
     ExitCode::SUCCESS

@@ -4,7 +4,6 @@ use crate::misses::MissWriter;
 use alight_harness::eval_estimation::{
     evaluate_estimation, EstimationReport, VariantReport, HORIZONS_S, VARIANTS,
 };
-use alight_harness::Scenario;
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -16,12 +15,9 @@ pub fn estimation(
     altitudes: &[f64],
     json: bool,
 ) -> ExitCode {
-    let scenario = match Scenario::load(scenario) {
+    let scenario = match crate::load_scenario(scenario) {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     if seeds == 0 || altitudes.is_empty() || altitudes.iter().any(|a| !(2.0..=100.0).contains(a)) {
         eprintln!("error: --seeds must be ≥ 1 and every --altitudes value in [2, 100] m");
@@ -248,12 +244,9 @@ pub fn vision(
 
 /// `alight eval tick-cost`.
 pub fn tick_cost(scenario: &str, seeds: u64, seed0: u64, json: bool) -> ExitCode {
-    let scenario = match Scenario::load(scenario) {
+    let scenario = match crate::load_scenario(scenario) {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     if seeds == 0 || seeds > 100_000 {
         eprintln!("error: --seeds must be in 1..=100000");

@@ -157,12 +157,9 @@ fn main() -> ExitCode {
                 return campaign::run_merge_cli(&args);
             }
             let name = args.scenario.as_deref().unwrap_or("mbzirc2017");
-            let mut scenario = match Scenario::load(name) {
+            let mut scenario = match load_scenario(name) {
                 Ok(s) => s,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    return ExitCode::from(2);
-                }
+                Err(code) => return code,
             };
             set_camera(&mut scenario, args.camera.as_deref());
             if scenario.task != Task::Mission {
@@ -224,6 +221,14 @@ fn main() -> ExitCode {
     }
 }
 
+/// A built-in scenario or a file; the error printed and exit code 2 when it cannot be loaded.
+fn load_scenario(name: &str) -> Result<Scenario, ExitCode> {
+    Scenario::load(name).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    })
+}
+
 /// Apply `--camera SOURCE` to a scenario.
 fn set_camera(scenario: &mut Scenario, camera: Option<&str>) {
     use alight_sim::sensors::CameraSource;
@@ -241,12 +246,9 @@ fn sim_cli(
     out: Option<&std::path::Path>,
     camera: Option<&str>,
 ) -> ExitCode {
-    let mut scenario = match Scenario::load(scenario) {
+    let mut scenario = match load_scenario(scenario) {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     set_camera(&mut scenario, camera);
     // One trial: its frames may use both cores (the same images).

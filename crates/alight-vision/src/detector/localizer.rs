@@ -83,23 +83,12 @@ pub fn localize_with(
     if !pad_height_m.is_finite() || !det.centre_px.iter().all(|v| v.is_finite()) {
         return None;
     }
-    let ray = mount.pixel_to_world_ray(camera, uav, det.centre_px)?;
-    let p_w = ray.intersect_horizontal_plane(pad_height_m)?;
-    let range_m = (p_w - ray.origin_w).norm();
-    // Local angular resolution at the centre pixel: angle subtended by one pixel.
-    let px = det.centre_px;
-    let r0 = camera.unproject(px)?;
-    let du = if px[0] + 1.0 < f64::from(camera.width()) {
-        1.0
-    } else {
-        -1.0
-    };
-    let r1 = camera.unproject([px[0] + du, px[1]])?;
-    let rad_per_px = r0.dot(&r1).clamp(-1.0, 1.0).acos().max(1e-6);
-    let sigma_ang = cfg.pixel_sigma_px * rad_per_px + cfg.attitude_sigma_rad;
-    // Oblique incidence stretches the error on the plane by 1/|cos|.
-    let cos_inc = ray.dir_w.z.abs().max(0.1);
-    let mut sigma_m = range_m * sigma_ang / cos_inc;
+    let OnPlane {
+        p_w,
+        range_m,
+        mut sigma_m,
+        ..
+    } = on_pad_plane(cfg, camera, mount, uav, det.centre_px, pad_height_m)?;
     // Cross-check: range from the ring's apparent size (major axis: not foreshortened).
     let e = &det.ellipse;
     let range_from_size_m = {
@@ -127,6 +116,53 @@ pub fn localize_with(
         sigma_m,
         range_m,
         range_from_size_m,
+    })
+}
+
+/// A pixel's ray met with the pad plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OnPlane {
+    /// The point on the plane, world frame, m.
+    pub p_w: Vec3,
+    /// Distance from the optical centre, m.
+    pub range_m: f64,
+    /// 1-σ horizontal uncertainty of the point from the pixel and attitude errors, m.
+    pub sigma_m: f64,
+    /// The angle one pixel subtends there, rad.
+    pub rad_per_px: f64,
+}
+
+/// The ray through pixel `px` seen from `uav` met with the plane z = `pad_height_m`, with the σ
+/// of a centre found there: (pixel σ × the local angle per pixel + attitude σ) × range, stretched
+/// by 1/|cos| of the incidence. `None` if the ray misses the plane.
+pub fn on_pad_plane(
+    cfg: &LocalizerConfig,
+    camera: &FisheyeCamera,
+    mount: &CameraMount,
+    uav: &UavState,
+    px: [f64; 2],
+    pad_height_m: f64,
+) -> Option<OnPlane> {
+    let ray = mount.pixel_to_world_ray(camera, uav, px)?;
+    let p_w = ray.intersect_horizontal_plane(pad_height_m)?;
+    let range_m = (p_w - ray.origin_w).norm();
+    // Local angular resolution at the pixel: angle subtended by one pixel.
+    let r0 = camera.unproject(px)?;
+    let du = if px[0] + 1.0 < f64::from(camera.width()) {
+        1.0
+    } else {
+        -1.0
+    };
+    let r1 = camera.unproject([px[0] + du, px[1]])?;
+    let rad_per_px = r0.dot(&r1).clamp(-1.0, 1.0).acos().max(1e-6);
+    let sigma_ang = cfg.pixel_sigma_px * rad_per_px + cfg.attitude_sigma_rad;
+    // Oblique incidence stretches the error on the plane by 1/|cos|.
+    let cos_inc = ray.dir_w.z.abs().max(0.1);
+    Some(OnPlane {
+        p_w,
+        range_m,
+        sigma_m: range_m * sigma_ang / cos_inc,
+        rad_per_px,
     })
 }
 

@@ -34,7 +34,9 @@ pub use config::{DetectorConfig, DetectorError, PatternGeometry};
 pub use contours::{Contour, Contours};
 pub use ellipse::{fit_ellipse, Ellipse, EllipseFit, Normaliser};
 pub use lines::{hough_lines, Line, View};
-pub use localizer::{localize, localize_with, pad_detection, Localization, LocalizerConfig};
+pub use localizer::{
+    localize, localize_with, on_pad_plane, pad_detection, Localization, LocalizerConfig, OnPlane,
+};
 pub use thinning::guo_hall;
 pub use threshold::{adaptive_threshold, box_size_px, integral_image};
 
