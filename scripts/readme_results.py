@@ -10,7 +10,8 @@ binary and formatting what it printed, so a figure in the README cannot drift fr
 
 The outputs of the commands are kept in target/readme-results/ (one JSON file per row). Timing
 rows (detector, renderer, tick cost) vary by a few per cent from run to run and machine to
-machine; accuracy rows are deterministic. Standard library only.
+machine; accuracy rows are deterministic. ALIGHT_BIN names another binary than
+target/release/alight. Standard library only.
 """
 
 import argparse
@@ -22,7 +23,7 @@ import sys
 import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-ALIGHT = os.path.join(ROOT, "target", "release", "alight")
+ALIGHT = os.environ.get("ALIGHT_BIN") or os.path.join(ROOT, "target", "release", "alight")
 CACHE = os.path.join(ROOT, "target", "readme-results")
 BEGIN = "<!-- results:begin (scripts/readme_results.py writes this table) -->"
 END = "<!-- results:end -->"
