@@ -25,7 +25,7 @@ fn input(tick: u64) -> InputMsg {
                 })
             })
             .collect(),
-        range_m: (tick % 5 != 0).then_some(F(if tick == 7 { f64::INFINITY } else { x })),
+        range_m: (!tick.is_multiple_of(5)).then_some(F(if tick == 7 { f64::INFINITY } else { x })),
     }
 }
 
