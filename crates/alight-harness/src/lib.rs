@@ -22,10 +22,13 @@ pub mod log;
 pub mod monitor;
 pub mod oracle;
 pub mod perceived;
+pub mod record;
+pub mod replay;
 pub mod report;
 pub mod scenario;
 pub mod trial;
 
+pub use record::RecordOptions;
 pub use report::{Outcome, TrialReport, SCHEMA_VERSION};
 pub use scenario::{Scenario, ScenarioError, Task};
-pub use trial::{run_trial, Trial, TrialError, TrialOptions};
+pub use trial::{run_trial, run_trial_recorded, Trial, TrialError, TrialOptions};

@@ -13,6 +13,8 @@ pub struct PerceivedCamera<'a> {
     pub camera: &'a mut RenderedCamera,
     /// The stack's perception.
     pub perception: &'a mut Perception,
+    /// Where a copy of each processed image goes (recording with images).
+    pub tap: Option<&'a mut crate::record::ImageTap>,
 }
 
 impl DetectionSource for PerceivedCamera<'_> {
@@ -21,6 +23,9 @@ impl DetectionSource for PerceivedCamera<'_> {
             let (t, image) = self.camera.front(now)?;
             match self.perception.process(t, image) {
                 FrameOutcome::Processed { detection, pose } => {
+                    if let Some(tap) = &mut self.tap {
+                        tap.keep(t, image);
+                    }
                     self.camera.pop_front();
                     return Some(FrameOutput {
                         t_exposure: t,

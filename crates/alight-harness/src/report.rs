@@ -118,4 +118,19 @@ impl TrialReport {
     pub fn metric(&self, name: &str) -> Option<f64> {
         self.metrics.get(name).copied().flatten()
     }
+
+    /// One line: scenario, seed, outcome and, when landed, the landing time and touchdown error.
+    pub fn summary_line(&self) -> String {
+        let mut s = format!(
+            "{} seed {}: {} after {:.2} s",
+            self.scenario,
+            self.seed,
+            self.outcome.name(),
+            self.sim_time_s
+        );
+        if let (Some(t), Some(e)) = (self.landing_time_s, self.touchdown_error_m) {
+            s.push_str(&format!(" (landed at {t:.2} s, {e:.3} m from the centre)"));
+        }
+        s
+    }
 }

@@ -18,11 +18,14 @@ use crate::log::{LogRow, TrialLog};
 use crate::monitor::Monitor;
 use crate::oracle::oracle_landing_time;
 use crate::perceived::PerceivedCamera;
+use crate::record::{RecordOptions, TrialRecorder};
 use crate::report::{Outcome, PhaseSpan, TrialReport, SCHEMA_VERSION};
 use crate::scenario::{FollowSetpoint, Scenario, Task};
 use alight_estimation::car_estimator::CarTracker;
 use alight_mission::pilots::{FollowPilot, FollowTarget, PositionPilot};
-use alight_mission::{Autopilot, AutopilotError, Phase, Pilot, PilotInputs, PilotOutput};
+use alight_mission::{
+    Autopilot, AutopilotError, Phase, Pilot, PilotInputs, PilotOutput, StackConfig,
+};
 use alight_msgs::{AttitudeCommand, CarState, PadDetection, Reference, Time, UavState, Vec3};
 use alight_sim::contact::{Contact, FallCause};
 use alight_sim::sensors::{Arrival, CameraSource, DetectionFaults};
@@ -54,6 +57,9 @@ pub enum TrialError {
     /// The pilot rejected its configuration.
     #[error(transparent)]
     Pilot(#[from] AutopilotError),
+    /// The flight log could not be written.
+    #[error("flight log: {0}")]
+    Log(#[from] alight_log::LogError),
     /// Perception rejected its configuration.
     #[error("vision: {0}")]
     Perception(#[from] DetectorError),
@@ -111,6 +117,7 @@ pub struct Trial {
     phase_sequence: Vec<(u8, Time)>,
     phase_sequence_truncated: bool,
     log: Option<TrialLog>,
+    recorder: Option<Box<TrialRecorder>>,
     pilot_times: Option<Vec<(u8, u32)>>,
     start_p: Vec3,
     touchdown_z: f64,
@@ -129,6 +136,104 @@ fn empty_detection() -> PadDetection {
         ring_diameter_px: 0.0,
         sigma_m: 0.0,
     }
+}
+
+/// What a trial and a replay build alike: the world, the pilot, the initial reference and the
+/// end time.
+pub(crate) struct Setup {
+    pub(crate) world: World,
+    pub(crate) pilot: Box<dyn Pilot>,
+    pub(crate) reference: Reference,
+    pub(crate) end: Time,
+}
+
+/// The world of `scenario` and `seed` and the pilot of `stack` for its task (the stand-in
+/// localises assuming the pad `assumed_pad_height_m` up).
+pub(crate) fn setup(
+    scenario: &Scenario,
+    stack: &StackConfig,
+    assumed_pad_height_m: f64,
+    seed: u64,
+) -> Result<Setup, TrialError> {
+    let world_config = scenario.world();
+    let leg = world_config.contact.leg_length_m;
+    let (start, end) = match scenario.task {
+        Task::Mission => {
+            let mut p = Vec3::from(scenario.arena.start_m);
+            p.z += leg;
+            (UavState::at_rest(p), scenario.arena.duration_s)
+        }
+        Task::Hover => (
+            UavState::at_rest(Vec3::from(scenario.hover.position_m)),
+            scenario.hover.duration_s,
+        ),
+        Task::Step => (
+            UavState::at_rest(Vec3::from(scenario.step.start_m)),
+            scenario.step.duration_s,
+        ),
+        Task::Follow => {
+            // Lap time from the track length and the initial speed; open roads use
+            // duration_s. The UAV is placed above the car once the world has driven it.
+            let f = &scenario.follow;
+            let track = world_config.track();
+            let speed = scenario.car.profile_speed_mps(0.0).max(0.1);
+            let duration = if track.is_closed() {
+                f.laps * track.length() / speed
+            } else {
+                f.duration_s
+            };
+            (
+                UavState::at_rest(Vec3::new(0.0, 0.0, f.altitude_m)),
+                duration,
+            )
+        }
+    };
+    let end = Time::from_secs_f64(end);
+    let mut world = World::new(
+        &world_config,
+        seed,
+        start,
+        end,
+        CONTROL_PERIOD,
+        assumed_pad_height_m,
+    )?;
+    let mut reference = Reference::hold(start.p_w, 0.0);
+    let pilot: Box<dyn Pilot> = match scenario.task {
+        Task::Mission => Box::new(Autopilot::new(stack)?),
+        Task::Hover => Box::new(PositionPilot::hover(stack, start.p_w)?),
+        Task::Step => Box::new(PositionPilot::step(
+            stack,
+            start.p_w,
+            Vec3::from(scenario.step.target_m),
+            Time::from_secs_f64(scenario.step.command_at_s),
+        )?),
+        Task::Follow => {
+            let f = &scenario.follow;
+            let c0 = world.car_state(Time::ZERO);
+            let p = Vec3::new(c0.p_w.x, c0.p_w.y, f.altitude_m);
+            let mut state = UavState::at_rest(p);
+            reference = Reference::hold(p, 0.0);
+            if f.flying_start {
+                state.v_w = c0.v_w();
+                reference.v_w = c0.v_w();
+                reference.a_w = c0.a_w();
+            }
+            world.place_uav(state);
+            let target = match f.setpoint {
+                FollowSetpoint::Truth => FollowTarget::Truth(world.car().trajectory().clone()),
+                FollowSetpoint::Estimated => {
+                    FollowTarget::Estimated(Box::new(FollowPilot::tracker(stack)))
+                }
+            };
+            Box::new(FollowPilot::new(stack, target, f.altitude_m, &reference)?)
+        }
+    };
+    Ok(Setup {
+        world,
+        pilot,
+        reference,
+        end,
+    })
 }
 
 impl Trial {
@@ -150,77 +255,12 @@ impl Trial {
         let stack = scenario.stack();
         let world_config = scenario.world();
         let leg = world_config.contact.leg_length_m;
-        let (start, end) = match scenario.task {
-            Task::Mission => {
-                let mut p = Vec3::from(scenario.arena.start_m);
-                p.z += leg;
-                (UavState::at_rest(p), scenario.arena.duration_s)
-            }
-            Task::Hover => (
-                UavState::at_rest(Vec3::from(scenario.hover.position_m)),
-                scenario.hover.duration_s,
-            ),
-            Task::Step => (
-                UavState::at_rest(Vec3::from(scenario.step.start_m)),
-                scenario.step.duration_s,
-            ),
-            Task::Follow => {
-                // Lap time from the track length and the initial speed; open roads use
-                // duration_s. The UAV is placed above the car once the world has driven it.
-                let f = &scenario.follow;
-                let track = world_config.track();
-                let speed = scenario.car.profile_speed_mps(0.0).max(0.1);
-                let duration = if track.is_closed() {
-                    f.laps * track.length() / speed
-                } else {
-                    f.duration_s
-                };
-                (
-                    UavState::at_rest(Vec3::new(0.0, 0.0, f.altitude_m)),
-                    duration,
-                )
-            }
-        };
-        let end = Time::from_secs_f64(end);
-        let mut world = World::new(
-            &world_config,
-            seed,
-            start,
+        let Setup {
+            world,
+            pilot,
+            reference,
             end,
-            CONTROL_PERIOD,
-            stack.pad.height_m,
-        )?;
-        let mut reference = Reference::hold(start.p_w, 0.0);
-        let pilot: Box<dyn Pilot> = match scenario.task {
-            Task::Mission => Box::new(Autopilot::new(&stack)?),
-            Task::Hover => Box::new(PositionPilot::hover(&stack, start.p_w)?),
-            Task::Step => Box::new(PositionPilot::step(
-                &stack,
-                start.p_w,
-                Vec3::from(scenario.step.target_m),
-                Time::from_secs_f64(scenario.step.command_at_s),
-            )?),
-            Task::Follow => {
-                let f = &scenario.follow;
-                let c0 = world.car_state(Time::ZERO);
-                let p = Vec3::new(c0.p_w.x, c0.p_w.y, f.altitude_m);
-                let mut state = UavState::at_rest(p);
-                reference = Reference::hold(p, 0.0);
-                if f.flying_start {
-                    state.v_w = c0.v_w();
-                    reference.v_w = c0.v_w();
-                    reference.a_w = c0.a_w();
-                }
-                world.place_uav(state);
-                let target = match f.setpoint {
-                    FollowSetpoint::Truth => FollowTarget::Truth(world.car().trajectory().clone()),
-                    FollowSetpoint::Estimated => {
-                        FollowTarget::Estimated(Box::new(FollowPilot::tracker(&stack)))
-                    }
-                };
-                Box::new(FollowPilot::new(&stack, target, f.altitude_m, &reference)?)
-            }
-        };
+        } = setup(scenario, &stack, stack.pad.height_m, seed)?;
         let perception = match world_config.camera_source {
             CameraSource::StandIn => None,
             CameraSource::Rendered => {
@@ -281,6 +321,7 @@ impl Trial {
             phase_sequence: Vec::with_capacity(PHASE_SEQUENCE_CAPACITY),
             phase_sequence_truncated: false,
             log,
+            recorder: None,
             pilot_times: options
                 .time_pilot
                 .then(|| Vec::with_capacity((ticks * 100.0) as usize + 2)),
@@ -364,6 +405,7 @@ impl Trial {
                 let mut source = PerceivedCamera {
                     camera: camera.as_mut(),
                     perception: perception.as_mut(),
+                    tap: self.recorder.as_mut().and_then(|r| r.image_tap()),
                 };
                 while let Some(a) = faults.poll(&mut source, t) {
                     take(a);
@@ -411,6 +453,19 @@ impl Trial {
         };
         self.reference = out.reference;
         self.account(&out);
+        if let Some(recorder) = &mut self.recorder {
+            let tick = (t.as_nanos() / CONTROL_PERIOD.as_nanos()) as u64;
+            recorder.tick(
+                tick,
+                t,
+                &state,
+                &self.detections[..self.arrived_count],
+                range,
+                &out,
+                self.pilot.as_ref(),
+                &self.world,
+            );
+        }
         if let Some(log) = &mut self.log {
             let car = self.world.car_state(t);
             let (p, v, r) = (state.p_w, state.v_w, out.reference.p_w);
@@ -435,6 +490,9 @@ impl Trial {
         self.last_output = Some(out);
         self.world.set_command(command);
         if let Some(event) = self.world.advance() {
+            if let Some(recorder) = &mut self.recorder {
+                recorder.contact(&event);
+            }
             let (outcome, touchdown, fall) = match event.contact {
                 Contact::Landed {
                     error_m,
@@ -490,12 +548,49 @@ impl Trial {
         self.last_estimate = out.car_estimate;
     }
 
+    /// Record the trial of `scenario` and `seed` (this trial) into the flight log `path` from
+    /// here on; call before the first [`Trial::step`].
+    pub fn record(
+        &mut self,
+        path: &std::path::Path,
+        scenario: &Scenario,
+        seed: u64,
+        options: RecordOptions,
+    ) -> Result<(), TrialError> {
+        let size = self.perception.as_ref().map(|p| {
+            let c = p.camera();
+            [c.width(), c.height()]
+        });
+        self.recorder = Some(Box::new(TrialRecorder::create(
+            path, scenario, seed, options, size,
+        )?));
+        Ok(())
+    }
+
     /// Run to the end; the report and the log (if kept).
     pub fn run(mut self) -> (TrialReport, Option<TrialLog>) {
         while !self.is_done() {
             self.step();
         }
         self.finish()
+    }
+
+    /// The report so far, the log (if kept), and the flight log closed (if recording).
+    pub fn finish_recorded(
+        mut self,
+    ) -> (
+        TrialReport,
+        Option<TrialLog>,
+        Result<(), alight_log::LogError>,
+    ) {
+        let recorder = self.recorder.take();
+        let t = self.t;
+        let (report, log) = self.finish();
+        let closed = match recorder {
+            None => Ok(()),
+            Some(r) => r.finish(t, report.summary_line()),
+        };
+        (report, log, closed)
     }
 
     /// The report so far.
@@ -619,6 +714,27 @@ pub fn run_trial(
 ) -> Result<(TrialReport, Option<TrialLog>), TrialError> {
     let start = std::time::Instant::now();
     let (mut report, log) = Trial::with_options(scenario, seed, options)?.run();
+    report.wall_time_s = start.elapsed().as_secs_f64();
+    Ok((report, log))
+}
+
+/// [`run_trial`], recording the flight log `path` ([`crate::record`]); the same report (the
+/// recorder only watches).
+pub fn run_trial_recorded(
+    scenario: &Scenario,
+    seed: u64,
+    options: &TrialOptions,
+    path: &std::path::Path,
+    record: RecordOptions,
+) -> Result<(TrialReport, Option<TrialLog>), TrialError> {
+    let start = std::time::Instant::now();
+    let mut trial = Trial::with_options(scenario, seed, options)?;
+    trial.record(path, scenario, seed, record)?;
+    while !trial.is_done() {
+        trial.step();
+    }
+    let (mut report, log, closed) = trial.finish_recorded();
+    closed?;
     report.wall_time_s = start.elapsed().as_secs_f64();
     Ok((report, log))
 }

@@ -67,3 +67,14 @@ impl LogError {
         LogError::Corrupt(format!("record {record}: {e}"))
     }
 }
+
+/// The git commit this build is from (`unknown` outside a checkout; uncommitted changes are not
+/// marked).
+pub const COMMIT: &str = env!("ALIGHT_COMMIT");
+
+/// The version of alight that writes logs.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// The version of the log's layout (channels, messages, metadata keys); raised when one changes
+/// incompatibly.
+pub const LOG_FORMAT_VERSION: u32 = 1;

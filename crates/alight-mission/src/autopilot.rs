@@ -239,4 +239,8 @@ impl Pilot for Autopilot {
     fn car_tracker(&self) -> Option<&CarTracker> {
         Some(&self.tracker)
     }
+
+    fn mpc(&self) -> Option<&MpcTracker> {
+        Some(&self.mpc)
+    }
 }

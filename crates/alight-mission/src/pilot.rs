@@ -7,6 +7,7 @@
 //! loop of the harness, and later the MAVLink bridge, drive any of them the same way.
 
 use crate::phase::Phase;
+use alight_control::mpc::MpcTracker;
 use alight_estimation::car_estimator::CarTracker;
 use alight_msgs::{AttitudeCommand, CarState, PadDetection, Reference, Time, UavState};
 
@@ -51,6 +52,11 @@ pub trait Pilot {
 
     /// The pilot's car tracker, if it has one.
     fn car_tracker(&self) -> Option<&CarTracker> {
+        None
+    }
+
+    /// The pilot's MPC tracker (its last solution is the planned horizon), if it has one.
+    fn mpc(&self) -> Option<&MpcTracker> {
         None
     }
 }

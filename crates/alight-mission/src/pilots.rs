@@ -99,6 +99,10 @@ impl Pilot for PositionPilot {
         let reference = self.control.mpc.update_positioning(goal, 0.0);
         self.control.output(inputs, reference)
     }
+
+    fn mpc(&self) -> Option<&MpcTracker> {
+        Some(&self.control.mpc)
+    }
 }
 
 /// What the follow pilot follows.
@@ -199,5 +203,9 @@ impl Pilot for FollowPilot {
             FollowTarget::Estimated(t) => Some(t),
             FollowTarget::Truth(_) => None,
         }
+    }
+
+    fn mpc(&self) -> Option<&MpcTracker> {
+        Some(&self.control.mpc)
     }
 }
