@@ -318,3 +318,59 @@ pub fn replay(log: &FlightLog, stack: Option<&StackConfig>) -> Result<ReplayRepo
         logged_stack: stack.is_none(),
     })
 }
+
+/// The trajectory log (`trajectory.csv`'s rows) of a recorded trial, from its `/world/truth`,
+/// `/alight/input` and `/alight/output`: the same rows `alight sim --out` writes for the run.
+pub fn trajectory_from_log(log: &FlightLog) -> Result<crate::log::TrialLog, ReplayError> {
+    use crate::log::{LogRow, TrialLog};
+    let run = LoggedRun::of(log)?;
+    let inputs: Vec<InputMsg> = log.decode(Topic::Input)?;
+    let outputs: BTreeMap<u64, OutputRecord> = log
+        .decode::<OutputRecord>(Topic::Output)?
+        .into_iter()
+        .map(|o| (o.tick, o))
+        .collect();
+    let truths: BTreeMap<u64, alight_log::messages::TruthMsg> = log
+        .decode::<alight_log::messages::TruthMsg>(Topic::Truth)?
+        .into_iter()
+        .map(|t| (t.tick, t))
+        .collect();
+    let mission = run.scenario.task == crate::Task::Mission;
+    let phase_names: Vec<&'static str> = if mission {
+        Phase::ALL.iter().map(|p| p.name()).collect()
+    } else {
+        vec![run.scenario.task.name()]
+    };
+    let mut rows = Vec::with_capacity(inputs.len());
+    for input in &inputs {
+        let (Some(out), Some(truth)) = (outputs.get(&input.tick), truths.get(&input.tick)) else {
+            break;
+        };
+        let uav = truth.uav.state();
+        let car = truth.car.state();
+        let r = out.reference.reference();
+        let phase = out
+            .phase
+            .as_deref()
+            .and_then(|name| Phase::ALL.iter().position(|p| p.name() == name))
+            .unwrap_or(0) as u8;
+        rows.push(LogRow {
+            t_s: Time::from_nanos(input.t_ns).as_secs_f64(),
+            uav_p: [uav.p_w.x, uav.p_w.y, uav.p_w.z],
+            uav_v: [uav.v_w.x, uav.v_w.y, uav.v_w.z],
+            ref_p: [r.p_w.x, r.p_w.y, r.p_w.z],
+            car_p: [car.p_w.x, car.p_w.y, car.p_w.z],
+            car_heading: car.heading,
+            estimate_p: out.car_estimate.map(|e| [e.p_w[0].0, e.p_w[1].0]),
+            phase,
+            tracking_error_m: (uav.p_w - car.p_w).xy().norm(),
+            range_m: input.range_m.map(|r| r.0),
+        });
+    }
+    Ok(TrialLog {
+        scenario: run.scenario.name.clone(),
+        seed: run.seed,
+        phase_names,
+        rows,
+    })
+}

@@ -4,6 +4,10 @@
 //!
 //! - `alight sim [--scenario NAME|FILE] [--seed N] [--json] [--out DIR] [--camera SOURCE]` runs
 //!   one simulated trial of any scenario and prints a readable summary (or one JSON object).
+//!   `--log FILE.mcap` records the trial's flight log.
+//! - `alight replay FILE.mcap [--stack F] [--json]` feeds a flight log's inputs into the stack
+//!   and checks its outputs bit for bit (exit 0 identical, 1 diverged, 2 unreadable);
+//!   `alight log info|plots FILE` shows what a log holds and derives the CSV and plots from it.
 //! - `alight config [--scenario S] [--stack]` prints a scenario (default: the mission) with every
 //!   key, or the part of it a vehicle's stack needs.
 //! - `alight campaign`, `alight eval`, `alight detect`: see their `--help`.
@@ -16,8 +20,10 @@ mod config;
 mod detect;
 mod eval;
 mod json;
+mod log_cmd;
 mod misses;
 mod output;
+mod replay;
 mod sim;
 
 use alight_harness::{Scenario, Task};
@@ -57,6 +63,36 @@ enum Command {
         /// (rendered images through the §4 detector).
         #[arg(long, value_name = "SOURCE", value_parser = ["stand-in", "rendered"])]
         camera: Option<String>,
+        /// Record the flight log (MCAP: the stack's inputs and outputs, the world's truth, the
+        /// scene for a 3-D viewer) into this file.
+        #[arg(long, value_name = "FILE.mcap")]
+        log: Option<std::path::PathBuf>,
+        /// With `--log` and the rendered camera: record its frames (PNG) on `/camera/image`.
+        #[arg(long, requires = "log")]
+        log_images: bool,
+        /// With `--log`: record the car prediction and the MPC horizon every tick (default: when
+        /// they change, at most 10 Hz).
+        #[arg(long, requires = "log")]
+        log_every_tick: bool,
+    },
+    /// Feed a flight log's recorded inputs into the stack and check every recorded output bit
+    /// for bit (exit 0 identical, 1 diverged, 2 the log cannot be read).
+    Replay {
+        /// The flight log (`alight sim --log`).
+        file: std::path::PathBuf,
+        /// Replay into this stack configuration instead of the logged one (`alight config
+        /// --stack` prints one; other tables are ignored with a warning) and report where the
+        /// outputs diverge.
+        #[arg(long, value_name = "FILE")]
+        stack: Option<std::path::PathBuf>,
+        /// Print one JSON object instead of the summary.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Look into a flight log.
+    Log {
+        #[command(subcommand)]
+        what: LogCommand,
     },
     /// Print a scenario with every key (default: the MBZIRC 2017 mission) as TOML; with
     /// `--stack`, only the stack's configuration (what a vehicle needs, the beliefs resolved).
@@ -77,6 +113,26 @@ enum Command {
     Eval {
         #[command(subcommand)]
         what: EvalCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum LogCommand {
+    /// Channels, message counts, duration and metadata of a flight log.
+    Info {
+        /// The flight log.
+        file: std::path::PathBuf,
+        /// Print one JSON object instead of the summary.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The trajectory CSV and plots of `alight sim --out`, from a flight log.
+    Plots {
+        /// The flight log.
+        file: std::path::PathBuf,
+        /// Directory to write into.
+        #[arg(long)]
+        out: std::path::PathBuf,
     },
 }
 
@@ -151,7 +207,35 @@ fn main() -> ExitCode {
             json,
             out,
             camera,
-        } => sim_cli(&scenario, seed, json, out.as_deref(), camera.as_deref()),
+            log,
+            log_images,
+            log_every_tick,
+        } => {
+            let record = log.as_deref().map(|path| {
+                (
+                    path,
+                    alight_harness::RecordOptions {
+                        every_tick: log_every_tick,
+                        images: log_images,
+                    },
+                )
+            });
+            sim_cli(
+                &scenario,
+                seed,
+                json,
+                out.as_deref(),
+                camera.as_deref(),
+                record,
+            )
+        }
+        Command::Replay { file, stack, json } => replay::run(&file, stack.as_deref(), json),
+        Command::Log {
+            what: LogCommand::Info { file, json },
+        } => log_cmd::info(&file, json),
+        Command::Log {
+            what: LogCommand::Plots { file, out },
+        } => log_cmd::plots(&file, &out),
         Command::Campaign(args) => {
             if args.is_merge() {
                 return campaign::run_merge_cli(&args);
@@ -172,10 +256,45 @@ fn main() -> ExitCode {
                 return ExitCode::from(2);
             }
             let options = alight_harness::TrialOptions::default();
+            let logs = match args.log_selection() {
+                Ok(l) => l,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            };
             let run = |seed| {
-                alight_harness::run_trial(&scenario, seed, &options)
-                    .map(|(report, _)| report)
-                    .map_err(|e| e.to_string())
+                let record = |seed| {
+                    let dir = logs.dir.as_deref()?;
+                    Some(dir.join(format!("{}-seed{seed}.mcap", scenario.name)))
+                };
+                let recorded = |path: &std::path::Path| {
+                    alight_harness::run_trial_recorded(
+                        &scenario,
+                        seed,
+                        &options,
+                        path,
+                        alight_harness::RecordOptions::default(),
+                    )
+                };
+                let result = match (record(seed), logs.records_before(seed)) {
+                    (Some(path), true) => recorded(&path),
+                    (path, _) => {
+                        let r = alight_harness::run_trial(&scenario, seed, &options);
+                        // A trial is a pure function of scenario and seed: a failure is run
+                        // again with the recorder to log it.
+                        match (path, &r) {
+                            (Some(path), Ok((report, _)))
+                                if logs.records_failures()
+                                    && report.outcome != alight_harness::Outcome::Landed =>
+                            {
+                                recorded(&path)
+                            }
+                            _ => r,
+                        }
+                    }
+                };
+                result.map(|(report, _)| report).map_err(|e| e.to_string())
             };
             campaign::run_campaign_cli(&args, &run, &scenario.name)
         }
@@ -245,6 +364,7 @@ fn sim_cli(
     json: bool,
     out: Option<&std::path::Path>,
     camera: Option<&str>,
+    record: Option<(&std::path::Path, alight_harness::RecordOptions)>,
 ) -> ExitCode {
     let mut scenario = match load_scenario(scenario) {
         Ok(s) => s,
@@ -253,5 +373,5 @@ fn sim_cli(
     set_camera(&mut scenario, camera);
     // One trial: its frames may use both cores (the same images).
     scenario.vision.parallel_render = true;
-    sim::sim(&scenario, seed, json, out)
+    sim::sim(&scenario, seed, json, out, record)
 }

@@ -2,23 +2,40 @@
 //! `--out` the trajectory log and plots.
 
 use alight_harness::report::TrialReport;
-use alight_harness::{run_trial, Scenario, TrialOptions};
+use alight_harness::{run_trial, run_trial_recorded, RecordOptions, Scenario, TrialOptions};
 use std::path::Path;
 use std::process::ExitCode;
 
-/// Run one trial and report it.
-pub fn sim(scenario: &Scenario, seed: u64, json: bool, out: Option<&Path>) -> ExitCode {
+/// Run one trial and report it; with `record`, write its flight log.
+pub fn sim(
+    scenario: &Scenario,
+    seed: u64,
+    json: bool,
+    out: Option<&Path>,
+    record: Option<(&Path, RecordOptions)>,
+) -> ExitCode {
     let options = TrialOptions {
         log: out.is_some(),
         ..TrialOptions::default()
     };
-    let (report, log) = match run_trial(scenario, seed, &options) {
+    let result = match record {
+        None => run_trial(scenario, seed, &options),
+        Some((path, record)) => run_trial_recorded(scenario, seed, &options, path, record),
+    };
+    let (report, log) = match result {
         Ok(r) => r,
+        Err(alight_harness::TrialError::Log(e)) => {
+            eprintln!("error: flight log: {e}");
+            return ExitCode::FAILURE;
+        }
         Err(e) => {
             eprintln!("error: scenario {}: {e}", scenario.name);
             return ExitCode::from(2);
         }
     };
+    if let Some((path, _)) = record {
+        eprintln!("wrote {}", path.display());
+    }
     if json {
         if !crate::json::print_line(&report) {
             return ExitCode::FAILURE;

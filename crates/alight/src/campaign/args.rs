@@ -38,6 +38,20 @@ pub struct CampaignArgs {
     /// images through the §4 detector; ≈ 30× slower).
     #[arg(long, value_name = "SOURCE", value_parser = ["stand-in", "rendered"])]
     pub camera: Option<String>,
+    /// Record flight logs (MCAP) of chosen trials into this directory, one
+    /// `<scenario>-seed<N>.mcap` each (see `--log-seeds`).
+    #[arg(long, value_name = "DIR")]
+    pub log_dir: Option<PathBuf>,
+    /// Which trials `--log-dir` records: `failures` (the trials that did not land, run again
+    /// with the recorder: a trial is a pure function of scenario and seed), `all`, or a
+    /// comma-separated list of seeds.
+    #[arg(
+        long,
+        value_name = "WHICH",
+        default_value = "failures",
+        requires = "log_dir"
+    )]
+    pub log_seeds: String,
     /// Merge result files (union by scenario and seed) and print their summary instead of running.
     #[arg(
         long,
@@ -52,6 +66,66 @@ impl CampaignArgs {
     /// Whether this is `alight campaign --merge …` (no scenario to load, no trial to run).
     pub fn is_merge(&self) -> bool {
         !self.merge.is_empty()
+    }
+
+    /// `--log-dir` and `--log-seeds` resolved.
+    pub fn log_selection(&self) -> Result<LogSelection, String> {
+        let which = match self.log_seeds.trim() {
+            "failures" => LogWhich::Failures,
+            "all" => LogWhich::All,
+            list => LogWhich::Seeds(
+                list.split(',')
+                    .map(|s| {
+                        s.trim().parse::<u64>().map_err(|_| {
+                            format!(
+                                "--log-seeds: `{s}` is not a seed (give failures, all, or \
+                                 seeds like 3,17)"
+                            )
+                        })
+                    })
+                    .collect::<Result<_, _>>()?,
+            ),
+        };
+        Ok(LogSelection {
+            dir: self.log_dir.clone(),
+            which,
+        })
+    }
+}
+
+/// Which trials a campaign records.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum LogWhich {
+    /// The trials that did not land.
+    Failures,
+    /// Every trial.
+    All,
+    /// These seeds.
+    Seeds(Vec<u64>),
+}
+
+/// Where and which trials a campaign records.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LogSelection {
+    /// The directory (`None`: nothing is recorded).
+    pub dir: Option<PathBuf>,
+    /// Which trials.
+    pub which: LogWhich,
+}
+
+impl LogSelection {
+    /// Whether `seed` is recorded from the start (failures are known only after the trial).
+    pub fn records_before(&self, seed: u64) -> bool {
+        match &self.which {
+            LogWhich::All => true,
+            LogWhich::Seeds(seeds) => seeds.contains(&seed),
+            LogWhich::Failures => false,
+        }
+    }
+
+    /// Whether a trial that did not land is run again with the recorder.
+    pub fn records_failures(&self) -> bool {
+        self.which == LogWhich::Failures
     }
 }
 
