@@ -22,8 +22,6 @@ pub enum Topic {
     Contact,
     /// `/tf`: the frames `uav`, `car` and `camera` in `world`.
     Tf,
-    /// `/uav/pose`: the UAV's true pose, for the viewer.
-    UavPose,
     /// `/scene`: the arena, the road, the car, the UAV, the prediction and the horizon in 3-D.
     Scene,
     /// `/camera/image`: the rendered camera's frames (`--log-images`).
@@ -34,7 +32,7 @@ pub enum Topic {
 
 impl Topic {
     /// Every topic.
-    pub const ALL: [Topic; 12] = [
+    pub const ALL: [Topic; 11] = [
         Topic::Input,
         Topic::Output,
         Topic::Prediction,
@@ -43,7 +41,6 @@ impl Topic {
         Topic::Truth,
         Topic::Contact,
         Topic::Tf,
-        Topic::UavPose,
         Topic::Scene,
         Topic::Image,
         Topic::Log,
@@ -65,7 +62,6 @@ impl Topic {
             Topic::Truth => "/world/truth",
             Topic::Contact => "/world/contact",
             Topic::Tf => "/tf",
-            Topic::UavPose => "/uav/pose",
             Topic::Scene => "/scene",
             Topic::Image => "/camera/image",
             Topic::Log => "/log",
@@ -86,7 +82,7 @@ impl Topic {
             Topic::Horizon => "alight.MpcHorizon",
             Topic::Truth => "alight.WorldTruth",
             Topic::Contact => "alight.Contact",
-            Topic::CarEstimate | Topic::UavPose => "foxglove.PoseInFrame",
+            Topic::CarEstimate => "foxglove.PoseInFrame",
             Topic::Tf => "foxglove.FrameTransforms",
             Topic::Scene => "foxglove.SceneUpdate",
             Topic::Image => "foxglove.CompressedImage",
@@ -103,7 +99,7 @@ impl Topic {
             Topic::Horizon => schemas::mpc_horizon(),
             Topic::Truth => schemas::world_truth(),
             Topic::Contact => schemas::contact(),
-            Topic::CarEstimate | Topic::UavPose => schemas::pose_in_frame(),
+            Topic::CarEstimate => schemas::pose_in_frame(),
             Topic::Tf => schemas::frame_transforms(),
             Topic::Scene => schemas::scene_update(),
             Topic::Image => schemas::compressed_image(),
