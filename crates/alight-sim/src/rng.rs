@@ -20,6 +20,10 @@ pub enum Stream {
     Render = 5,
     /// The faults injected into the detection stream: bursts, dropouts, latency, false positives.
     CameraFaults = 6,
+    /// The flight controller's odometry: drift, noise, biases.
+    FcOdometry = 7,
+    /// The RTK receiver: noise, random outages.
+    Rtk = 8,
 }
 
 /// The random stream `id` of the trial with `seed`.
