@@ -18,3 +18,4 @@ pub mod car_model;
 pub mod filters;
 pub mod predictor;
 pub mod regions;
+pub mod uav_state;
