@@ -72,6 +72,8 @@ pub struct CarEstimatorConfig {
     pub pad_height_m: f64,
     /// The predictor.
     pub predictor: PredictorConfig,
+    /// The UAV state estimator (§7), the table `[estimator.uav]`.
+    pub uav: crate::uav_state::UavEstimatorConfig,
 }
 
 fn default_pad_height_m() -> f64 {
@@ -95,6 +97,7 @@ impl Default for CarEstimatorConfig {
             confirm_max_velocity_sigma_mps: 0.6,
             pad_height_m: 1.5,
             predictor: PredictorConfig::default(),
+            uav: crate::uav_state::UavEstimatorConfig::default(),
         }
     }
 }
@@ -102,7 +105,7 @@ impl Default for CarEstimatorConfig {
 impl CarEstimatorConfig {
     /// Problems with the values, each naming its key under `prefix`.
     pub fn problems(&self, prefix: &str) -> Vec<String> {
-        let mut out = Vec::new();
+        let mut out = self.uav.problems(&format!("{prefix}.uav"));
         check::positive(
             prefix,
             &[

@@ -11,14 +11,16 @@ use crate::airframe::Airframe;
 use crate::car::{CarConfig, CarTrajectory};
 use crate::contact::{check_contact, Contact, ContactConfig};
 use crate::sensors::camera::{CameraSensorConfig, CameraSource};
+use crate::sensors::fc_odometry::{FcOdometryConfig, FcOdometrySim};
 use crate::sensors::rangefinder::{rangefinder, RangefinderConfig};
 use crate::sensors::rendered::RenderedCamera;
+use crate::sensors::rtk::{RtkConfig, RtkSim};
 use crate::sensors::standin::{CameraStandIn, CameraStandInError};
 use crate::vehicle::VehicleConfig;
 use crate::wind::WindConfig;
 use alight_control::attitude::AttitudeGains;
 use alight_msgs::road::Track;
-use alight_msgs::{AttitudeCommand, CarState, Time, UavState, Vec3};
+use alight_msgs::{AttitudeCommand, CarState, FcOdometry, GnssFix, Time, UavState, Vec3};
 use alight_render::{RenderConfig, RenderError};
 
 /// The world's configuration: the tables of a scenario that describe the world.
@@ -47,6 +49,10 @@ pub struct WorldConfig {
     pub camera_source: CameraSource,
     /// Render each frame on rayon's pool (the images are the same).
     pub parallel_render: bool,
+    /// The flight controller's odometry (§7).
+    pub fc_odometry: FcOdometryConfig,
+    /// The RTK receiver (§7).
+    pub rtk: RtkConfig,
 }
 
 /// The true pad and its pattern, from the tables that state them (`car.pad_height_m`,
@@ -113,6 +119,8 @@ impl WorldConfig {
         out.extend(self.car.problems());
         out.extend(self.camera.problems());
         out.extend(self.contact.problems());
+        out.extend(self.fc_odometry.problems());
+        out.extend(self.rtk.problems());
         let rf = &self.rangefinder;
         if !(rf.max_range_m > 0.0 && rf.max_range_m <= 1000.0 && (0.0..=5.0).contains(&rf.offset_m))
         {
@@ -197,6 +205,8 @@ pub struct World {
     airborne: bool,
     /// The roof's height (the pad's, `car.pad_height_m`).
     roof_z: f64,
+    fc_odometry: FcOdometrySim,
+    rtk: RtkSim,
 }
 
 impl World {
@@ -270,7 +280,24 @@ impl World {
             t: Time::ZERO,
             physics_steps,
             roof_z: config.car.pad_height_m,
+            fc_odometry: FcOdometrySim::new(&config.fc_odometry, seed),
+            rtk: RtkSim::new(&config.rtk, seed),
         })
+    }
+
+    /// The flight controller's next odometry message that arrived by now.
+    pub fn poll_odometry(&mut self) -> Option<FcOdometry> {
+        self.fc_odometry.poll(self.t)
+    }
+
+    /// The RTK receiver's next fix that arrived by now.
+    pub fn poll_rtk(&mut self) -> Option<GnssFix> {
+        self.rtk.poll(self.t)
+    }
+
+    /// The flight controller's true compass offset now, rad (for evaluations).
+    pub fn fc_yaw_offset_rad(&self) -> f64 {
+        self.fc_odometry.yaw_offset_rad()
     }
 
     /// Simulated time.
@@ -339,6 +366,10 @@ impl World {
     /// (the world stops at that physics step).
     pub fn advance(&mut self) -> Option<ContactEvent> {
         let leg = self.contact.leg_length_m;
+        // The §7 sensors see the state at the period's start (their rates are at most 100 Hz).
+        let state = *self.airframe.state();
+        self.fc_odometry.sample(self.t, &state);
+        self.rtk.sample(self.t, &state);
         let mut physics_t = self.t;
         for _ in 0..self.physics_steps {
             let previous_leg_z = self.airframe.state().p_w.z - leg;

@@ -5,7 +5,7 @@
 //! | owner | tables |
 //! |---|---|
 //! | stack ([`StackConfig`]) | `[mission]`, `[mpc]`, `[controller]`, `[estimator]`, `[vision.detector]`, `vision.state_history_s`, `[pad]`, `[airframe]` |
-//! | world ([`WorldConfig`]) | `physics_rate_hz`, `[vehicle]`, `[attitude]`, `[wind]`, `[car]`, `[contact]`, `[rangefinder]`, `[camera]`, `[vision.render]`, `vision.source`, `vision.parallel_render` |
+//! | world ([`WorldConfig`]) | `physics_rate_hz`, `[vehicle]`, `[attitude]`, `[wind]`, `[car]`, `[contact]`, `[rangefinder]`, `[fc_odometry]`, `[rtk]`, `[camera]`, `[vision.render]`, `vision.source`, `vision.parallel_render` |
 //! | trial | `name`, `task`, `[arena]`, `[hover]`, `[step]`, `[follow]` |
 //!
 //! The stack's camera description (intrinsics and mount) is the world's camera's; the stack's
@@ -34,7 +34,9 @@ use alight_mission::{AirframeConfig, MissionConfig, PadConfig, RoadConfig, Stack
 use alight_render::RenderConfig;
 use alight_sim::car::CarConfig;
 use alight_sim::contact::ContactConfig;
-use alight_sim::sensors::{CameraSensorConfig, CameraSource, RangefinderConfig};
+use alight_sim::sensors::{
+    CameraSensorConfig, CameraSource, FcOdometryConfig, RangefinderConfig, RtkConfig,
+};
 use alight_sim::vehicle::VehicleConfig;
 use alight_sim::wind::WindConfig;
 use alight_sim::WorldConfig;
@@ -113,6 +115,10 @@ pub struct Scenario {
     pub contact: ContactConfig,
     /// World: the rangefinder.
     pub rangefinder: RangefinderConfig,
+    /// World: the flight controller's odometry (§7).
+    pub fc_odometry: FcOdometryConfig,
+    /// World: the RTK receiver (§7).
+    pub rtk: RtkConfig,
     /// Trial: parameters of the hover task.
     pub hover: HoverConfig,
     /// Trial: parameters of the step task.
@@ -143,6 +149,8 @@ impl Default for Scenario {
             arena: ArenaConfig::default(),
             contact: ContactConfig::default(),
             rangefinder: RangefinderConfig::default(),
+            fc_odometry: FcOdometryConfig::default(),
+            rtk: RtkConfig::default(),
             hover: HoverConfig::default(),
             step: StepConfig::default(),
             follow: FollowConfig::default(),
@@ -264,6 +272,8 @@ impl Scenario {
             render: self.vision.render.clone(),
             camera_source: self.vision.source,
             parallel_render: self.vision.parallel_render,
+            fc_odometry: self.fc_odometry.clone(),
+            rtk: self.rtk.clone(),
         }
     }
 
