@@ -17,6 +17,7 @@
 
 pub mod eval_estimation;
 pub mod eval_tick;
+pub mod eval_uav_estimation;
 pub mod eval_vision;
 pub mod log;
 pub mod monitor;

@@ -26,7 +26,10 @@ use alight_mission::pilots::{FollowPilot, FollowTarget, PositionPilot};
 use alight_mission::{
     Autopilot, AutopilotError, Phase, Pilot, PilotInputs, PilotOutput, StackConfig,
 };
-use alight_msgs::{AttitudeCommand, CarState, PadDetection, Reference, Time, UavState, Vec3};
+use alight_msgs::{
+    AttitudeCommand, CarState, FcOdometry, GnssFix, GpsFixType, PadDetection, Reference, Time,
+    UavState, Vec3,
+};
 use alight_sim::contact::{Contact, FallCause};
 use alight_sim::sensors::{Arrival, CameraSource, DetectionFaults};
 use alight_sim::{World, WorldCamera, WorldError};
@@ -38,6 +41,9 @@ pub const CONTROL_PERIOD: Time = Time::from_millis(10);
 
 /// Most detections handed to the pilot in one control period.
 pub const ARRIVALS_CAPACITY: usize = 16;
+
+/// Most flight-controller messages and RTK fixes taken in one control period.
+pub const SENSOR_CAPACITY: usize = 8;
 
 /// Most phase changes recorded in `phase_sequence` (a trial changes phase a handful of times).
 pub const PHASE_SEQUENCE_CAPACITY: usize = 512;
@@ -108,6 +114,10 @@ pub struct Trial {
     arrived: [Arrival; ARRIVALS_CAPACITY],
     detections: [PadDetection; ARRIVALS_CAPACITY],
     arrived_count: usize,
+    odometry: [FcOdometry; SENSOR_CAPACITY],
+    odometry_count: usize,
+    fixes: [GnssFix; SENSOR_CAPACITY],
+    fixes_count: usize,
     stream: StreamStats,
     last_estimate: Option<CarState>,
     last_output: Option<PilotOutput>,
@@ -312,6 +322,22 @@ impl Trial {
             arrived: [empty; ARRIVALS_CAPACITY],
             detections: [empty_detection(); ARRIVALS_CAPACITY],
             arrived_count: 0,
+            odometry: [FcOdometry {
+                t: Time::ZERO,
+                p_fc: Vec3::zeros(),
+                v_fc: Vec3::zeros(),
+                q_fcb: alight_msgs::Quat::identity(),
+                omega_b: Vec3::zeros(),
+                reset_counter: 0,
+            }; SENSOR_CAPACITY],
+            odometry_count: 0,
+            fixes: [GnssFix {
+                t: Time::ZERO,
+                p_w: Vec3::zeros(),
+                fix: GpsFixType::NoFix,
+                sigma_m: [0.0; 2],
+            }; SENSOR_CAPACITY],
+            fixes_count: 0,
             stream: StreamStats::default(),
             last_estimate: None,
             last_output: None,
@@ -354,6 +380,35 @@ impl Trial {
     /// The detections that arrived at the start of the last control period, with their truth.
     pub fn arrived(&self) -> &[Arrival] {
         &self.arrived[..self.arrived_count]
+    }
+
+    /// The flight controller's odometry messages that arrived at the start of the last period.
+    pub fn odometry(&self) -> &[FcOdometry] {
+        &self.odometry[..self.odometry_count]
+    }
+
+    /// The RTK fixes that arrived at the start of the last period.
+    pub fn rtk_fixes(&self) -> &[GnssFix] {
+        &self.fixes[..self.fixes_count]
+    }
+
+    /// Take the §7 sensor messages that arrived by now (beyond the capacity, the newest are
+    /// dropped: at 100 Hz control and ≤ 100 Hz sensors there are one or two).
+    fn take_uav_sensors(&mut self) {
+        self.odometry_count = 0;
+        while let Some(m) = self.world.poll_odometry() {
+            if self.odometry_count < SENSOR_CAPACITY {
+                self.odometry[self.odometry_count] = m;
+                self.odometry_count += 1;
+            }
+        }
+        self.fixes_count = 0;
+        while let Some(f) = self.world.poll_rtk() {
+            if self.fixes_count < SENSOR_CAPACITY {
+                self.fixes[self.fixes_count] = f;
+                self.fixes_count += 1;
+            }
+        }
     }
 
     /// The world.
@@ -432,6 +487,7 @@ impl Trial {
         self.monitor
             .observe(t, &state.p_w, &state.v_w, &self.reference, self.world.car());
         self.receive(&state);
+        self.take_uav_sensors();
         let range = self.world.rangefinder();
         let inputs = PilotInputs {
             t,

@@ -290,3 +290,101 @@ pub fn tick_cost(scenario: &str, seeds: u64, seed0: u64, json: bool) -> ExitCode
     }
     ExitCode::SUCCESS
 }
+
+/// The fault scenarios `alight eval uav-estimation` runs by default.
+pub const UAV_FAULT_SCENARIOS: &str = "uav-rtk-outage,uav-rtk-float,uav-baro-drift,uav-fc-reset";
+
+/// `alight eval uav-estimation`.
+pub fn uav_estimation(
+    scenario: &str,
+    faults: &[String],
+    seeds: u64,
+    seed0: u64,
+    json: bool,
+) -> ExitCode {
+    let base = match crate::load_scenario(scenario) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let mut fault_scenarios = Vec::new();
+    for name in faults.iter().filter(|n| !n.trim().is_empty()) {
+        match crate::load_scenario(name.trim()) {
+            Ok(s) => fault_scenarios.push(s),
+            Err(code) => return code,
+        }
+    }
+    let all = std::iter::once(&base).chain(&fault_scenarios);
+    if let Some(s) = all
+        .clone()
+        .find(|s| s.task != alight_harness::Task::Mission)
+    {
+        eprintln!(
+            "error: `{}` is a `{}` task; the estimator is evaluated on missions",
+            s.name,
+            s.task.name()
+        );
+        return ExitCode::from(2);
+    }
+    if seeds == 0 || seeds > 100_000 {
+        eprintln!("error: --seeds must be in 1..=100000");
+        return ExitCode::from(2);
+    }
+    let report = match alight_harness::eval_uav_estimation::evaluate(
+        &base,
+        &fault_scenarios,
+        seeds,
+        seed0,
+    ) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if json {
+        return if crate::json::print_line(&report) {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::FAILURE
+        };
+    }
+    use alight_harness::eval_uav_estimation::ErrorStats;
+    println!(
+        "alight eval uav-estimation — scenario `{}`, {} seeds each, flown on {} (the estimators watch)",
+        report.scenario, report.seeds, report.flown_on
+    );
+    println!(
+        "  {:<34} {:>9} {:>9} {:>9} {:>9} {:>10} {:>9}",
+        "", "horiz RMS", "horiz max", "vert RMS", "vert max", "above pad", "vel RMS"
+    );
+    let row = |name: &str, s: &ErrorStats| {
+        let pad = s
+            .height_above_pad_rms_m
+            .map_or("—".to_string(), |v| format!("{v:.3}"));
+        println!(
+            "  {name:<34} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {pad:>10} {:>9.3}",
+            s.horizontal_rms_m,
+            s.horizontal_max_m,
+            s.vertical_rms_m,
+            s.vertical_max_m,
+            s.velocity_rms_mps
+        );
+    };
+    row("fused (§7)", &report.fused.all);
+    row("naive (flight controller)", &report.naive.all);
+    for phase in alight_mission::Phase::ALL {
+        if let Some(s) = report.fused.by_phase.get(phase.name()) {
+            row(&format!("  fused, {}", phase.name()), s);
+        }
+    }
+    for (name, s) in &report.fused.by_fault {
+        row(&format!("fused, {name}"), s);
+        if let Some(n) = report.naive.by_fault.get(name) {
+            row(&format!("naive, {name}"), n);
+        }
+    }
+    println!(
+        "  (m and m/s; \"above pad\": the vertical error in descend, align for landing, land)"
+    );
+    ExitCode::SUCCESS
+}

@@ -180,6 +180,25 @@ enum EvalCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The UAV state estimator of §7 against the truth, beside the flight controller's odometry
+    /// flown as it is, on a mission scenario and fault scenarios.
+    UavEstimation {
+        /// The baseline mission scenario.
+        #[arg(long, default_value = "mbzirc2017")]
+        scenario: String,
+        /// Fault scenarios (comma-separated; empty for none).
+        #[arg(long, value_delimiter = ',', default_value = eval::UAV_FAULT_SCENARIOS)]
+        faults: Vec<String>,
+        /// Missions per scenario.
+        #[arg(long, default_value_t = 20)]
+        seeds: u64,
+        /// First seed.
+        #[arg(long, default_value_t = 1)]
+        seed0: u64,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// The cost of the stack's tick (`Autopilot::update`: estimator, predictor, state machine,
     /// MPC, SO(3)), call by call over whole missions: median, p99, maximum.
     TickCost {
@@ -328,6 +347,16 @@ fn main() -> ExitCode {
                     json,
                 },
         } => eval::estimation(&scenario, seeds, seed0, &altitudes, json),
+        Command::Eval {
+            what:
+                EvalCommand::UavEstimation {
+                    scenario,
+                    faults,
+                    seeds,
+                    seed0,
+                    json,
+                },
+        } => eval::uav_estimation(&scenario, &faults, seeds, seed0, json),
         Command::Eval {
             what:
                 EvalCommand::TickCost {

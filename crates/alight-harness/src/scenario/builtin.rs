@@ -41,6 +41,22 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "unknown-road",
         include_str!("../../../../scenarios/unknown-road.toml"),
     ),
+    (
+        "uav-rtk-outage",
+        include_str!("../../../../scenarios/uav-rtk-outage.toml"),
+    ),
+    (
+        "uav-rtk-float",
+        include_str!("../../../../scenarios/uav-rtk-float.toml"),
+    ),
+    (
+        "uav-baro-drift",
+        include_str!("../../../../scenarios/uav-baro-drift.toml"),
+    ),
+    (
+        "uav-fc-reset",
+        include_str!("../../../../scenarios/uav-fc-reset.toml"),
+    ),
 ];
 
 /// Names of the built-in scenarios.

@@ -44,6 +44,8 @@ pub struct FcOdometryConfig {
     pub baro_drift_m_per_sqrt_s: f64,
     /// A constant barometric height error from the start, m.
     pub baro_offset_m: f64,
+    /// A steady barometric drift (weather, warming), m/s.
+    pub baro_ramp_mps: f64,
     /// White noise on the position, m (1σ, each axis).
     pub position_noise_m: f64,
     /// Velocity bias, random walk, m/s/√s.
@@ -70,6 +72,7 @@ impl Default for FcOdometryConfig {
             position_drift_m_per_sqrt_s: 0.08,
             baro_drift_m_per_sqrt_s: 0.03,
             baro_offset_m: 0.0,
+            baro_ramp_mps: 0.0,
             position_noise_m: 0.01,
             velocity_bias_m_s_per_sqrt_s: 0.01,
             velocity_noise_mps: 0.03,
@@ -230,6 +233,7 @@ impl FcOdometrySim {
             h * normal(&mut self.rng),
             z * normal(&mut self.rng),
         );
+        self.drift.z += c.baro_ramp_mps * dt;
         let vb = c.velocity_bias_m_s_per_sqrt_s * sq;
         self.velocity_bias += Vec3::new(
             vb * normal(&mut self.rng),

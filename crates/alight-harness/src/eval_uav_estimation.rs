@@ -1,0 +1,257 @@
+//! `alight eval uav-estimation`: §7's UAV state estimator against the simulator's truth, and the
+//! naive alternative (the flight controller's odometry flown as it is) on the same seeds.
+//!
+//! Each seed's mission is flown (on the true state, for now: the stack does not fly on the
+//! estimate yet), and every control period the estimator takes the §7 sensor messages that
+//! arrived (the flight controller's odometry, the RTK fixes, the rangefinder) with the vertical
+//! sources the phase allows (the rangefinder only while the car cannot be below: not in
+//! align-horizontally, descend, align-for-landing, land). Its estimate is compared with the true
+//! state at the same time. The naive estimate is the odometry placed at the take-off point
+//! (its frame's origin), its compass offset uncorrected, carried to now on its velocity.
+//!
+//! Errors: horizontal and vertical position (RMS and max), velocity (RMS of the 3-D error), and
+//! the height above the pad (the vertical error in the phases over the car: descend, align for
+//! landing, land), overall, by phase, and by fault scenario.
+
+use crate::scenario::Scenario;
+use crate::trial::{Trial, TrialError};
+use alight_estimation::uav_state::{UavEstimator, VerticalSources};
+use alight_mission::Phase;
+use alight_msgs::{FcOdometry, Time, UavState, Vec3};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Error statistics of one estimate over a set of ticks.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ErrorStats {
+    /// Ticks compared.
+    pub ticks: u64,
+    /// Horizontal position error, RMS, m.
+    pub horizontal_rms_m: f64,
+    /// Horizontal position error, max, m.
+    pub horizontal_max_m: f64,
+    /// Vertical position error, RMS, m.
+    pub vertical_rms_m: f64,
+    /// Vertical position error, max (absolute), m.
+    pub vertical_max_m: f64,
+    /// Height-above-pad error (vertical error over the car), RMS, m; `null` without such ticks.
+    pub height_above_pad_rms_m: Option<f64>,
+    /// Velocity error (3-D), RMS, m/s.
+    pub velocity_rms_mps: f64,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Sums {
+    n: u64,
+    h2: f64,
+    hmax: f64,
+    v2: f64,
+    vmax: f64,
+    pad_n: u64,
+    pad2: f64,
+    vel2: f64,
+}
+
+impl Sums {
+    fn add(&mut self, estimate: &UavState, truth: &UavState, over_pad: bool) {
+        let d = estimate.p_w - truth.p_w;
+        let h = d.xy().norm();
+        self.n += 1;
+        self.h2 += h * h;
+        self.hmax = self.hmax.max(h);
+        self.v2 += d.z * d.z;
+        self.vmax = self.vmax.max(d.z.abs());
+        if over_pad {
+            self.pad_n += 1;
+            self.pad2 += d.z * d.z;
+        }
+        self.vel2 += (estimate.v_w - truth.v_w).norm_squared();
+    }
+
+    fn merge(&mut self, o: &Sums) {
+        self.n += o.n;
+        self.h2 += o.h2;
+        self.hmax = self.hmax.max(o.hmax);
+        self.v2 += o.v2;
+        self.vmax = self.vmax.max(o.vmax);
+        self.pad_n += o.pad_n;
+        self.pad2 += o.pad2;
+        self.vel2 += o.vel2;
+    }
+
+    fn stats(&self) -> ErrorStats {
+        let n = self.n.max(1) as f64;
+        ErrorStats {
+            ticks: self.n,
+            horizontal_rms_m: (self.h2 / n).sqrt(),
+            horizontal_max_m: self.hmax,
+            vertical_rms_m: (self.v2 / n).sqrt(),
+            vertical_max_m: self.vmax,
+            height_above_pad_rms_m: (self.pad_n > 0)
+                .then(|| (self.pad2 / self.pad_n as f64).sqrt()),
+            velocity_rms_mps: (self.vel2 / n).sqrt(),
+        }
+    }
+}
+
+/// One estimate's errors: overall, by phase, by fault scenario.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EstimateErrors {
+    /// Over every tick of the baseline scenario.
+    #[serde(flatten)]
+    pub all: ErrorStats,
+    /// By the phase after the tick (names as in `trajectory.csv`).
+    pub by_phase: BTreeMap<String, ErrorStats>,
+    /// By fault scenario (every tick of its missions).
+    pub by_fault: BTreeMap<String, ErrorStats>,
+}
+
+/// The report of `alight eval uav-estimation`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UavEstimationReport {
+    /// Version of the JSON layout.
+    pub schema_version: u32,
+    /// The baseline scenario.
+    pub scenario: String,
+    /// Seeds per scenario.
+    pub seeds: u64,
+    /// What the UAV flew on while the estimators watched (`truth`).
+    pub flown_on: &'static str,
+    /// §7's fused estimate.
+    #[serde(flatten)]
+    pub fused: EstimateErrors,
+    /// The flight controller's odometry flown directly.
+    pub naive: EstimateErrors,
+}
+
+/// The phases in which the car may be below the UAV (the rangefinder reads the roof).
+fn car_may_be_below(phase: Option<Phase>) -> bool {
+    matches!(
+        phase,
+        Some(
+            Phase::AlignHorizontally
+                | Phase::Descend
+                | Phase::AlignForLanding
+                | Phase::Land
+                | Phase::Landed
+        )
+    )
+}
+
+fn over_pad(phase: Option<Phase>) -> bool {
+    matches!(
+        phase,
+        Some(Phase::Descend | Phase::AlignForLanding | Phase::Land)
+    )
+}
+
+/// The naive estimate: the odometry placed at `origin`, carried to `now`.
+fn naive(m: &FcOdometry, origin: &Vec3, now: Time) -> UavState {
+    let age = (now - m.t).as_secs_f64().max(0.0);
+    UavState {
+        p_w: origin + m.p_fc + m.v_fc * age,
+        v_w: m.v_fc,
+        q_wb: m.q_fcb,
+        omega_b: m.omega_b,
+    }
+}
+
+/// One mission's sums: (fused, naive), each overall and by phase index.
+type MissionSums = ((Sums, [Sums; 10]), (Sums, [Sums; 10]));
+
+fn fly(scenario: &Scenario, seed: u64) -> Result<MissionSums, TrialError> {
+    let mut trial = Trial::new(scenario, seed)?;
+    let start = *trial.uav_state();
+    let stack = scenario.stack();
+    let mut estimator = UavEstimator::new(&stack.estimator.uav, start.p_w);
+    let origin = Vec3::new(start.p_w.x, start.p_w.y, 0.0);
+    let mut last_fc: Option<FcOdometry> = None;
+    let (mut fused, mut fused_phase) = (Sums::default(), [Sums::default(); 10]);
+    let (mut plain, mut plain_phase) = (Sums::default(), [Sums::default(); 10]);
+    let mut phase: Option<Phase> = Some(Phase::Takeoff);
+    while !trial.is_done() {
+        let t = trial.time();
+        let truth = *trial.uav_state();
+        let range = trial.world().rangefinder();
+        trial.step();
+        let sources = VerticalSources {
+            rtk: true,
+            rangefinder: !car_may_be_below(phase),
+        };
+        let estimate = estimator.update(t, trial.odometry(), trial.rtk_fixes(), range, sources);
+        if let Some(m) = trial.odometry().last() {
+            last_fc = Some(*m);
+        }
+        phase = trial.last_output().and_then(|o| o.phase);
+        let i = phase.map_or(0, Phase::index);
+        let above = over_pad(phase);
+        if let Some(e) = estimate {
+            fused.add(&e.state, &truth, above);
+            fused_phase[i].add(&e.state, &truth, above);
+        }
+        if let Some(m) = &last_fc {
+            let n = naive(m, &origin, t);
+            plain.add(&n, &truth, above);
+            plain_phase[i].add(&n, &truth, above);
+        }
+    }
+    Ok(((fused, fused_phase), (plain, plain_phase)))
+}
+
+/// Fly `seeds` missions of `scenario` and of each of `faults` from `seed0`.
+pub fn evaluate(
+    scenario: &Scenario,
+    faults: &[Scenario],
+    seeds: u64,
+    seed0: u64,
+) -> Result<UavEstimationReport, TrialError> {
+    use rayon::prelude::*;
+    let run = |s: &Scenario| -> Result<MissionSums, TrialError> {
+        let results: Vec<MissionSums> = (seed0..seed0 + seeds)
+            .into_par_iter()
+            .map(|seed| fly(s, seed))
+            .collect::<Result<_, _>>()?;
+        let mut total: MissionSums = Default::default();
+        for ((f, fp), (n, np)) in &results {
+            total.0 .0.merge(f);
+            total.1 .0.merge(n);
+            for k in 0..10 {
+                total.0 .1[k].merge(&fp[k]);
+                total.1 .1[k].merge(&np[k]);
+            }
+        }
+        Ok(total)
+    };
+    let base = run(scenario)?;
+    let by_phase = |sums: &[Sums; 10]| -> BTreeMap<String, ErrorStats> {
+        Phase::ALL
+            .iter()
+            .zip(sums)
+            .filter(|(_, s)| s.n > 0)
+            .map(|(p, s)| (p.name().to_string(), s.stats()))
+            .collect()
+    };
+    let mut fused = EstimateErrors {
+        all: base.0 .0.stats(),
+        by_phase: by_phase(&base.0 .1),
+        by_fault: BTreeMap::new(),
+    };
+    let mut naive = EstimateErrors {
+        all: base.1 .0.stats(),
+        by_phase: by_phase(&base.1 .1),
+        by_fault: BTreeMap::new(),
+    };
+    for f in faults {
+        let r = run(f)?;
+        fused.by_fault.insert(f.name.clone(), r.0 .0.stats());
+        naive.by_fault.insert(f.name.clone(), r.1 .0.stats());
+    }
+    Ok(UavEstimationReport {
+        schema_version: crate::SCHEMA_VERSION,
+        scenario: scenario.name.clone(),
+        seeds,
+        flown_on: "truth",
+        fused,
+        naive,
+    })
+}
