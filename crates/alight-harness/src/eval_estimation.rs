@@ -1,8 +1,9 @@
 //! `alight eval estimation`: the car estimator variants of §6 against ground truth.
 //!
 //! For each seed and each altitude (4 m and 8 m by default) one `follow` trial is flown with the
-//! MPC on the car's *true* trajectory, so that every variant sees the same flight and the same
-//! detections from the camera stand-in. Four shadow trackers consume those detections:
+//! MPC on the car's *true* trajectory and the UAV on its true state, so that every variant sees
+//! the same flight and the same detections from the camera stand-in, and their errors are the
+//! car estimator's own. Four shadow trackers consume those detections:
 //! `lkf` (Eq. 1–2), `ukf` (Eq. 3), `ukf+curvature` (the five-region prior, §6.3) and
 //! `ukf+curvature+snap` (plus snapping to the track, §6.4). On a road unknown in advance the
 //! prior is off, so the last two equal `ukf`.
@@ -199,6 +200,9 @@ fn run_one(
     scenario.task = Task::Follow;
     scenario.follow.altitude_m = altitude_m;
     scenario.follow.setpoint = FollowSetpoint::Truth;
+    // The UAV's own state is the truth here, so that the car estimator's errors are its own
+    // (`alight eval uav-estimation` measures the UAV's).
+    scenario.estimator.uav.source = alight_estimation::uav_state::UavStateSource::Truth;
     let c = &scenario.car;
     let road = c
         .known_in_advance

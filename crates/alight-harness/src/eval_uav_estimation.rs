@@ -1,8 +1,8 @@
 //! `alight eval uav-estimation`: §7's UAV state estimator against the simulator's truth, and the
 //! naive alternative (the flight controller's odometry flown as it is) on the same seeds.
 //!
-//! Each seed's mission is flown (on the true state, for now: the stack does not fly on the
-//! estimate yet), and every control period the estimator takes the §7 sensor messages that
+//! Each seed's mission is flown as its scenario says (on the fused estimate by default), and
+//! every control period an estimator with the stack's configuration takes the §7 sensor messages that
 //! arrived (the flight controller's odometry, the RTK fixes, the rangefinder) with the vertical
 //! sources the phase allows (the rangefinder only while the car cannot be below: not in
 //! align-horizontally, descend, align-for-landing, land). Its estimate is compared with the true
@@ -115,7 +115,8 @@ pub struct UavEstimationReport {
     pub scenario: String,
     /// Seeds per scenario.
     pub seeds: u64,
-    /// What the UAV flew on while the estimators watched (`truth`).
+    /// What the stack flew on (`[estimator.uav] source` of the baseline: `fused`, `fc`,
+    /// `truth`); the estimators' errors are against the truth either way.
     pub flown_on: &'static str,
     /// §7's fused estimate.
     #[serde(flatten)]
@@ -250,7 +251,7 @@ pub fn evaluate(
         schema_version: crate::SCHEMA_VERSION,
         scenario: scenario.name.clone(),
         seeds,
-        flown_on: "truth",
+        flown_on: scenario.stack().estimator.uav.source.name(),
         fused,
         naive,
     })

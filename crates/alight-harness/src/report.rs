@@ -61,6 +61,10 @@ pub struct PhaseSpan {
     pub duration_s: f64,
 }
 
+fn default_state_source() -> String {
+    "truth".to_string()
+}
+
 fn schema_v1() -> u32 {
     1
 }
@@ -81,6 +85,10 @@ pub struct TrialReport {
     /// Where the detections came from: `stand-in` or `rendered`.
     #[serde(default)]
     pub camera: String,
+    /// What the stack flew on: `fused` (§7's estimate), `fc` (the flight controller's odometry
+    /// as it is) or `truth` (`[estimator.uav] source`).
+    #[serde(default = "default_state_source")]
+    pub uav_state_source: String,
     /// How it ended.
     pub outcome: Outcome,
     /// Time from the start of the trial to touchdown, s (`null` unless landed).

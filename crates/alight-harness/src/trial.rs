@@ -22,9 +22,11 @@ use crate::record::{RecordOptions, TrialRecorder};
 use crate::report::{Outcome, PhaseSpan, TrialReport, SCHEMA_VERSION};
 use crate::scenario::{FollowSetpoint, Scenario, Task};
 use alight_estimation::car_estimator::CarTracker;
+use alight_estimation::uav_state::UavStateSource;
 use alight_mission::pilots::{FollowPilot, FollowTarget, PositionPilot};
 use alight_mission::{
-    Autopilot, AutopilotError, Phase, Pilot, PilotInputs, PilotOutput, StackConfig,
+    Autopilot, AutopilotError, Phase, Pilot, PilotInputs, PilotOutput, StackConfig, StateSource,
+    UavSensors,
 };
 use alight_msgs::{
     AttitudeCommand, CarState, FcOdometry, GnssFix, GpsFixType, PadDetection, Reference, Time,
@@ -109,6 +111,7 @@ pub struct Trial {
     camera_source: CameraSource,
     world: World,
     pilot: Box<dyn Pilot>,
+    state_source: StateSource,
     perception: Option<Box<Perception>>,
     faults: DetectionFaults,
     arrived: [Arrival; ARRIVALS_CAPACITY],
@@ -271,23 +274,28 @@ impl Trial {
             reference,
             end,
         } = setup(scenario, &stack, stack.pad.height_m, seed)?;
-        let perception = match world_config.camera_source {
-            CameraSource::StandIn => None,
-            CameraSource::Rendered => {
-                let camera = stack
-                    .camera
-                    .intrinsics
-                    .to_camera()
-                    .map_err(|e| TrialError::Camera(e.to_string()))?;
-                Some(Box::new(Perception::new(
-                    &stack.vision,
-                    &camera,
-                    &stack.camera.mount,
-                    &stack.pad.pattern(),
-                    stack.pad.height_m,
-                    CONTROL_PERIOD,
-                )?))
-            }
+        // The stack's perception: the rendered camera's images go through it; with the
+        // stand-in it re-localises the stand-in's pixels with the state the stack believes,
+        // unless the stack flies on the truth (then the stand-in's own localizer, whose
+        // attitude noise stands for the estimate's error, is kept: the figures before §7).
+        let needs_perception = world_config.camera_source == CameraSource::Rendered
+            || stack.estimator.uav.source != UavStateSource::Truth;
+        let perception = if needs_perception {
+            let camera = stack
+                .camera
+                .intrinsics
+                .to_camera()
+                .map_err(|e| TrialError::Camera(e.to_string()))?;
+            Some(Box::new(Perception::new(
+                &stack.vision,
+                &camera,
+                &stack.camera.mount,
+                &stack.pad.pattern(),
+                stack.pad.height_m,
+                CONTROL_PERIOD,
+            )?))
+        } else {
+            None
         };
         let (phase_names, ticks) = match scenario.task {
             Task::Mission => (
@@ -315,6 +323,7 @@ impl Trial {
             start_p: world.uav_state().p_w,
             touchdown_z: world_config.pad().height_m + leg,
             bounds: stack.mpc.axis_bounds(),
+            state_source: StateSource::new(&stack.estimator.uav, world.uav_state().p_w),
             world,
             pilot,
             perception,
@@ -450,9 +459,28 @@ impl Trial {
             }
         };
         match (self.world.camera_mut(), &mut self.perception) {
-            (WorldCamera::StandIn(camera), _) => {
+            (WorldCamera::StandIn(camera), None) => {
                 while let Some(a) = faults.poll(camera.as_mut(), t) {
                     take(a);
+                }
+            }
+            (WorldCamera::StandIn(camera), Some(perception)) => {
+                perception.record_state(t, state);
+                while let Some(mut a) = faults.poll(camera.as_mut(), t) {
+                    // The stand-in's pixel, localised by the stack with what it believed at the
+                    // exposure.
+                    let d = a.detection;
+                    let relocalized = perception
+                        .believed_state(d.t_capture)
+                        .and_then(|pose| perception.localize_pixel(d.t_capture, &pose, d.pixel));
+                    if let Some(r) = relocalized {
+                        a.detection = PadDetection {
+                            sigma_m: d.sigma_m.max(r.sigma_m),
+                            ring_diameter_px: d.ring_diameter_px,
+                            ..r
+                        };
+                        take(a);
+                    }
                 }
             }
             (WorldCamera::Rendered(camera), Some(perception)) => {
@@ -483,12 +511,24 @@ impl Trial {
             return;
         }
         let t = self.t;
-        let state = *self.world.uav_state();
+        let truth = *self.world.uav_state();
         self.monitor
-            .observe(t, &state.p_w, &state.v_w, &self.reference, self.world.car());
-        self.receive(&state);
+            .observe(t, &truth.p_w, &truth.v_w, &self.reference, self.world.car());
         self.take_uav_sensors();
         let range = self.world.rangefinder();
+        // The state the stack believes: from the sensors (truth only when the stack's
+        // configuration asks for it, for comparison).
+        let sensors = UavSensors {
+            odometry: &self.odometry[..self.odometry_count],
+            fixes: &self.fixes[..self.fixes_count],
+            range_m: range,
+        };
+        let phase = self.last_output.and_then(|o| o.phase);
+        let car = self.last_output.and_then(|o| o.car_estimate);
+        let state = self
+            .state_source
+            .update(t, &sensors, phase, car.as_ref(), &truth);
+        self.receive(&state);
         let inputs = PilotInputs {
             t,
             uav: &state,
@@ -524,7 +564,7 @@ impl Trial {
         }
         if let Some(log) = &mut self.log {
             let car = self.world.car_state(t);
-            let (p, v, r) = (state.p_w, state.v_w, out.reference.p_w);
+            let (p, v, r) = (truth.p_w, truth.v_w, out.reference.p_w);
             log.rows.push(LogRow {
                 t_s: t.as_secs_f64(),
                 uav_p: [p.x, p.y, p.z],
@@ -729,7 +769,7 @@ impl Trial {
         let f = self.faults.stats();
         put("camera_frames", f.frames as f64);
         put("camera_dropouts", f.dropped as f64);
-        if let Some(p) = &self.perception {
+        if let (Some(p), CameraSource::Rendered) = (&self.perception, self.camera_source) {
             let s = p.stats();
             put("perception_frames", s.frames as f64);
             put("perception_detections", s.detections as f64);
@@ -744,6 +784,7 @@ impl Trial {
             seed: self.seed,
             task: self.task.name().to_string(),
             camera: self.camera_source.name().to_string(),
+            uav_state_source: self.state_source.source().name().to_string(),
             outcome,
             landing_time_s: landed.then(|| at.as_secs_f64()),
             touchdown_error_m: touchdown.map(|t| t.0),

@@ -10,7 +10,9 @@
 //!   controller at their rates from time-stamped inputs — the same code in simulation and on a
 //!   vehicle;
 //! - [`pilots`]: small pilots (hover, step, follow) that exercise parts of the stack;
-//! - [`stack`]: the stack's one configuration, [`StackConfig`].
+//! - [`stack`]: the stack's one configuration, [`StackConfig`];
+//! - [`state_source`]: the UAV state the stack flies on (§7: fused from the sensors, the flight
+//!   controller's as it is, or a simulator's truth for comparison).
 //!
 //! Frames: world ENU, m; heights are above the ground. Time: [`alight_msgs::Time`] arguments.
 
@@ -22,9 +24,11 @@ pub mod phase;
 pub mod pilot;
 pub mod pilots;
 pub mod stack;
+pub mod state_source;
 
 pub use autopilot::{Autopilot, AutopilotError};
 pub use config::{MissionConfig, SearchStrategy};
 pub use phase::Phase;
 pub use pilot::{Pilot, PilotInputs, PilotOutput};
 pub use stack::{AirframeConfig, PadConfig, RoadConfig, StackConfig, StackConfigError};
+pub use state_source::{StateSource, UavSensors};

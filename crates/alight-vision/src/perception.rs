@@ -168,6 +168,14 @@ impl Perception {
         self.history.push(t, state);
     }
 
+    /// The state the stack believed at `t`, from the history (`None` outside it).
+    pub fn believed_state(&self, t: Time) -> Option<UavState> {
+        match self.history.at(t) {
+            Lookup::Found(s) => Some(s),
+            _ => None,
+        }
+    }
+
     /// Detect and localise the pattern in the frame exposed at `t_exposure`.
     pub fn process(&mut self, t_exposure: Time, image: &[u8]) -> FrameOutcome {
         let pose = match self.history.at(t_exposure) {

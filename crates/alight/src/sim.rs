@@ -62,8 +62,8 @@ pub fn sim(
 
 fn print_summary(r: &TrialReport) {
     println!(
-        "alight sim — scenario `{}` ({}), seed {}, camera {}",
-        r.scenario, r.task, r.seed, r.camera
+        "alight sim — scenario `{}` ({}), seed {}, camera {}, UAV state {}",
+        r.scenario, r.task, r.seed, r.camera, r.uav_state_source
     );
     let fmt = |v: Option<f64>, unit: &str| {
         v.map_or_else(|| "—".to_string(), |x| format!("{x:.2} {unit}"))

@@ -66,6 +66,9 @@ pub struct Gate {
     pub rejections: u32,
     /// How long it stays off, s.
     pub hold_s: f64,
+    /// Largest innovation taken whatever the uncertainty, m (jump detection: a source that
+    /// steps by more is an outlier even when the estimate is uncertain).
+    pub max_innovation_m: f64,
 }
 
 /// One axis: the offset filter and its slew-limited output.
@@ -169,7 +172,8 @@ impl OffsetChannel {
             health.gated += 1;
             return Verdict::Gated;
         };
-        if !innovation.within_gate(gate_sigma * gate_sigma) {
+        let jump = innovation.residual[0].abs() > gate.max_innovation_m;
+        if jump || !innovation.within_gate(gate_sigma * gate_sigma) {
             health.gated += 1;
             health.rejections_in_a_row += 1;
             if health.rejections_in_a_row >= rejections {
@@ -213,6 +217,7 @@ mod tests {
             sigma: 5.0,
             rejections: 5,
             hold_s: 2.0,
+            max_innovation_m: f64::INFINITY,
         };
         c.correct(z, 0.02, &gate, h, t)
     }

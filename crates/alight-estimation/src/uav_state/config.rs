@@ -52,6 +52,12 @@ pub struct UavEstimatorConfig {
     pub rangefinder_sigma_m: f64,
     /// Rangefinder mount below the centre of mass along −b3, m (the stack's belief).
     pub rangefinder_offset_m: f64,
+    /// Largest step of the rangefinder's height against the estimate, m: a larger one is the
+    /// roof (or an obstacle) and is rejected however uncertain the height is.
+    pub rangefinder_max_jump_m: f64,
+    /// The rangefinder is not used while the car's estimate is within this horizontal
+    /// distance, m (it may read the roof).
+    pub rangefinder_car_radius_m: f64,
     /// Time constant of the velocity's complementary filter, s: slower than this the velocity
     /// is the estimated position's derivative, faster the flight controller's velocity.
     pub velocity_tau_s: f64,
@@ -76,6 +82,8 @@ impl Default for UavEstimatorConfig {
             anomaly_hold_s: 2.0,
             rangefinder_sigma_m: 0.04,
             rangefinder_offset_m: 0.1,
+            rangefinder_max_jump_m: 0.5,
+            rangefinder_car_radius_m: 4.0,
             velocity_tau_s: 1.0,
             yaw_baseline_m: 4.0,
             yaw_gain: 0.3,
@@ -98,6 +106,8 @@ impl UavEstimatorConfig {
             ("gate_sigma", self.gate_sigma),
             ("anomaly_hold_s", self.anomaly_hold_s),
             ("rangefinder_sigma_m", self.rangefinder_sigma_m),
+            ("rangefinder_max_jump_m", self.rangefinder_max_jump_m),
+            ("rangefinder_car_radius_m", self.rangefinder_car_radius_m),
             ("velocity_tau_s", self.velocity_tau_s),
             ("yaw_baseline_m", self.yaw_baseline_m),
             ("history_s", self.history_s),

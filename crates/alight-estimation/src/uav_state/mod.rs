@@ -159,6 +159,7 @@ impl UavEstimator {
             sigma: self.config.gate_sigma,
             rejections: self.config.anomaly_rejections,
             hold_s: self.config.anomaly_hold_s,
+            max_innovation_m: f64::INFINITY,
         }
     }
 
@@ -300,7 +301,11 @@ impl UavEstimator {
             return; // tilted past 60°: not a height
         }
         let height = -down.z * (range_m + self.config.rangefinder_offset_m);
-        let (gate, sigma) = (self.gate(), self.config.rangefinder_sigma_m);
+        let gate = Gate {
+            max_innovation_m: self.config.rangefinder_max_jump_m,
+            ..self.gate()
+        };
+        let sigma = self.config.rangefinder_sigma_m;
         let t_s = now.as_secs_f64();
         let track = self.track_at(now).unwrap_or(self.track);
         self.channels[2].correct(

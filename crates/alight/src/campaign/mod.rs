@@ -267,6 +267,7 @@ pub(crate) mod testing {
             seed,
             task: "mission".to_string(),
             camera: "stand-in".to_string(),
+            uav_state_source: "fused".to_string(),
             outcome,
             landing_time_s: landed.then_some(landing),
             touchdown_error_m: landed.then(|| 0.4 * u(5)),

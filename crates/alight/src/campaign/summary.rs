@@ -109,6 +109,10 @@ pub struct Summary {
     pub schema_version: u32,
     /// Scenario name (`null` when there are no results, e.g. merging empty files).
     pub scenario: Option<String>,
+    /// What the stack flew on (`fused`, `fc`, `truth`; `mixed` when the results differ; `null`
+    /// without results).
+    #[serde(default)]
+    pub uav_state_source: Option<String>,
     /// Trials with a result (errored trials are not counted here but in `errors`).
     pub trials: usize,
     /// Landed / trials (`null` with no trials).
@@ -235,6 +239,16 @@ impl Summary {
                 .first()
                 .map(|r| r.scenario.clone())
                 .or_else(|| scenario.map(str::to_string)),
+            uav_state_source: reports.first().map(|first| {
+                if reports
+                    .iter()
+                    .all(|r| r.uav_state_source == first.uav_state_source)
+                {
+                    first.uav_state_source.clone()
+                } else {
+                    "mixed".to_string()
+                }
+            }),
             trials: reports.len(),
             success_rate: (!reports.is_empty())
                 .then(|| outcomes.landed as f64 / reports.len() as f64),
@@ -286,8 +300,12 @@ impl Summary {
         let name = self.scenario.as_deref().unwrap_or("—");
         let _ = writeln!(
             s,
-            "alight campaign — scenario `{name}`, {} trials",
-            self.trials
+            "alight campaign — scenario `{name}`, {} trials{}",
+            self.trials,
+            self.uav_state_source
+                .as_deref()
+                .map(|src| format!(", flown on the `{src}` UAV state"))
+                .unwrap_or_default()
         );
         let rate = self
             .success_rate
