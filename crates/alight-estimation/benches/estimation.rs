@@ -202,5 +202,60 @@ fn bench_car(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench_ukf, bench_lkf, bench_factor, bench_car);
+/// §7's UAV state estimator: one control period with a flight-controller message and an RTK
+/// fixed solution (the busiest period: both sources, the rangefinder, the compass offset).
+fn bench_uav_state(c: &mut Criterion) {
+    use alight_estimation::uav_state::{UavEstimator, UavEstimatorConfig, VerticalSources};
+    use alight_msgs::{FcOdometry, GnssFix, GpsFixType, Quat, Time, Vec3};
+    let config = UavEstimatorConfig::default();
+    let mut est = UavEstimator::new(&config, Vec3::new(0.0, 0.0, 0.3));
+    let odometry = |k: i64| FcOdometry {
+        t: Time::from_millis(10 * k - 20),
+        p_fc: Vec3::new(0.05 * k as f64, 0.0, 5.0),
+        v_fc: Vec3::new(5.0, 0.0, 0.0),
+        q_fcb: Quat::identity(),
+        omega_b: Vec3::zeros(),
+        reset_counter: 0,
+    };
+    let fix = |k: i64| GnssFix {
+        t: Time::from_millis(10 * k - 50),
+        p_w: Vec3::new(0.05 * k as f64 - 0.15, 0.0, 5.55),
+        fix: GpsFixType::RtkFixed,
+        sigma_m: [0.015, 0.025],
+    };
+    for k in 2..500 {
+        let fixes = [fix(k)];
+        let rtk: &[GnssFix] = if k % 10 == 0 { &fixes } else { &[] };
+        est.update(
+            Time::from_millis(10 * k),
+            &[odometry(k)],
+            rtk,
+            Some(5.2),
+            VerticalSources::default(),
+        );
+    }
+    let mut k = 500;
+    c.bench_function("uav_state_update_odometry_rtk_range", |b| {
+        b.iter(|| {
+            k += 1;
+            let e = est.update(
+                Time::from_millis(10 * k),
+                &[odometry(k)],
+                &[fix(k)],
+                Some(5.2),
+                VerticalSources::default(),
+            );
+            black_box(e)
+        })
+    });
+}
+
+criterion_group!(
+    benches,
+    bench_ukf,
+    bench_lkf,
+    bench_factor,
+    bench_car,
+    bench_uav_state
+);
 criterion_main!(benches);

@@ -71,3 +71,43 @@ fn the_fused_estimate_beats_the_flight_controller_and_holds_through_faults() {
         fault("uav-fc-reset")
     );
 }
+
+/// The UAV states the pilot was given against the truth, tick by tick, from a flight log.
+fn inputs_against_truth(source: &str) -> (usize, usize) {
+    use alight_log::messages::{InputMsg, TruthMsg};
+    use alight_log::{FlightLog, Topic};
+    let mut s = Scenario::load("mbzirc2017").unwrap();
+    s.estimator.uav.source = match source {
+        "truth" => alight_estimation::uav_state::UavStateSource::Truth,
+        "fc" => alight_estimation::uav_state::UavStateSource::Fc,
+        _ => alight_estimation::uav_state::UavStateSource::Fused,
+    };
+    s.arena.duration_s = 10.0;
+    let dir = std::env::temp_dir().join(format!("alight-uav-source-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{source}.mcap"));
+    let opts = alight_harness::TrialOptions::default();
+    let (report, _) =
+        alight_harness::run_trial_recorded(&s, 3, &opts, &path, Default::default()).unwrap();
+    assert_eq!(report.uav_state_source, source);
+    let log = FlightLog::open(&path).unwrap();
+    let inputs: Vec<InputMsg> = log.decode(Topic::Input).unwrap();
+    let truths: Vec<TruthMsg> = log.decode(Topic::Truth).unwrap();
+    let same = inputs
+        .iter()
+        .zip(&truths)
+        .filter(|(i, t)| i.uav == t.uav)
+        .count();
+    (same, inputs.len())
+}
+
+#[test]
+fn truth_reaches_the_pilot_only_when_asked_for() {
+    let (same, n) = inputs_against_truth("fused");
+    // Before the flight controller's first message (20 ms) the UAV is at rest where it starts.
+    assert!(same <= 3, "{same} of {n} ticks gave the pilot the true state");
+    let (same, n) = inputs_against_truth("fc");
+    assert!(same <= 3, "{same} of {n}");
+    let (same, n) = inputs_against_truth("truth");
+    assert_eq!(same, n);
+}
