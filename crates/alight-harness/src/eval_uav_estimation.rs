@@ -2,12 +2,12 @@
 //! naive alternative (the flight controller's odometry flown as it is) on the same seeds.
 //!
 //! Each seed's mission is flown as its scenario says (on the fused estimate by default), and
-//! every control period an estimator with the stack's configuration takes the §7 sensor messages that
-//! arrived (the flight controller's odometry, the RTK fixes, the rangefinder) with the vertical
-//! sources the phase allows (the rangefinder only while the car cannot be below: not in
-//! align-horizontally, descend, align-for-landing, land). Its estimate is compared with the true
-//! state at the same time. The naive estimate is the odometry placed at the take-off point
-//! (its frame's origin), its compass offset uncorrected, carried to now on its velocity.
+//! every control period two shadows of the stack's state source (`alight_mission::StateSource`)
+//! take what the trial gives the stack's own — the §7 sensor messages that arrived, the phase and
+//! the car estimate of the last period: one `fused` (with the default, the very estimate the
+//! stack flies on), one `fc` (the naive stack: the odometry placed at the take-off point, its
+//! compass offset uncorrected). Both are compared with the true state at the same time, from the
+//! flight controller's first message on.
 //!
 //! Errors: horizontal and vertical position (RMS and max), velocity (RMS of the 3-D error), and
 //! the height above the pad (the vertical error in the phases over the car: descend, align for
@@ -15,9 +15,9 @@
 
 use crate::scenario::Scenario;
 use crate::trial::{Trial, TrialError};
-use alight_estimation::uav_state::{UavEstimator, VerticalSources};
-use alight_mission::Phase;
-use alight_msgs::{FcOdometry, Time, UavState, Vec3};
+use alight_estimation::uav_state::{UavEstimatorConfig, UavStateSource};
+use alight_mission::{Phase, StateSource, UavSensors};
+use alight_msgs::UavState;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -125,20 +125,6 @@ pub struct UavEstimationReport {
     pub naive: EstimateErrors,
 }
 
-/// The phases in which the car may be below the UAV (the rangefinder reads the roof).
-fn car_may_be_below(phase: Option<Phase>) -> bool {
-    matches!(
-        phase,
-        Some(
-            Phase::AlignHorizontally
-                | Phase::Descend
-                | Phase::AlignForLanding
-                | Phase::Land
-                | Phase::Landed
-        )
-    )
-}
-
 fn over_pad(phase: Option<Phase>) -> bool {
     matches!(
         phase,
@@ -146,52 +132,51 @@ fn over_pad(phase: Option<Phase>) -> bool {
     )
 }
 
-/// The naive estimate: the odometry placed at `origin`, carried to `now`.
-fn naive(m: &FcOdometry, origin: &Vec3, now: Time) -> UavState {
-    let age = (now - m.t).as_secs_f64().max(0.0);
-    UavState {
-        p_w: origin + m.p_fc + m.v_fc * age,
-        v_w: m.v_fc,
-        q_wb: m.q_fcb,
-        omega_b: m.omega_b,
-    }
-}
-
 /// One mission's sums: (fused, naive), each overall and by phase index.
 type MissionSums = ((Sums, [Sums; 10]), (Sums, [Sums; 10]));
 
 fn fly(scenario: &Scenario, seed: u64) -> Result<MissionSums, TrialError> {
     let mut trial = Trial::new(scenario, seed)?;
-    let start = *trial.uav_state();
-    let stack = scenario.stack();
-    let mut estimator = UavEstimator::new(&stack.estimator.uav, start.p_w);
-    let origin = Vec3::new(start.p_w.x, start.p_w.y, 0.0);
-    let mut last_fc: Option<FcOdometry> = None;
+    let start = trial.uav_state().p_w;
+    let config = scenario.stack().estimator.uav;
+    // Shadows of the stack's state source, fed exactly what the trial feeds it: with the
+    // default `fused` the first is the very estimate the stack flies on.
+    let with = |source| {
+        StateSource::new(
+            &UavEstimatorConfig {
+                source,
+                ..config.clone()
+            },
+            start,
+        )
+    };
+    let (mut fused_source, mut naive_source) =
+        (with(UavStateSource::Fused), with(UavStateSource::Fc));
     let (mut fused, mut fused_phase) = (Sums::default(), [Sums::default(); 10]);
     let (mut plain, mut plain_phase) = (Sums::default(), [Sums::default(); 10]);
-    let mut phase: Option<Phase> = Some(Phase::Takeoff);
     while !trial.is_done() {
         let t = trial.time();
         let truth = *trial.uav_state();
         let range = trial.world().rangefinder();
+        let before = trial.last_output().copied();
+        let (phase, car) = (
+            before.and_then(|o| o.phase),
+            before.and_then(|o| o.car_estimate),
+        );
         trial.step();
-        let sources = VerticalSources {
-            rtk: true,
-            rangefinder: !car_may_be_below(phase),
+        let sensors = UavSensors {
+            odometry: trial.odometry(),
+            fixes: trial.rtk_fixes(),
+            range_m: range,
         };
-        let estimate = estimator.update(t, trial.odometry(), trial.rtk_fixes(), range, sources);
-        if let Some(m) = trial.odometry().last() {
-            last_fc = Some(*m);
-        }
-        phase = trial.last_output().and_then(|o| o.phase);
-        let i = phase.map_or(0, Phase::index);
-        let above = over_pad(phase);
-        if let Some(e) = estimate {
-            fused.add(&e.state, &truth, above);
-            fused_phase[i].add(&e.state, &truth, above);
-        }
-        if let Some(m) = &last_fc {
-            let n = naive(m, &origin, t);
+        let f = fused_source.update(t, &sensors, phase, car.as_ref(), &truth);
+        let n = naive_source.update(t, &sensors, phase, car.as_ref(), &truth);
+        let now = trial.last_output().and_then(|o| o.phase);
+        let i = now.map_or(0, Phase::index);
+        let above = over_pad(now);
+        if fused_source.last_estimate().is_some() {
+            fused.add(&f, &truth, above);
+            fused_phase[i].add(&f, &truth, above);
             plain.add(&n, &truth, above);
             plain_phase[i].add(&n, &truth, above);
         }

@@ -105,7 +105,10 @@ fn inputs_against_truth(source: &str) -> (usize, usize) {
 fn truth_reaches_the_pilot_only_when_asked_for() {
     let (same, n) = inputs_against_truth("fused");
     // Before the flight controller's first message (20 ms) the UAV is at rest where it starts.
-    assert!(same <= 3, "{same} of {n} ticks gave the pilot the true state");
+    assert!(
+        same <= 3,
+        "{same} of {n} ticks gave the pilot the true state"
+    );
     let (same, n) = inputs_against_truth("fc");
     assert!(same <= 3, "{same} of {n}");
     let (same, n) = inputs_against_truth("truth");

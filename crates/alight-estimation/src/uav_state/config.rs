@@ -65,8 +65,6 @@ pub struct UavEstimatorConfig {
     pub yaw_baseline_m: f64,
     /// Gain of each compass-offset measurement (0–1).
     pub yaw_gain: f64,
-    /// How far back late measurements reach, s.
-    pub history_s: f64,
 }
 
 impl Default for UavEstimatorConfig {
@@ -87,7 +85,6 @@ impl Default for UavEstimatorConfig {
             velocity_tau_s: 1.0,
             yaw_baseline_m: 4.0,
             yaw_gain: 0.3,
-            history_s: 1.0,
         }
     }
 }
@@ -110,7 +107,6 @@ impl UavEstimatorConfig {
             ("rangefinder_car_radius_m", self.rangefinder_car_radius_m),
             ("velocity_tau_s", self.velocity_tau_s),
             ("yaw_baseline_m", self.yaw_baseline_m),
-            ("history_s", self.history_s),
         ];
         for (key, v) in positive {
             if !(v.is_finite() && v > 0.0) {
