@@ -20,12 +20,13 @@ use alight_log::foxglove::{
     LINE_LOOP, LINE_STRIP, LOG_INFO, LOG_WARNING,
 };
 use alight_log::messages::{
-    v3, CarStateMsg, CommandMsg, ContactMsg, DetectionMsg, HorizonMsg, HorizonPointMsg, InputMsg,
-    OutputMsg, PredictedPointMsg, PredictionMsg, ReferenceMsg, TruthMsg, UavStateMsg,
+    v3, CarStateMsg, CommandMsg, ContactMsg, DetectionMsg, FixMsg, HorizonMsg, HorizonPointMsg,
+    InputMsg, OdometryMsg, OutputMsg, PredictedPointMsg, PredictionMsg, ReferenceMsg, TruthMsg,
+    UavStateMsg,
 };
 use alight_log::num::F;
 use alight_log::{LogError, LogWriter, Topic};
-use alight_mission::{Phase, Pilot, PilotOutput};
+use alight_mission::{Phase, Pilot, PilotOutput, UavSensors};
 use alight_msgs::{PadDetection, Time, UavState};
 use alight_sim::contact::Contact;
 use alight_sim::{ContactEvent, World};
@@ -219,6 +220,8 @@ impl TrialRecorder {
                 uav: UavStateMsg::of(&UavState::at_rest(alight_msgs::Vec3::zeros())),
                 detections: Vec::with_capacity(32),
                 range_m: None,
+                odometry: Vec::with_capacity(8),
+                fixes: Vec::with_capacity(8),
             },
             prediction: PredictionMsg {
                 tick: 0,
@@ -255,11 +258,12 @@ impl TrialRecorder {
         t: Time,
         state: &UavState,
         detections: &[PadDetection],
-        range_m: Option<f64>,
+        sensors: &UavSensors,
         out: &PilotOutput,
         pilot: &dyn Pilot,
         world: &World,
     ) {
+        let range_m = sensors.range_m;
         if tick == 0 {
             self.static_scene(t);
         }
@@ -273,6 +277,14 @@ impl TrialRecorder {
             .detections
             .extend(detections.iter().map(DetectionMsg::of));
         self.input.range_m = range_m.map(F);
+        self.input.odometry.clear();
+        self.input
+            .odometry
+            .extend(sensors.odometry.iter().map(OdometryMsg::of));
+        self.input.fixes.clear();
+        self.input
+            .fixes
+            .extend(sensors.fixes.iter().map(FixMsg::of));
         self.out.put(Topic::Input, t, &self.input);
         let output = OutputMsg {
             tick,

@@ -4,9 +4,12 @@
 //! The pilot is built as the trial built it, from the log's metadata (the resolved scenario for
 //! the task and the world's part a pilot needs, e.g. the car's true trajectory for the follow
 //! task on truth; the stack's configuration as it flew, or a changed one). Then, tick by tick,
-//! the recorded `/alight/input` goes into `Pilot::update` and what comes out is compared with
-//! the recorded `/alight/output`; where the log holds a prediction or a horizon for the tick,
-//! those too. Perception is not replayed (the log holds its detections, not always its images).
+//! the recorded `/alight/input` goes into the stack and what comes out is compared with the
+//! recorded `/alight/output`; where the log holds a prediction or a horizon for the tick, those
+//! too. From log format 2 on, the input holds §7's raw sensor messages: the state source (the UAV
+//! state estimator) runs on them and its state is checked against the one the pilot was given
+//! (`uav.*`), and the pilot flies on the replayed state, so a changed estimator's effect shows.
+//! Perception is not replayed (the log holds its detections, not always its images).
 //!
 //! Bit-exact holds for the same binary on the same target; across machines or builds the report
 //! says where and by how much the outputs differ.
@@ -18,8 +21,10 @@ use alight_control::mpc::MpcTracker;
 use alight_log::messages::{HorizonMsg, InputMsg, OutputRecord, PredictionMsg, V3};
 use alight_log::num::same_bits;
 use alight_log::{FlightLog, LogError, Topic};
-use alight_mission::{Phase, Pilot, PilotInputs, PilotOutput, StackConfig};
-use alight_msgs::{PadDetection, Time, Vec3};
+use alight_mission::{
+    Phase, Pilot, PilotInputs, PilotOutput, StackConfig, StateSource, UavSensors,
+};
+use alight_msgs::{FcOdometry, GnssFix, PadDetection, Time, Vec3};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -263,7 +268,20 @@ fn compare_horizon(d: &mut Diffs, tick: u64, logged: &HorizonMsg, mpc: Option<&M
 pub fn replay(log: &FlightLog, stack: Option<&StackConfig>) -> Result<ReplayReport, ReplayError> {
     let run = LoggedRun::of(log)?;
     let flying = stack.unwrap_or(&run.stack);
-    let Setup { mut pilot, .. } = setup(&run.scenario, flying, run.stack.pad.height_m, run.seed)?;
+    let Setup {
+        mut pilot, world, ..
+    } = setup(&run.scenario, flying, run.stack.pad.height_m, run.seed)?;
+    // Logs from format 2 on hold §7's raw sensor messages: the state source (the estimator)
+    // is replayed too, and its output checked against the state the pilot was given.
+    let with_sensors = log
+        .meta("log_format_version")
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+        .is_some_and(|v| v >= 2);
+    let mut source = StateSource::new(&flying.estimator.uav, world.uav_state().p_w);
+    let mut previous: Option<PilotOutput> = None;
+    let mut odometry: Vec<FcOdometry> = Vec::with_capacity(16);
+    let mut fixes: Vec<GnssFix> = Vec::with_capacity(16);
     let inputs: Vec<InputMsg> = log.decode(Topic::Input)?;
     let outputs: Vec<OutputRecord> = log.decode(Topic::Output)?;
     let predictions: BTreeMap<u64, PredictionMsg> = log
@@ -286,13 +304,42 @@ pub fn replay(log: &FlightLog, stack: Option<&StackConfig>) -> Result<ReplayRepo
         };
         detections.clear();
         detections.extend(input.detections.iter().map(|d| d.detection()));
-        let state = input.uav.state();
+        let logged_state = input.uav.state();
+        let t = Time::from_nanos(input.t_ns);
+        let range_m = input.range_m.map(|r| r.0);
+        let state = if with_sensors {
+            odometry.clear();
+            odometry.extend(input.odometry.iter().map(|m| m.odometry()));
+            fixes.clear();
+            fixes.extend(input.fixes.iter().map(|f| f.fix()));
+            let sensors = UavSensors {
+                odometry: &odometry,
+                fixes: &fixes,
+                range_m,
+            };
+            let phase = previous.and_then(|o| o.phase);
+            let car = previous.and_then(|o| o.car_estimate);
+            // `truth` is the logged state: the `truth` source hands it on unchanged.
+            let state = source.update(t, &sensors, phase, car.as_ref(), &logged_state);
+            let l = &input.uav;
+            diffs.vector(input.tick, "uav.p_w", &l.p_w, &state.p_w);
+            diffs.vector(input.tick, "uav.v_w", &l.v_w, &state.v_w);
+            let q = state.q_wb.as_ref().coords;
+            diffs.scalar(input.tick, "uav.q_wb.x", l.q_wb.x.0, q.x);
+            diffs.scalar(input.tick, "uav.q_wb.y", l.q_wb.y.0, q.y);
+            diffs.scalar(input.tick, "uav.q_wb.z", l.q_wb.z.0, q.z);
+            diffs.scalar(input.tick, "uav.q_wb.w", l.q_wb.w.0, q.w);
+            state
+        } else {
+            logged_state
+        };
         let out = pilot.update(&PilotInputs {
-            t: Time::from_nanos(input.t_ns),
+            t,
             uav: &state,
             detections: &detections,
-            range_m: input.range_m.map(|r| r.0),
+            range_m,
         });
+        previous = Some(out);
         compare_output(&mut diffs, input.tick, logged, &out);
         if let Some(p) = predictions.get(&input.tick) {
             compare_prediction(&mut diffs, input.tick, p, pilot.as_ref());

@@ -551,12 +551,17 @@ impl Trial {
         self.account(&out);
         if let Some(recorder) = &mut self.recorder {
             let tick = (t.as_nanos() / CONTROL_PERIOD.as_nanos()) as u64;
+            let sensors = UavSensors {
+                odometry: &self.odometry[..self.odometry_count],
+                fixes: &self.fixes[..self.fixes_count],
+                range_m: range,
+            };
             recorder.tick(
                 tick,
                 t,
                 &state,
                 &self.detections[..self.arrived_count],
-                range,
+                &sensors,
                 &out,
                 self.pilot.as_ref(),
                 &self.world,

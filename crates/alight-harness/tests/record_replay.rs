@@ -140,6 +140,19 @@ fn a_changed_stack_diverges_and_says_where() {
 }
 
 #[test]
+fn the_uav_state_estimator_is_replayed_from_the_raw_sensors() {
+    let (log, r, _) = record_and_replay("uav-rtk-outage", 8, RecordOptions::default(), |_| {});
+    assert!(r.identical, "{r:?}");
+    assert_eq!(r.max_abs_diff["uav.p_w"], 0.0, "{r:?}");
+    // A changed estimator gives the pilot another state: replay shows where.
+    let mut stack = alight_harness::replay::LoggedRun::of(&log).unwrap().stack;
+    stack.estimator.uav.slew_rate_mps = 0.05;
+    let changed = replay(&log, Some(&stack)).unwrap();
+    assert!(!changed.identical);
+    assert!(changed.mismatched_ticks["uav.p_w"] > 0, "{changed:?}");
+}
+
+#[test]
 fn a_log_cut_anywhere_replays_to_its_last_complete_chunk() {
     let (log, whole, path) = record_and_replay("mbzirc2017", 7, RecordOptions::default(), |_| {});
     let bytes = std::fs::read(&path).unwrap();

@@ -4,7 +4,10 @@
 //! times are integer nanoseconds of the stack's clock (simulated time in a simulation).
 
 use crate::num::F;
-use alight_msgs::{AttitudeCommand, CarState, PadDetection, Quat, Reference, Time, UavState, Vec3};
+use alight_msgs::{
+    AttitudeCommand, CarState, FcOdometry, GnssFix, GpsFixType, PadDetection, Quat, Reference,
+    Time, UavState, Vec3,
+};
 use serde::{Deserialize, Serialize};
 
 /// A 3-vector `[x, y, z]`.
@@ -127,6 +130,84 @@ impl DetectionMsg {
     }
 }
 
+/// A flight-controller odometry message (`alight_msgs::FcOdometry`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OdometryMsg {
+    /// When the estimate is valid, ns.
+    pub t_ns: i64,
+    /// Position in the flight controller's frame, m.
+    pub p_fc: V3,
+    /// Velocity in the flight controller's frame, m/s.
+    pub v_fc: V3,
+    /// Attitude, body to the flight controller's frame.
+    pub q_fcb: QuatMsg,
+    /// Angular rate, body, rad/s.
+    pub omega_b: V3,
+    /// EKF reset counter.
+    pub reset_counter: u8,
+}
+
+impl OdometryMsg {
+    /// From a message.
+    pub fn of(m: &FcOdometry) -> Self {
+        OdometryMsg {
+            t_ns: m.t.as_nanos(),
+            p_fc: v3(&m.p_fc),
+            v_fc: v3(&m.v_fc),
+            q_fcb: QuatMsg::of(&m.q_fcb),
+            omega_b: v3(&m.omega_b),
+            reset_counter: m.reset_counter,
+        }
+    }
+
+    /// The message.
+    pub fn odometry(&self) -> FcOdometry {
+        FcOdometry {
+            t: Time::from_nanos(self.t_ns),
+            p_fc: vec3(&self.p_fc),
+            v_fc: vec3(&self.v_fc),
+            q_fcb: self.q_fcb.quat(),
+            omega_b: vec3(&self.omega_b),
+            reset_counter: self.reset_counter,
+        }
+    }
+}
+
+/// An RTK fix (`alight_msgs::GnssFix`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FixMsg {
+    /// When the antenna was there, ns.
+    pub t_ns: i64,
+    /// Antenna position, world, m.
+    pub p_w: V3,
+    /// MAVLink `GPS_FIX_TYPE`.
+    pub fix: u8,
+    /// Horizontal and vertical 1-σ, m.
+    pub sigma_m: [F; 2],
+}
+
+impl FixMsg {
+    /// From a fix.
+    pub fn of(f: &GnssFix) -> Self {
+        FixMsg {
+            t_ns: f.t.as_nanos(),
+            p_w: v3(&f.p_w),
+            fix: f.fix as u8,
+            sigma_m: [F(f.sigma_m[0]), F(f.sigma_m[1])],
+        }
+    }
+
+    /// The fix (an unknown fix type reads as no fix).
+    pub fn fix(&self) -> GnssFix {
+        GnssFix {
+            t: Time::from_nanos(self.t_ns),
+            p_w: vec3(&self.p_w),
+            fix: GpsFixType::from_u8(self.fix).unwrap_or(GpsFixType::NoFix),
+            sigma_m: [self.sigma_m[0].0, self.sigma_m[1].0],
+        }
+    }
+}
+
 /// `/alight/input`: everything the stack was given in one control period.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct InputMsg {
@@ -134,12 +215,18 @@ pub struct InputMsg {
     pub tick: u64,
     /// The stack's time, ns.
     pub t_ns: i64,
-    /// The UAV state as the stack saw it.
+    /// The UAV state the pilot was given (the state source's output).
     pub uav: UavStateMsg,
     /// The detections that arrived since the last period, in arrival order.
     pub detections: Vec<DetectionMsg>,
     /// Rangefinder distance, m; `null`: no return.
     pub range_m: Option<F>,
+    /// The flight controller's odometry messages that arrived (§7's raw input).
+    #[serde(default)]
+    pub odometry: Vec<OdometryMsg>,
+    /// The RTK fixes that arrived (§7's raw input).
+    #[serde(default)]
+    pub fixes: Vec<FixMsg>,
 }
 
 /// An attitude command (`alight_msgs::AttitudeCommand`).

@@ -96,13 +96,44 @@ pub fn pilot_input() -> Value {
     alight_schema(
         "alight.PilotInput",
         "What the stack was given in one control period",
-        &["tick", "t_ns", "uav", "detections", "range_m"],
+        &[
+            "tick",
+            "t_ns",
+            "uav",
+            "detections",
+            "range_m",
+            "odometry",
+            "fixes",
+        ],
         json!({
             "tick": {"$ref": "#/$defs/tick"},
             "t_ns": {"$ref": "#/$defs/ns"},
             "uav": {"$ref": "#/$defs/uav_state"},
             "detections": {"type": "array", "items": {"$ref": "#/$defs/detection"}},
-            "range_m": {"anyOf": [{"$ref": "#/$defs/num"}, {"type": "null"}]}
+            "range_m": {"anyOf": [{"$ref": "#/$defs/num"}, {"type": "null"}]},
+            "odometry": {"type": "array", "items": {
+                "type": "object",
+                "required": ["t_ns", "p_fc", "v_fc", "q_fcb", "omega_b", "reset_counter"],
+                "additionalProperties": false,
+                "properties": {
+                    "t_ns": {"$ref": "#/$defs/ns"},
+                    "p_fc": {"$ref": "#/$defs/v3"}, "v_fc": {"$ref": "#/$defs/v3"},
+                    "q_fcb": {"$ref": "#/$defs/quat"}, "omega_b": {"$ref": "#/$defs/v3"},
+                    "reset_counter": {"type": "integer", "minimum": 0, "maximum": 255}
+                }
+            }},
+            "fixes": {"type": "array", "items": {
+                "type": "object",
+                "required": ["t_ns", "p_w", "fix", "sigma_m"],
+                "additionalProperties": false,
+                "properties": {
+                    "t_ns": {"$ref": "#/$defs/ns"},
+                    "p_w": {"$ref": "#/$defs/v3"},
+                    "fix": {"type": "integer", "minimum": 0, "maximum": 255,
+                            "description": "MAVLink GPS_FIX_TYPE"},
+                    "sigma_m": {"type": "array", "items": {"$ref": "#/$defs/num"}, "minItems": 2, "maxItems": 2}
+                }
+            }}
         }),
     )
 }

@@ -26,6 +26,8 @@ fn input(tick: u64) -> InputMsg {
             })
             .collect(),
         range_m: (!tick.is_multiple_of(5)).then_some(F(if tick == 7 { f64::INFINITY } else { x })),
+        odometry: Vec::new(),
+        fixes: Vec::new(),
     }
 }
 
