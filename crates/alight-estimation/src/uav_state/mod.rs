@@ -380,7 +380,9 @@ impl UavEstimator {
         }
         self.last_position = Some((now, p));
         let v = self.velocity_lp + (v_fc - self.fc_velocity_lp);
-        let q_wb = Quat::from_euler_angles(0.0, 0.0, -self.yaw_offset) * fc.q_fcb;
+        // The attitude too is carried to now, on the body rate.
+        let q_fcb = fc.q_fcb * Quat::from_scaled_axis(fc.omega_b * age);
+        let q_wb = Quat::from_euler_angles(0.0, 0.0, -self.yaw_offset) * q_fcb;
         Some(UavEstimate {
             state: UavState {
                 p_w: p,
