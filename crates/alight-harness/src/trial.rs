@@ -286,7 +286,12 @@ impl Trial {
                 .intrinsics
                 .to_camera()
                 .map_err(|e| TrialError::Camera(e.to_string()))?;
-            Some(Box::new(Perception::new(
+            let build = if world_config.camera_source == CameraSource::Rendered {
+                Perception::new
+            } else {
+                Perception::localizer_only
+            };
+            Some(Box::new(build(
                 &stack.vision,
                 &camera,
                 &stack.camera.mount,

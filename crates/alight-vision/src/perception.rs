@@ -104,6 +104,7 @@ pub struct PerceptionStats {
 /// Detector → localizer with a history of states (module docs).
 pub struct Perception {
     detector: Detector,
+    detects: bool,
     camera: FisheyeCamera,
     mount: CameraMount,
     localizer: LocalizerConfig,
@@ -123,12 +124,30 @@ impl Perception {
         pad_height_m: f64,
         state_period: Time,
     ) -> Result<Self, DetectorError> {
+        let mut p =
+            Perception::localizer_only(config, camera, mount, pattern, pad_height_m, state_period)?;
+        p.detector.prepare(camera)?;
+        p.detects = true;
+        Ok(p)
+    }
+
+    /// The localizer and the state history without the detector's tables (for detections
+    /// whose pixels come from elsewhere, e.g. the camera stand-in): [`Perception::localize_pixel`]
+    /// and [`Perception::believed_state`] work; [`Perception::process`] drops every frame as
+    /// the wrong size.
+    pub fn localizer_only(
+        config: &PerceptionConfig,
+        camera: &FisheyeCamera,
+        mount: &CameraMount,
+        pattern: &PatternGeometry,
+        pad_height_m: f64,
+        state_period: Time,
+    ) -> Result<Self, DetectorError> {
         let detector_config = DetectorConfig {
             pattern: *pattern,
             ..config.detector
         };
-        let mut detector = Detector::new(&detector_config, camera.width(), camera.height())?;
-        detector.prepare(camera)?;
+        let detector = Detector::new(&detector_config, camera.width(), camera.height())?;
         let history = StateHistory::covering(
             Time::from_secs_f64(config.state_history_s),
             state_period,
@@ -136,6 +155,7 @@ impl Perception {
         );
         Ok(Perception {
             detector,
+            detects: false,
             camera: *camera,
             mount: *mount,
             localizer: LocalizerConfig {
@@ -178,6 +198,10 @@ impl Perception {
 
     /// Detect and localise the pattern in the frame exposed at `t_exposure`.
     pub fn process(&mut self, t_exposure: Time, image: &[u8]) -> FrameOutcome {
+        if !self.detects {
+            self.stats.wrong_size += 1;
+            return FrameOutcome::WrongSize;
+        }
         let pose = match self.history.at(t_exposure) {
             Lookup::Found(s) => s,
             Lookup::TooOld => {
