@@ -1,6 +1,6 @@
 //! A global allocator that forwards to the system allocator and counts, per thread, the
 //! allocations and reallocations made, for the "allocates nothing after start-up" tests
-//! (DESIGN.md §2). Shared by the crates' allocation tests through
+//! (docs/architecture.md, "One trial loop"). Shared by the crates' allocation tests through
 //! `#[path = …] mod counting_alloc;`; each test binary installs it with `#[global_allocator]`.
 //!
 //! The count is the calling thread's own: the test harness's main thread (which prints results
