@@ -136,6 +136,20 @@ fn color(r: f64, g: f64, b: f64, a: f64) -> Color {
     Color { r, g, b, a }
 }
 
+/// A line in the world frame, `thickness` metres wide.
+fn world_line(kind: u8, points: Vec<Vector3>, thickness: f64, color: Color) -> LinePrimitive {
+    LinePrimitive {
+        kind,
+        pose: FoxPose::at(0.0, 0.0, 0.0, Quaternion::IDENTITY),
+        thickness,
+        scale_invariant: false,
+        points,
+        color,
+        colors: Vec::new(),
+        indices: Vec::new(),
+    }
+}
+
 fn vec3(x: f64, y: f64, z: f64) -> Vector3 {
     Vector3 { x, y, z }
 }
@@ -392,20 +406,15 @@ impl TrialRecorder {
                     }));
                 self.out.put(Topic::Prediction, t, &self.prediction);
                 let msg = &self.prediction;
-                let mut line = LinePrimitive {
-                    kind: LINE_STRIP,
-                    pose: FoxPose::at(0.0, 0.0, 0.0, Quaternion::IDENTITY),
-                    thickness: 0.15,
-                    scale_invariant: false,
-                    points: msg
-                        .points
+                let mut line = world_line(
+                    LINE_STRIP,
+                    msg.points
                         .iter()
                         .map(|q| vec3(q.p_w[0].0, q.p_w[1].0, q.p_w[2].0))
                         .collect(),
-                    color: color(0.1, 0.8, 0.2, 0.9),
-                    colors: Vec::new(),
-                    indices: Vec::new(),
-                };
+                    0.15,
+                    color(0.1, 0.8, 0.2, 0.9),
+                );
                 if line.points.is_empty() {
                     line.points.push(vec3(0.0, 0.0, -100.0));
                 }
@@ -433,20 +442,15 @@ impl TrialRecorder {
             self.out.put(Topic::Horizon, t, &self.horizon);
             let msg = &self.horizon;
             let mut entity = SceneEntity::new(stamp, "world", "horizon");
-            entity.lines.push(LinePrimitive {
-                kind: LINE_STRIP,
-                pose: FoxPose::at(0.0, 0.0, 0.0, Quaternion::IDENTITY),
-                thickness: 0.08,
-                scale_invariant: false,
-                points: msg
-                    .points
+            entity.lines.push(world_line(
+                LINE_STRIP,
+                msg.points
                     .iter()
                     .map(|q| vec3(q.p_w[0].0, q.p_w[1].0, q.p_w[2].0))
                     .collect(),
-                color: color(0.2, 0.4, 1.0, 0.9),
-                colors: Vec::new(),
-                indices: Vec::new(),
-            });
+                0.08,
+                color(0.2, 0.4, 1.0, 0.9),
+            ));
             entities.push(entity);
         }
         if !entities.is_empty() {
@@ -467,31 +471,23 @@ impl TrialRecorder {
         let g = &self.scene;
         let flat = |x: f64, y: f64| vec3(x, y, 0.0);
         let mut arena = SceneEntity::new(stamp, "world", "arena");
-        arena.lines.push(LinePrimitive {
-            kind: LINE_LOOP,
-            pose: FoxPose::at(0.0, 0.0, 0.0, Quaternion::IDENTITY),
-            thickness: 0.3,
-            scale_invariant: false,
-            points: vec![
+        arena.lines.push(world_line(
+            LINE_LOOP,
+            vec![
                 flat(-45.0, -30.0),
                 flat(45.0, -30.0),
                 flat(45.0, 30.0),
                 flat(-45.0, 30.0),
             ],
-            color: color(0.6, 0.6, 0.6, 1.0),
-            colors: Vec::new(),
-            indices: Vec::new(),
-        });
-        arena.lines.push(LinePrimitive {
-            kind: if g.closed_road { LINE_LOOP } else { LINE_STRIP },
-            pose: FoxPose::at(0.0, 0.0, 0.0, Quaternion::IDENTITY),
-            thickness: 0.2,
-            scale_invariant: false,
-            points: g.road.clone(),
-            color: color(0.3, 0.3, 0.3, 1.0),
-            colors: Vec::new(),
-            indices: Vec::new(),
-        });
+            0.3,
+            color(0.6, 0.6, 0.6, 1.0),
+        ));
+        arena.lines.push(world_line(
+            if g.closed_road { LINE_LOOP } else { LINE_STRIP },
+            g.road.clone(),
+            0.2,
+            color(0.3, 0.3, 0.3, 1.0),
+        ));
         let h = g.pad_height_m;
         let mut car = SceneEntity::new(stamp, "car", "car");
         car.cubes.push(CubePrimitive {

@@ -99,6 +99,32 @@ impl LoggedRun {
     }
 }
 
+/// `None` when `a` and `b` are the same bits, else |a − b| (infinite against a NaN).
+fn bit_diff(a: f64, b: f64) -> Option<f64> {
+    (!same_bits(a, b)).then(|| {
+        let d = (a - b).abs();
+        if d.is_nan() {
+            f64::INFINITY
+        } else {
+            d
+        }
+    })
+}
+
+/// The larger of two differences (`None`: none).
+fn worse(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(x.max(y)),
+        (x, None) => x,
+        (None, y) => y,
+    }
+}
+
+/// The largest difference between a logged vector and a replayed one.
+fn vector_diff(logged: &V3, now: &Vec3) -> Option<f64> {
+    (0..3).fold(None, |w, k| worse(w, bit_diff(logged[k].0, now[k])))
+}
+
 /// Differences accumulated over the replay.
 #[derive(Default)]
 struct Diffs {
@@ -118,30 +144,12 @@ impl Diffs {
         }
     }
 
-    /// Compare scalars: `None` when the same bits, else the absolute difference.
     fn scalar(&mut self, tick: u64, name: &str, logged: f64, now: f64) {
-        let diff = (!same_bits(logged, now)).then(|| {
-            let d = (logged - now).abs();
-            if d.is_nan() {
-                f64::INFINITY
-            } else {
-                d
-            }
-        });
-        self.field(tick, name, diff);
+        self.field(tick, name, bit_diff(logged, now));
     }
 
     fn vector(&mut self, tick: u64, name: &str, logged: &V3, now: &Vec3) {
-        let mut worst: Option<f64> = None;
-        for k in 0..3 {
-            let (a, b) = (logged[k].0, now[k]);
-            if !same_bits(a, b) {
-                let d = (a - b).abs();
-                let d = if d.is_nan() { f64::INFINITY } else { d };
-                worst = Some(worst.map_or(d, |w| w.max(d)));
-            }
-        }
-        self.field(tick, name, worst);
+        self.field(tick, name, vector_diff(logged, now));
     }
 
     fn flag(&mut self, tick: u64, name: &str, same: bool) {
@@ -209,30 +217,18 @@ fn compare_prediction(d: &mut Diffs, tick: u64, logged: &PredictionMsg, pilot: &
     for (a, b) in logged.points.iter().zip(points) {
         times &= a.t_ns == b.t.as_nanos();
         for (x, y) in [(&a.p_w, &b.p_w), (&a.v_w, &b.v_w), (&a.a_w, &b.a_w)] {
-            for k in 0..3 {
-                if !same_bits(x[k].0, y[k]) {
-                    let e = (x[k].0 - y[k]).abs();
-                    worst = Some(worst.map_or(e, |w| w.max(e)));
-                }
-            }
+            worst = worse(worst, vector_diff(x, y));
         }
         for (x, y) in [
             (a.heading.0, b.heading),
             (a.curvature.0, b.curvature),
             (a.lateral_sigma_m.0, b.lateral_sigma_m),
         ] {
-            if !same_bits(x, y) {
-                let e = (x - y).abs();
-                worst = Some(worst.map_or(e, |w| w.max(e)));
-            }
+            worst = worse(worst, bit_diff(x, y));
         }
     }
     d.flag(tick, "prediction.t", times);
-    d.field(
-        tick,
-        "prediction.state",
-        worst.map(|w| if w.is_nan() { f64::INFINITY } else { w }),
-    );
+    d.field(tick, "prediction.state", worst);
 }
 
 fn compare_horizon(d: &mut Diffs, tick: u64, logged: &HorizonMsg, mpc: Option<&MpcTracker>) {
@@ -250,18 +246,11 @@ fn compare_horizon(d: &mut Diffs, tick: u64, logged: &HorizonMsg, mpc: Option<&M
                 (point.v_w[axis].0, s[1]),
                 (point.a_w[axis].0, s[2]),
             ] {
-                if !same_bits(x, y) {
-                    let e = (x - y).abs();
-                    worst = Some(worst.map_or(e, |w| w.max(e)));
-                }
+                worst = worse(worst, bit_diff(x, y));
             }
         }
     }
-    d.field(
-        tick,
-        "horizon.state",
-        worst.map(|w| if w.is_nan() { f64::INFINITY } else { w }),
-    );
+    d.field(tick, "horizon.state", worst);
 }
 
 /// Replay `log` into the stack it was recorded with, or into `stack` when given.

@@ -236,8 +236,8 @@ impl UavEstimator {
         });
     }
 
-    /// Take one RTK fix (late: applied at its own time).
-    pub fn rtk(&mut self, fix: &GnssFix, now: Time) {
+    /// Take one RTK fix (late: applied at its own time); its height only with `vertical`.
+    pub fn rtk(&mut self, fix: &GnssFix, now: Time, vertical: bool) {
         self.health.rtk_fix = fix.fix;
         if !fix.fix.has_position() || fix.fix < GpsFixType::RtkFloat {
             return; // DGPS and 3-D fixes are no better than the flight controller's own GPS
@@ -264,7 +264,7 @@ impl UavEstimator {
                 ch.reopen(1.0);
             }
         }
-        if fix.fix == GpsFixType::RtkFixed {
+        if vertical && fix.fix == GpsFixType::RtkFixed {
             let ch = &mut self.channels[2];
             let health = &mut self.health.rtk_vertical;
             ch.correct(p.z - track.z, sv, &gate, health, t_s);
@@ -339,18 +339,7 @@ impl UavEstimator {
             ch.predict(dt);
         }
         for f in fixes {
-            let vertical_rtk = sources.rtk;
-            if vertical_rtk {
-                self.rtk(f, now);
-            } else {
-                let mut horizontal_only = *f;
-                if horizontal_only.fix == GpsFixType::RtkFixed {
-                    // RTK float corrects the horizontal axes only: the same path without height.
-                    horizontal_only.fix = GpsFixType::RtkFloat;
-                    horizontal_only.sigma_m[0] = f.sigma_m[0];
-                }
-                self.rtk(&horizontal_only, now);
-            }
+            self.rtk(f, now, sources.rtk);
         }
         if let (Some(r), true) = (range_m, sources.rangefinder) {
             self.rangefinder(r, now);
