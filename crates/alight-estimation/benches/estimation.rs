@@ -161,6 +161,7 @@ fn bench_car(c: &mut Criterion) {
             pixel: [0.0; 2],
             ring_diameter_px: 40.0,
             sigma_m: 0.04,
+            height_above_pad_m: None,
         }
     };
     let mut warmed = CarTracker::new(&config, Some(track.clone()), true);
@@ -205,7 +206,9 @@ fn bench_car(c: &mut Criterion) {
 /// §7's UAV state estimator: one control period with a flight-controller message and an RTK
 /// fixed solution (the busiest period: both sources, the rangefinder, the compass offset).
 fn bench_uav_state(c: &mut Criterion) {
-    use alight_estimation::uav_state::{UavEstimator, UavEstimatorConfig, VerticalSources};
+    use alight_estimation::uav_state::{
+        UavEstimator, UavEstimatorConfig, VerticalSources, VisionHeight,
+    };
     use alight_msgs::{FcOdometry, GnssFix, GpsFixType, Quat, Time, Vec3};
     let config = UavEstimatorConfig::default();
     let mut est = UavEstimator::new(&config, Vec3::new(0.0, 0.0, 0.3));
@@ -231,19 +234,30 @@ fn bench_uav_state(c: &mut Criterion) {
             &[odometry(k)],
             rtk,
             Some(5.2),
+            &[],
             VerticalSources::default(),
         );
     }
     let mut k = 500;
+    let every_source = VerticalSources {
+        vision: true,
+        ..VerticalSources::default()
+    };
     c.bench_function("uav_state_update_odometry_rtk_range", |b| {
         b.iter(|| {
             k += 1;
+            let vision = [VisionHeight {
+                t_capture: Time::from_millis(10 * k - 40),
+                height_above_pad_m: 3.7,
+                pad_height_m: 1.5,
+            }];
             let e = est.update(
                 Time::from_millis(10 * k),
                 &[odometry(k)],
                 &[fix(k)],
                 Some(5.2),
-                VerticalSources::default(),
+                &vision,
+                every_source,
             );
             black_box(e)
         })

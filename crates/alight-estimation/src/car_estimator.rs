@@ -229,6 +229,7 @@ impl CarEstimator {
             pixel: [0.0; 2],
             ring_diameter_px: 0.0,
             sigma_m: 0.0,
+            height_above_pad_m: None,
         };
         CarEstimator {
             config: config.clone(),

@@ -30,6 +30,7 @@ fn detection(t: Time, p: Vec3) -> PadDetection {
         pixel: [376.0, 240.0],
         ring_diameter_px: 35.0,
         sigma_m: 0.04,
+        height_above_pad_m: None,
     }
 }
 

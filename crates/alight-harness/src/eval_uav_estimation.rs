@@ -148,8 +148,10 @@ fn fly(scenario: &Scenario, seed: u64) -> Result<MissionSums, TrialError> {
                 ..config.clone()
             },
             start,
+            scenario.stack().pad.height_m,
         )
     };
+    let mut previous_detections = Vec::with_capacity(16);
     let (mut fused_source, mut naive_source) =
         (with(UavStateSource::Fused), with(UavStateSource::Fc));
     let (mut fused, mut fused_phase) = (Sums::default(), [Sums::default(); 10]);
@@ -163,11 +165,14 @@ fn fly(scenario: &Scenario, seed: u64) -> Result<MissionSums, TrialError> {
             before.and_then(|o| o.phase),
             before.and_then(|o| o.car_estimate),
         );
+        previous_detections.clear();
+        previous_detections.extend_from_slice(trial.pilot_detections());
         trial.step();
         let sensors = UavSensors {
             odometry: trial.odometry(),
             fixes: trial.rtk_fixes(),
             range_m: range,
+            detections: &previous_detections,
         };
         let f = fused_source.update(t, &sensors, phase, car.as_ref(), &truth);
         let n = naive_source.update(t, &sensors, phase, car.as_ref(), &truth);

@@ -42,7 +42,7 @@ impl DetectionSource for PerceivedCamera<'_> {
 
     fn false_detection(&self, frame: &FrameOutput, pixel: [f64; 2]) -> Option<PadDetection> {
         self.perception
-            .localize_pixel(frame.t_exposure, &frame.pose, pixel)
+            .localize_pixel(frame.t_exposure, &frame.pose, pixel, None)
     }
 
     fn image_size(&self) -> [u32; 2] {

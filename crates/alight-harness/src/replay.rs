@@ -267,7 +267,13 @@ pub fn replay(log: &FlightLog, stack: Option<&StackConfig>) -> Result<ReplayRepo
         .ok()
         .and_then(|v| v.parse::<u32>().ok())
         .is_some_and(|v| v >= 2);
-    let mut source = StateSource::new(&flying.estimator.uav, world.uav_state().p_w);
+    let mut source = StateSource::new(
+        &flying.estimator.uav,
+        world.uav_state().p_w,
+        flying.pad.height_m,
+    );
+    // The state source takes the detections of the previous period (as the trial does).
+    let mut previous_detections: Vec<PadDetection> = Vec::with_capacity(64);
     let mut previous: Option<PilotOutput> = None;
     let mut odometry: Vec<FcOdometry> = Vec::with_capacity(16);
     let mut fixes: Vec<GnssFix> = Vec::with_capacity(16);
@@ -291,6 +297,7 @@ pub fn replay(log: &FlightLog, stack: Option<&StackConfig>) -> Result<ReplayRepo
         let Some(logged) = outputs.get(&input.tick) else {
             break;
         };
+        std::mem::swap(&mut previous_detections, &mut detections);
         detections.clear();
         detections.extend(input.detections.iter().map(|d| d.detection()));
         let logged_state = input.uav.state();
@@ -305,6 +312,7 @@ pub fn replay(log: &FlightLog, stack: Option<&StackConfig>) -> Result<ReplayRepo
                 odometry: &odometry,
                 fixes: &fixes,
                 range_m,
+                detections: &previous_detections,
             };
             let phase = previous.and_then(|o| o.phase);
             let car = previous.and_then(|o| o.car_estimate);

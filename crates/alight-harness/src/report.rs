@@ -97,6 +97,11 @@ pub struct TrialReport {
     pub touchdown_error_m: Option<f64>,
     /// Speed of the UAV relative to the pad at touchdown, m/s.
     pub touchdown_relative_speed_mps: Option<f64>,
+    /// When the stack switched its motors off (its touchdown detection), s after the touchdown
+    /// (negative: before it, the UAV dropped onto the roof); `null` unless landed and detected
+    /// within the magnets' hold (`TOUCHDOWN_DETECTION_LIMIT_S`).
+    #[serde(default)]
+    pub touchdown_detected_after_s: Option<f64>,
     /// When it fell off: the touchdown and the limits it broke (`null` otherwise).
     #[serde(default)]
     pub fall: Option<FallCause>,

@@ -139,7 +139,15 @@ pub struct Trial {
     t: Time,
     end: Time,
     ending: Option<Ending>,
+    /// The magnets caught the UAV: the landing, and by when the stack must have switched its
+    /// motors off (module docs).
+    held: Option<(Ending, Time)>,
+    /// When the stack first switched its motors off.
+    motors_off_at: Option<Time>,
 }
+
+/// How long the magnets hold the UAV on the roof waiting for the stack to detect its touchdown, s.
+pub const TOUCHDOWN_DETECTION_LIMIT_S: f64 = 3.0;
 
 fn empty_detection() -> PadDetection {
     PadDetection {
@@ -148,6 +156,7 @@ fn empty_detection() -> PadDetection {
         pixel: [0.0; 2],
         ring_diameter_px: 0.0,
         sigma_m: 0.0,
+        height_above_pad_m: None,
     }
 }
 
@@ -328,7 +337,11 @@ impl Trial {
             start_p: world.uav_state().p_w,
             touchdown_z: world_config.pad().height_m + leg,
             bounds: stack.mpc.axis_bounds(),
-            state_source: StateSource::new(&stack.estimator.uav, world.uav_state().p_w),
+            state_source: StateSource::new(
+                &stack.estimator.uav,
+                world.uav_state().p_w,
+                stack.pad.height_m,
+            ),
             world,
             pilot,
             perception,
@@ -373,6 +386,8 @@ impl Trial {
             t: Time::ZERO,
             end,
             ending: None,
+            held: None,
+            motors_off_at: None,
         })
     }
 
@@ -404,6 +419,12 @@ impl Trial {
     /// The RTK fixes that arrived at the start of the last period.
     pub fn rtk_fixes(&self) -> &[GnssFix] {
         &self.fixes[..self.fixes_count]
+    }
+
+    /// The detections the pilot got in the last period (the state source takes their heights
+    /// in the next).
+    pub fn pilot_detections(&self) -> &[PadDetection] {
+        &self.detections[..self.arrived_count]
     }
 
     /// Take the §7 sensor messages that arrived by now (beyond the capacity, the newest are
@@ -448,7 +469,7 @@ impl Trial {
 
     /// Whether the trial has ended.
     pub fn is_done(&self) -> bool {
-        self.ending.is_some() || self.t >= self.end
+        self.ending.is_some() || (self.t >= self.end && self.held.is_none())
     }
 
     /// Take the detections that arrived by now (steps 1–2 of the module docs).
@@ -477,11 +498,17 @@ impl Trial {
                     let d = a.detection;
                     let relocalized = perception
                         .believed_state(d.t_capture)
-                        .and_then(|pose| perception.localize_pixel(d.t_capture, &pose, d.pixel));
+                        .and_then(|pose| {
+                            perception.localize_pixel(
+                                d.t_capture,
+                                &pose,
+                                d.pixel,
+                                Some(d.ring_diameter_px),
+                            )
+                        });
                     if let Some(r) = relocalized {
                         a.detection = PadDetection {
                             sigma_m: d.sigma_m.max(r.sigma_m),
-                            ring_diameter_px: d.ring_diameter_px,
                             ..r
                         };
                         take(a);
@@ -523,10 +550,12 @@ impl Trial {
         let range = self.world.rangefinder();
         // The state the stack believes: from the sensors (truth only when the stack's
         // configuration asks for it, for comparison).
+        // The detections of the previous period (their heights above the pad) are still here.
         let sensors = UavSensors {
             odometry: &self.odometry[..self.odometry_count],
             fixes: &self.fixes[..self.fixes_count],
             range_m: range,
+            detections: &self.detections[..self.arrived_count],
         };
         let phase = self.last_output.and_then(|o| o.phase);
         let car = self.last_output.and_then(|o| o.car_estimate);
@@ -560,6 +589,7 @@ impl Trial {
                 odometry: &self.odometry[..self.odometry_count],
                 fixes: &self.fixes[..self.fixes_count],
                 range_m: range,
+                detections: &self.detections[..self.arrived_count],
             };
             recorder.tick(
                 tick,
@@ -594,6 +624,14 @@ impl Trial {
             AttitudeCommand::level(0.0)
         };
         self.last_output = Some(out);
+        if !out.motors_on && self.motors_off_at.is_none() {
+            self.motors_off_at = Some(t);
+        }
+        if let Some((landing, deadline)) = self.held {
+            if !out.motors_on || t >= deadline {
+                self.ending = Some(landing);
+            }
+        }
         self.world.set_command(command);
         if let Some(event) = self.world.advance() {
             if let Some(recorder) = &mut self.recorder {
@@ -607,12 +645,23 @@ impl Trial {
                 Contact::FellOff(cause) => (Outcome::FellOff, None, Some(cause)),
                 Contact::Crashed => (Outcome::Crashed, None, None),
             };
-            self.ending = Some(Ending {
+            let ending = Ending {
                 outcome,
                 at: event.at,
                 touchdown,
                 fall,
-            });
+            };
+            if outcome == Outcome::Landed
+                && self.task == Task::Mission
+                && self.motors_off_at.is_none()
+            {
+                // The magnets hold it; the trial goes on until the stack sees the touchdown.
+                self.world.hold_on_roof();
+                let limit = Time::from_secs_f64(TOUCHDOWN_DETECTION_LIMIT_S);
+                self.held = Some((ending, event.at + limit));
+            } else {
+                self.ending = Some(ending);
+            }
         }
         self.t = t + CONTROL_PERIOD;
     }
@@ -703,6 +752,9 @@ impl Trial {
     pub fn finish(mut self) -> (TrialReport, Option<TrialLog>) {
         let state = *self.world.uav_state();
         if self.ending.is_none() {
+            self.ending = self.held.map(|(landing, _)| landing);
+        }
+        if self.ending.is_none() {
             self.monitor.observe(
                 self.t,
                 &state.p_w,
@@ -727,6 +779,10 @@ impl Trial {
             fall: None,
         });
         let landed = outcome == Outcome::Landed;
+        let touchdown_detected_after_s = self
+            .motors_off_at
+            .filter(|_| landed)
+            .map(|off| off.as_secs_f64() - at.as_secs_f64());
         let oracle = (self.task == Task::Mission)
             .then(|| {
                 oracle_landing_time(
@@ -799,6 +855,7 @@ impl Trial {
             landing_time_s: landed.then(|| at.as_secs_f64()),
             touchdown_error_m: touchdown.map(|t| t.0),
             touchdown_relative_speed_mps: touchdown.map(|t| t.1),
+            touchdown_detected_after_s,
             fall,
             oracle_landing_time_s: oracle,
             phases,

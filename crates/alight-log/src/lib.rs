@@ -77,4 +77,4 @@ pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 /// The version of the log's layout (channels, messages, metadata keys); raised when one changes
 /// incompatibly.
-pub const LOG_FORMAT_VERSION: u32 = 2;
+pub const LOG_FORMAT_VERSION: u32 = 3;

@@ -104,6 +104,10 @@ pub struct DetectionMsg {
     pub ring_diameter_px: F,
     /// Localisation 1-σ, m.
     pub sigma_m: F,
+    /// The UAV's height above the pattern from the ring's size, m (absent: none; logs before
+    /// format 3 have none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height_above_pad_m: Option<F>,
 }
 
 impl DetectionMsg {
@@ -115,6 +119,7 @@ impl DetectionMsg {
             pixel: [F(d.pixel[0]), F(d.pixel[1])],
             ring_diameter_px: F(d.ring_diameter_px),
             sigma_m: F(d.sigma_m),
+            height_above_pad_m: d.height_above_pad_m.map(F),
         }
     }
 
@@ -126,6 +131,7 @@ impl DetectionMsg {
             pixel: [self.pixel[0].0, self.pixel[1].0],
             ring_diameter_px: self.ring_diameter_px.0,
             sigma_m: self.sigma_m.0,
+            height_above_pad_m: self.height_above_pad_m.map(|h| h.0),
         }
     }
 }

@@ -43,7 +43,8 @@ fn alight_defs() -> Value {
                 "p_w": {"$ref": "#/$defs/v3"},
                 "pixel": {"type": "array", "items": {"$ref": "#/$defs/num"}, "minItems": 2, "maxItems": 2},
                 "ring_diameter_px": {"$ref": "#/$defs/num"},
-                "sigma_m": {"$ref": "#/$defs/num"}
+                "sigma_m": {"$ref": "#/$defs/num"},
+                "height_above_pad_m": {"$ref": "#/$defs/num"}
             }
         },
         "command": {

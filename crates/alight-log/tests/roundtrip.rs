@@ -22,6 +22,7 @@ fn input(tick: u64) -> InputMsg {
                     pixel: [x, 0.1],
                     ring_diameter_px: 7.0,
                     sigma_m: 0.05,
+                    height_above_pad_m: None,
                 })
             })
             .collect(),

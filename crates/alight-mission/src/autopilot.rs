@@ -14,6 +14,7 @@ use crate::machine::{transition, MachineInputs};
 use crate::phase::Phase;
 use crate::pilot::{control_dt, handle_detections, Pilot, PilotInputs, PilotOutput};
 use crate::stack::StackConfig;
+use crate::touchdown::TouchdownDetector;
 use alight_control::mpc::{MpcError, MpcSetpoint, MpcTracker, HORIZON_LEN};
 use alight_control::so3::{So3Controller, So3Error};
 use alight_estimation::car_estimator::CarTracker;
@@ -47,6 +48,7 @@ pub struct Autopilot {
     setpoint: MpcSetpoint,
     offsets: [Time; HORIZON_LEN],
     last_t: Time,
+    touchdown: TouchdownDetector,
 }
 
 impl Autopilot {
@@ -69,6 +71,7 @@ impl Autopilot {
             setpoint: MpcSetpoint::hold(Vec3::zeros(), 0.0),
             offsets: MpcTracker::horizon_offsets().map(Time::from_secs_f64),
             last_t: Time::ZERO,
+            touchdown: TouchdownDetector::default(),
         })
     }
 
@@ -136,12 +139,19 @@ impl Autopilot {
     }
 
     fn machine_inputs(
-        &self,
+        &mut self,
         t: Time,
         uav: &UavState,
         estimate: Option<&CarState>,
         range_m: Option<f64>,
     ) -> MachineInputs {
+        let touchdown = self.phase == Phase::Land
+            && self
+                .touchdown
+                .update(&self.config, t, uav, self.touchdown_height_m, range_m);
+        if self.phase != Phase::Land {
+            self.touchdown.reset();
+        }
         let c = &self.config;
         let at_target = match self.phase {
             Phase::Failsafe => uav.p_w.z >= c.safe_height_m - 0.3,
@@ -168,8 +178,7 @@ impl Autopilot {
             horizontal_error_m,
             relative_speed_mps,
             straight_ahead,
-            touchdown: self.phase == Phase::Land
-                && range_m.is_some_and(|r| r <= c.touchdown_range_m),
+            touchdown,
             tilt_deg: (uav.q_wb * Vec3::z())
                 .z
                 .clamp(-1.0, 1.0)

@@ -54,8 +54,15 @@ pub struct MissionConfig {
     pub straight_lookahead_s: f64,
     /// Landing: the set point lies this far below the roof so the descent does not slow, m.
     pub land_target_below_roof_m: f64,
-    /// Motors off when the rangefinder reads at most this (the legs are on the roof), m.
+    /// Touchdown (`touchdown.rs`): a rangefinder reading of at most this at the roof is the
+    /// legs on it, m (for a mount where the roof reads above the sensor's minimum range).
     pub touchdown_range_m: f64,
+    /// … the estimated height within this of the centre's height with the legs on the pad, m.
+    pub touchdown_height_tolerance_m: f64,
+    /// … descending slower than this counts as stopped by the roof, m/s.
+    pub touchdown_stopped_speed_mps: f64,
+    /// … stopped at the roof for this long is a touchdown, s.
+    pub touchdown_confirm_s: f64,
     /// Abort the landing below this height above the ground (§5: 1.5 m).
     pub abort_height_m: f64,
     /// Abort the landing when the horizontal error grows beyond this, m.
@@ -87,6 +94,9 @@ impl Default for MissionConfig {
             straight_lookahead_s: 3.5,
             land_target_below_roof_m: 0.5,
             touchdown_range_m: 0.15,
+            touchdown_height_tolerance_m: 0.3,
+            touchdown_stopped_speed_mps: 0.25,
+            touchdown_confirm_s: 0.15,
             abort_height_m: 1.5,
             abort_error_m: 0.6,
             lost_after_s: 1.0,
@@ -129,6 +139,12 @@ impl MissionConfig {
                 ),
                 ("straight_curvature_per_m", self.straight_curvature_per_m),
                 ("touchdown_range_m", self.touchdown_range_m),
+                (
+                    "touchdown_height_tolerance_m",
+                    self.touchdown_height_tolerance_m,
+                ),
+                ("touchdown_stopped_speed_mps", self.touchdown_stopped_speed_mps),
+                ("touchdown_confirm_s", self.touchdown_confirm_s),
                 ("abort_height_m", self.abort_height_m),
                 ("abort_error_m", self.abort_error_m),
                 ("lost_after_s", self.lost_after_s),

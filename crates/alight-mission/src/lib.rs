@@ -11,6 +11,8 @@
 //!   vehicle;
 //! - [`pilots`]: small pilots (hover, step, follow) that exercise parts of the stack;
 //! - [`stack`]: the stack's one configuration, [`StackConfig`];
+//! - [`touchdown`]: when the legs are on the roof (the motors go off), without trusting the
+//!   rangefinder alone;
 //! - [`state_source`]: the UAV state the stack flies on (§7: fused from the sensors, the flight
 //!   controller's as it is, or a simulator's truth for comparison).
 //!
@@ -25,6 +27,7 @@ pub mod pilot;
 pub mod pilots;
 pub mod stack;
 pub mod state_source;
+pub mod touchdown;
 
 pub use autopilot::{Autopilot, AutopilotError};
 pub use config::{MissionConfig, SearchStrategy};

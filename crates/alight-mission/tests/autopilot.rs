@@ -40,6 +40,7 @@ fn fly(stack: &StackConfig, seconds: f64) -> Flight {
             pixel: [376.0, 240.0],
             ring_diameter_px: 60.0,
             sigma_m: 0.03,
+            height_above_pad_m: None,
         };
         let detections: &[PadDetection] = if seen { &[detection] } else { &[] };
         // The rangefinder: distance from 0.1 m below the centre of mass to the roof below it.

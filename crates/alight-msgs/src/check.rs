@@ -20,6 +20,18 @@ pub fn non_negative(prefix: &str, fields: &[(&str, f64)], out: &mut Vec<String>)
     }
 }
 
+/// Every time window `[start_s, end_s]` of `key` that does not start at ≥ 0 and end after its
+/// start adds a message naming `key[i]`.
+pub fn windows(key: &str, windows: &[[f64; 2]], out: &mut Vec<String>) {
+    for (i, [a, b]) in windows.iter().enumerate() {
+        if !(a.is_finite() && b.is_finite() && *a >= 0.0 && b > a) {
+            out.push(format!(
+                "{key}[{i}] = [{a}, {b}]: start ≥ 0 and end after start"
+            ));
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -19,4 +19,7 @@ pub struct PadDetection {
     pub ring_diameter_px: f64,
     /// 1-σ horizontal position uncertainty claimed by the localizer, m.
     pub sigma_m: f64,
+    /// The UAV centre's height above the pattern from the ring's apparent size and the believed
+    /// attitude, m (§7.2's vision height; `None` when the size gives none).
+    pub height_above_pad_m: Option<f64>,
 }

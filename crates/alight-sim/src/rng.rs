@@ -24,6 +24,8 @@ pub enum Stream {
     FcOdometry = 7,
     /// The RTK receiver: noise, random outages.
     Rtk = 8,
+    /// The rangefinder: noise, dropouts.
+    Rangefinder = 9,
 }
 
 /// The random stream `id` of the trial with `seed`.

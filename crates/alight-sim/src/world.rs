@@ -6,13 +6,18 @@
 //! steps, each one flight-controller tick, one wind step, one RK4 step of the rigid body), checks
 //! the contact between the legs and the roof or the ground after every step, holds the legs on the
 //! ground before take-off, and exposes the camera's frames at their times. It allocates nothing.
+//! The rangefinder is read at the end of each period.
+//!
+//! After a landing the trial may ask the world to hold the UAV on the roof
+//! ([`World::hold_on_roof`]): the magnets keep it where it touched, moving with the car, and the
+//! sensors go on, so the stack's own touchdown detection is exercised.
 
 use crate::airframe::Airframe;
 use crate::car::{CarConfig, CarTrajectory};
 use crate::contact::{check_contact, Contact, ContactConfig};
 use crate::sensors::camera::{CameraSensorConfig, CameraSource};
 use crate::sensors::fc_odometry::{FcOdometryConfig, FcOdometrySim};
-use crate::sensors::rangefinder::{rangefinder, RangefinderConfig};
+use crate::sensors::rangefinder::{RangefinderConfig, RangefinderSim};
 use crate::sensors::rendered::RenderedCamera;
 use crate::sensors::rtk::{RtkConfig, RtkSim};
 use crate::sensors::standin::{CameraStandIn, CameraStandInError};
@@ -121,14 +126,7 @@ impl WorldConfig {
         out.extend(self.contact.problems());
         out.extend(self.fc_odometry.problems());
         out.extend(self.rtk.problems());
-        let rf = &self.rangefinder;
-        if !(rf.max_range_m > 0.0 && rf.max_range_m <= 1000.0 && (0.0..=5.0).contains(&rf.offset_m))
-        {
-            out.push(
-                "rangefinder.max_range_m must be in (0, 1000] and rangefinder.offset_m in [0, 5]"
-                    .to_string(),
-            );
-        }
+        out.extend(self.rangefinder.problems());
         let attitude = [
             (
                 "attitude_gain_roll_pitch",
@@ -197,7 +195,9 @@ pub struct World {
     airframe: Airframe,
     car: CarTrajectory,
     contact: ContactConfig,
-    rangefinder: RangefinderConfig,
+    rangefinder: RangefinderSim,
+    /// The rangefinder's reading of the state at `t`.
+    range_m: Option<f64>,
     camera: WorldCamera,
     next_frame: Time,
     t: Time,
@@ -207,6 +207,17 @@ pub struct World {
     roof_z: f64,
     fc_odometry: FcOdometrySim,
     rtk: RtkSim,
+    /// After a landing the magnets hold the UAV on the roof (module docs).
+    held: Option<HeldOnRoof>,
+}
+
+/// Where the magnets hold the UAV on the roof: its centre in the car's frame and its yaw
+/// against the car's heading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct HeldOnRoof {
+    along_m: f64,
+    left_m: f64,
+    yaw_rad: f64,
 }
 
 impl World {
@@ -274,7 +285,8 @@ impl World {
             airframe,
             car,
             contact: config.contact.clone(),
-            rangefinder: config.rangefinder.clone(),
+            rangefinder: RangefinderSim::new(&config.rangefinder, seed),
+            range_m: None,
             camera,
             next_frame: Time::ZERO,
             t: Time::ZERO,
@@ -282,7 +294,14 @@ impl World {
             roof_z: config.car.pad_height_m,
             fc_odometry: FcOdometrySim::new(&config.fc_odometry, seed),
             rtk: RtkSim::new(&config.rtk, seed),
-        })
+            held: None,
+        }
+        .with_first_reading())
+    }
+
+    fn with_first_reading(mut self) -> Self {
+        self.read_rangefinder();
+        self
     }
 
     /// The flight controller's next odometry message that arrived by now.
@@ -325,14 +344,16 @@ impl World {
         self.airframe.wind_velocity()
     }
 
-    /// The rangefinder's reading now.
+    /// The rangefinder's reading now (taken at the end of each period, and on placing the UAV).
     pub fn rangefinder(&self) -> Option<f64> {
-        rangefinder(
-            &self.rangefinder,
-            &self.contact,
-            self.airframe.state(),
-            &self.car.interpolated_state(self.t),
-        )
+        self.range_m
+    }
+
+    fn read_rangefinder(&mut self) {
+        let car = self.car.interpolated_state(self.t);
+        self.range_m = self
+            .rangefinder
+            .read(self.t, &self.contact, self.airframe.state(), &car);
     }
 
     /// The camera.
@@ -355,6 +376,49 @@ impl World {
     pub fn place_uav(&mut self, state: UavState) {
         *self.airframe.state_mut() = state;
         self.airborne = state.p_w.z > self.contact.leg_length_m + 0.5;
+        self.read_rangefinder();
+    }
+
+    /// After a landing: the magnets hold the UAV where it touched the roof; from now on it moves
+    /// with the car, level, whatever it commands, and the sensors go on reading (so the stack's
+    /// touchdown detection can be measured).
+    pub fn hold_on_roof(&mut self) {
+        let car = self.car.interpolated_state(self.t);
+        let state = self.airframe.state();
+        let d = state.p_w - car.p_w;
+        let (s, c) = car.heading.sin_cos();
+        let (_, _, yaw) = state.q_wb.euler_angles();
+        self.held = Some(HeldOnRoof {
+            along_m: c * d.x + s * d.y,
+            left_m: -s * d.x + c * d.y,
+            yaw_rad: yaw - car.heading,
+        });
+        self.hold_at(self.t);
+        self.read_rangefinder();
+    }
+
+    /// Whether the magnets hold the UAV on the roof.
+    pub fn held_on_roof(&self) -> bool {
+        self.held.is_some()
+    }
+
+    fn hold_at(&mut self, t: Time) {
+        let Some(h) = self.held else {
+            return;
+        };
+        let car = self.car.interpolated_state(t);
+        let (s, c) = car.heading.sin_cos();
+        let offset = Vec3::new(
+            c * h.along_m - s * h.left_m,
+            s * h.along_m + c * h.left_m,
+            self.contact.leg_length_m,
+        );
+        *self.airframe.state_mut() = UavState {
+            p_w: car.p_w + offset,
+            v_w: car.v_w(),
+            q_wb: alight_msgs::Quat::from_euler_angles(0.0, 0.0, car.heading + h.yaw_rad),
+            omega_b: Vec3::new(0.0, 0.0, car.speed * car.curvature),
+        };
     }
 
     /// Hand the flight controller a new attitude target (held until the next).
@@ -371,6 +435,16 @@ impl World {
         self.fc_odometry.sample(self.t, &state);
         self.rtk.sample(self.t, &state);
         let mut physics_t = self.t;
+        if self.held.is_some() {
+            for _ in 0..self.physics_steps {
+                physics_t = physics_t + self.airframe.period();
+                self.hold_at(physics_t);
+                self.capture_due(physics_t);
+            }
+            self.t = physics_t;
+            self.read_rangefinder();
+            return None;
+        }
         for _ in 0..self.physics_steps {
             let previous_leg_z = self.airframe.state().p_w.z - leg;
             self.airframe.step();
@@ -404,17 +478,23 @@ impl World {
                 }
             }
             self.airborne |= state.p_w.z > leg + 0.5;
-            let state = *self.airframe.state();
-            match &mut self.camera {
-                WorldCamera::StandIn(c) => {
-                    c.capture_due(&mut self.next_frame, physics_t, &state, &self.car)
-                }
-                WorldCamera::Rendered(c) => {
-                    c.capture_due(&mut self.next_frame, physics_t, &state, &self.car)
-                }
-            }
+            self.capture_due(physics_t);
         }
         self.t = physics_t;
+        self.read_rangefinder();
         None
+    }
+
+    /// Expose the camera's frames due by `physics_t`.
+    fn capture_due(&mut self, physics_t: Time) {
+        let state = *self.airframe.state();
+        match &mut self.camera {
+            WorldCamera::StandIn(c) => {
+                c.capture_due(&mut self.next_frame, physics_t, &state, &self.car)
+            }
+            WorldCamera::Rendered(c) => {
+                c.capture_due(&mut self.next_frame, physics_t, &state, &self.car)
+            }
+        }
     }
 }

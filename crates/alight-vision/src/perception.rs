@@ -237,25 +237,34 @@ impl Perception {
         FrameOutcome::Processed { detection, pose }
     }
 
-    /// Where this localizer would put a pattern seen at `pixel` from `pose` (for false positives
-    /// injected into the detection stream): the ray through the pixel met with the pad plane,
-    /// with the σ of a detection there and the ring size a real pattern would have at that range.
+    /// Where this localizer would put a pattern seen at `pixel` from `pose` (a detector's pixel
+    /// from elsewhere: the camera stand-in, false positives injected into the detection stream):
+    /// the ray through the pixel met with the pad plane, with the σ of a detection there. With
+    /// the ring's measured diameter the height above the pad follows from it (the range the size
+    /// gives: outer diameter / (diameter × the angle per pixel there)); without it the ring is
+    /// given the size a real pattern would have at that range, and no height.
     pub fn localize_pixel(
         &self,
         t: Time,
         pose: &UavState,
         pixel: [f64; 2],
+        ring_diameter_px: Option<f64>,
     ) -> Option<PadDetection> {
         let l = &self.localizer;
         let on = on_pad_plane(l, &self.camera, &self.mount, pose, pixel, self.pad_height_m)?;
         let sigma_m = on.sigma_m.max(l.min_sigma_m);
-        let ring_diameter_px = l.ring_outer_diameter_m / (on.range_m * on.rad_per_px).max(1e-9);
+        let predicted_px = l.ring_outer_diameter_m / (on.range_m * on.rad_per_px).max(1e-9);
+        let measured = ring_diameter_px.filter(|d| d.is_finite() && *d > 0.0);
+        let height_above_pad_m = measured.and_then(|d| {
+            on.height_from_size(pose.p_w.z, l.ring_outer_diameter_m / (d * on.rad_per_px))
+        });
         (sigma_m.is_finite() && on.range_m.is_finite()).then_some(PadDetection {
             t_capture: t,
             p_w: on.p_w,
             pixel,
-            ring_diameter_px,
+            ring_diameter_px: measured.unwrap_or(predicted_px),
             sigma_m,
+            height_above_pad_m,
         })
     }
 }
@@ -319,7 +328,7 @@ mod tests {
         let mut pose = UavState::at_rest(Vec3::new(3.0, -2.0, 6.5));
         pose.q_wb = Quat::from_euler_angles(0.0, 0.0, 0.4);
         let d = p
-            .localize_pixel(Time::from_millis(7), &pose, [376.0, 240.0])
+            .localize_pixel(Time::from_millis(7), &pose, [376.0, 240.0], None)
             .expect("the optical axis meets the plane");
         // The optical centre is 0.1 m below the centre of mass: straight down to the plane.
         assert!((d.p_w - Vec3::new(3.0, -2.0, 1.5)).norm() < 1e-9, "{d:?}");

@@ -58,6 +58,16 @@ pub struct UavEstimatorConfig {
     /// The rangefinder is not used while the car's estimate is within this horizontal
     /// distance, m (it may read the roof).
     pub rangefinder_car_radius_m: f64,
+    /// The detector's height: 1-σ as a fraction of the height (the ring's size error).
+    pub vision_height_sigma: f64,
+    /// … at least this, m.
+    pub vision_height_min_sigma_m: f64,
+    /// … a larger step against the estimate is an outlier, m.
+    pub vision_height_max_jump_m: f64,
+    /// … not used from higher than this, m (the ring too small to size).
+    pub vision_height_max_m: f64,
+    /// … only from a detection within this horizontal distance of the car's estimate, m.
+    pub vision_car_radius_m: f64,
     /// Time constant of the velocity's complementary filter, s: slower than this the velocity
     /// is the estimated position's derivative, faster the flight controller's velocity.
     pub velocity_tau_s: f64,
@@ -82,6 +92,11 @@ impl Default for UavEstimatorConfig {
             rangefinder_offset_m: 0.1,
             rangefinder_max_jump_m: 0.5,
             rangefinder_car_radius_m: 4.0,
+            vision_height_sigma: 0.04,
+            vision_height_min_sigma_m: 0.03,
+            vision_height_max_jump_m: 0.5,
+            vision_height_max_m: 6.0,
+            vision_car_radius_m: 1.5,
             velocity_tau_s: 1.0,
             yaw_baseline_m: 4.0,
             yaw_gain: 0.3,
@@ -106,6 +121,11 @@ impl UavEstimatorConfig {
             ("rangefinder_max_jump_m", self.rangefinder_max_jump_m),
             ("rangefinder_car_radius_m", self.rangefinder_car_radius_m),
             ("velocity_tau_s", self.velocity_tau_s),
+            ("vision_height_sigma", self.vision_height_sigma),
+            ("vision_height_min_sigma_m", self.vision_height_min_sigma_m),
+            ("vision_height_max_jump_m", self.vision_height_max_jump_m),
+            ("vision_height_max_m", self.vision_height_max_m),
+            ("vision_car_radius_m", self.vision_car_radius_m),
             ("yaw_baseline_m", self.yaw_baseline_m),
         ];
         for (key, v) in positive {

@@ -9,8 +9,9 @@
 //! - **Compass offset**: the angle between the RTK track and the flight controller's track over
 //!   a few metres of travel, filtered.
 //! - **Vertical** (§7.2): the flight controller's (barometric) height by the same increments,
-//!   corrected by RTK fixed only and by the rangefinder when the caller says it sees the ground;
-//!   every source is gated, and a run of outliers switches it off for a while (anomaly
+//!   corrected by RTK fixed only, by the rangefinder when the caller says it sees the ground, and
+//!   by the detector's height above the pad (the ring's apparent size; §7.2's vision height)
+//!   when the caller says the detection is the pad it lands on; every source is gated, and a run of outliers switches it off for a while (anomaly
 //!   detection).
 //! - **Velocity**: a complementary filter: the estimated position's derivative below
 //!   `velocity_tau_s`, the flight controller's velocity above, so it is smooth and consistent
@@ -35,6 +36,8 @@ pub struct VerticalSources {
     pub rtk: bool,
     /// The rangefinder, reading the ground (false while the car may be below).
     pub rangefinder: bool,
+    /// The detector's height above the pad (the landing phases, a detection of the tracked car).
+    pub vision: bool,
 }
 
 impl Default for VerticalSources {
@@ -42,8 +45,20 @@ impl Default for VerticalSources {
         VerticalSources {
             rtk: true,
             rangefinder: true,
+            vision: false,
         }
     }
+}
+
+/// The detector's height of the UAV above the pad (§7.2's vision height).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VisionHeight {
+    /// When the image was exposed.
+    pub t_capture: Time,
+    /// The UAV centre's height above the pattern, m.
+    pub height_above_pad_m: f64,
+    /// The pad's height above the ground (the stack's belief), m.
+    pub pad_height_m: f64,
 }
 
 /// The estimator's health: what it used and what it switched off.
@@ -57,6 +72,8 @@ pub struct UavEstimateHealth {
     pub rtk_vertical: SourceHealth,
     /// Rangefinder corrections.
     pub rangefinder: SourceHealth,
+    /// The detector's height corrections.
+    pub vision: SourceHealth,
     /// The estimated compass offset, rad.
     pub yaw_offset_rad: f64,
     /// EKF resets seen.
@@ -141,6 +158,7 @@ impl UavEstimator {
                 rtk_horizontal: SourceHealth::default(),
                 rtk_vertical: SourceHealth::default(),
                 rangefinder: SourceHealth::default(),
+                vision: SourceHealth::default(),
                 yaw_offset_rad: 0.0,
                 fc_resets: 0,
                 fc_age_s: f64::INFINITY,
@@ -317,15 +335,42 @@ impl UavEstimator {
         );
     }
 
+    /// Take one detector height (late: applied at its exposure time). 1-σ:
+    /// `vision_height_sigma` of the height, at least `vision_height_min_sigma_m`; a step beyond
+    /// `vision_height_max_jump_m` is an outlier (a false detection, a mis-measured ring).
+    fn vision_height(&mut self, v: &VisionHeight, now: Time) {
+        let (height_m, t_capture, pad_height_m) = (v.height_above_pad_m, v.t_capture, v.pad_height_m);
+        let c = &self.config;
+        if !(height_m.is_finite() && height_m > 0.0 && height_m <= c.vision_height_max_m) {
+            return;
+        }
+        let Some(track) = self.track_at(t_capture) else {
+            return;
+        };
+        let gate = Gate {
+            max_innovation_m: c.vision_height_max_jump_m,
+            ..self.gate()
+        };
+        let sigma = (c.vision_height_sigma * height_m).max(c.vision_height_min_sigma_m);
+        self.channels[2].correct(
+            pad_height_m + height_m - track.z,
+            sigma,
+            &gate,
+            &mut self.health.vision,
+            now.as_secs_f64(),
+        );
+    }
+
     /// One control period at `now`: the odometry and fixes that arrived, the rangefinder's
-    /// reading, the vertical sources allowed; the estimate at `now` (`None` before the flight
-    /// controller's first message).
+    /// reading, the detector's heights, the vertical sources allowed; the estimate at `now`
+    /// (`None` before the flight controller's first message).
     pub fn update(
         &mut self,
         now: Time,
         odometry: &[FcOdometry],
         fixes: &[GnssFix],
         range_m: Option<f64>,
+        vision: &[VisionHeight],
         sources: VerticalSources,
     ) -> Option<UavEstimate> {
         for m in odometry {
@@ -343,6 +388,11 @@ impl UavEstimator {
         }
         if let (Some(r), true) = (range_m, sources.rangefinder) {
             self.rangefinder(r, now);
+        }
+        if sources.vision {
+            for v in vision {
+                self.vision_height(v, now);
+            }
         }
         let c = &self.config;
         for ch in &mut self.channels {

@@ -51,6 +51,13 @@ pub struct CameraSensorConfig {
     pub dropout_burst_mean_s: f64,
     /// Faults: fraction of frames with one false detection somewhere in view.
     pub false_positive_rate: f64,
+    /// Faults: frames exposed in `[start_s, end_s]` have their ring measured
+    /// `ring_confusion_scale` times its size (an inner ring taken for the outer; `[0, 0]`: none).
+    pub ring_confusion_s: [f64; 2],
+    /// Faults: the factor of that mis-measurement.
+    pub ring_confusion_scale: f64,
+    /// Stand-in: relative 1-σ error of the measured ring diameter.
+    pub ring_diameter_noise: f64,
     /// Stand-in: pixel noise σ of the detected centre, constant part, pixels.
     pub pixel_noise_std_px: f64,
     /// Stand-in: pixel noise σ growth per pixel of apparent ring diameter (dimensionless).
@@ -75,6 +82,9 @@ impl Default for CameraSensorConfig {
             dropout_burst_per_min: 0.0,
             dropout_burst_mean_s: 0.5,
             false_positive_rate: 0.01,
+            ring_confusion_s: [0.0, 0.0],
+            ring_confusion_scale: 0.6,
+            ring_diameter_noise: 0.02,
             pixel_noise_std_px: 0.07,
             pixel_noise_per_diameter: 0.0064,
             attitude_error_std_deg: 0.3,
@@ -96,6 +106,8 @@ impl CameraSensorConfig {
             dropout_burst_per_min: self.dropout_burst_per_min,
             dropout_burst_mean_s: self.dropout_burst_mean_s,
             false_positive_rate: self.false_positive_rate,
+            ring_confusion_s: self.ring_confusion_s,
+            ring_confusion_scale: self.ring_confusion_scale,
         }
     }
 
@@ -143,7 +155,20 @@ impl CameraSensorConfig {
             ("dropout_burst_per_min", self.dropout_burst_per_min, 600.0),
             ("false_positive_rate", self.false_positive_rate, 1.0),
             ("min_ring_diameter_px", self.min_ring_diameter_px, 10_000.0),
+            ("ring_diameter_noise", self.ring_diameter_noise, 0.5),
         ];
+        let [from, to] = self.ring_confusion_s;
+        if !(from.is_finite() && to.is_finite() && from >= 0.0 && to >= from) {
+            out.push(format!(
+                "camera.ring_confusion_s = [{from}, {to}]: need 0 ≤ start ≤ end"
+            ));
+        }
+        if !(self.ring_confusion_scale > 0.0 && self.ring_confusion_scale <= 10.0) {
+            out.push(format!(
+                "camera.ring_confusion_scale must be in (0, 10], got {}",
+                self.ring_confusion_scale
+            ));
+        }
         for (key, value, max) in bounded {
             if !(0.0..=max).contains(&value) {
                 out.push(format!("camera.{key} must be in [0, {max}], got {value}"));

@@ -16,6 +16,11 @@
 //!    uniformly random pixel whose ray meets the pad's plane (up to 64 draws), placed by the
 //!    source's own localizer ([`DetectionSource::false_detection`]).
 //!
+//! 5. **Ring confusion** (scripted, no draw). A frame exposed inside the `ring_confusion_s`
+//!    window has its ring measured `ring_confusion_scale` times its size (the detector took an
+//!    inner ring for the outer one): the ring diameter and the vision height it gives
+//!    (÷ scale) are wrong, the position not; a §7 estimator that trusted it would step its height.
+//!
 //! Detections wait in a fixed ring of [`QUEUE_CAPACITY`]; when it is full the oldest is dropped
 //! and counted. No allocation after [`DetectionFaults::new`].
 
@@ -47,6 +52,10 @@ pub struct FaultConfig {
     pub dropout_burst_mean_s: f64,
     /// Fraction of frames with a false detection.
     pub false_positive_rate: f64,
+    /// Frames exposed in `[start_s, end_s]` have their ring mis-measured (module docs, 5).
+    pub ring_confusion_s: [f64; 2],
+    /// … by this factor of its diameter.
+    pub ring_confusion_scale: f64,
 }
 
 impl FaultConfig {
@@ -60,6 +69,8 @@ impl FaultConfig {
             dropout_burst_per_min: 0.0,
             dropout_burst_mean_s: 1.0,
             false_positive_rate: 0.0,
+            ring_confusion_s: [0.0, 0.0],
+            ring_confusion_scale: 1.0,
         }
     }
 }
@@ -177,7 +188,14 @@ impl DetectionFaults {
         let available_at =
             (frame.t_exposure + Time::from_secs_f64(latency)).max(self.last_available);
         let mut queued = false;
-        if let Some(d) = frame.detection {
+        let [from, to] = c.ring_confusion_s;
+        let confused = (from..to).contains(&frame.t_exposure.as_secs_f64());
+        if let Some(mut d) = frame.detection {
+            if confused {
+                let scale = c.ring_confusion_scale;
+                d.ring_diameter_px *= scale;
+                d.height_above_pad_m = d.height_above_pad_m.map(|h| h / scale);
+            }
             if self.in_burst {
                 self.stats.dropped += 1;
                 self.stats.in_bursts += 1;
@@ -232,6 +250,7 @@ pub fn detection_at(t: Time, p_w: Vec3) -> PadDetection {
         pixel: [0.0; 2],
         ring_diameter_px: 50.0,
         sigma_m: 0.05,
+        height_above_pad_m: None,
     }
 }
 
@@ -254,7 +273,10 @@ mod tests {
                 self.next += 1;
                 FrameOutput {
                     t_exposure: t,
-                    detection: Some(detection_at(t, Vec3::new(1.0, 2.0, 1.5))),
+                    detection: Some(PadDetection {
+                        height_above_pad_m: Some(3.5),
+                        ..detection_at(t, Vec3::new(1.0, 2.0, 1.5))
+                    }),
                     pose: UavState::at_rest(Vec3::new(0.0, 0.0, 5.0)),
                 }
             })
@@ -277,6 +299,25 @@ mod tests {
             dropout_burst_per_min: 0.0,
             dropout_burst_mean_s: 0.5,
             false_positive_rate: 0.01,
+            ..FaultConfig::none(30.0)
+        }
+    }
+
+    #[test]
+    fn ring_confusion_mis_sizes_the_ring_inside_its_window_only() {
+        let c = FaultConfig {
+            ring_confusion_s: [1.0, 2.0],
+            ring_confusion_scale: 0.5,
+            ..FaultConfig::none(30.0)
+        };
+        let (arrived, _) = run(&c, 1, 3);
+        assert!(!arrived.is_empty());
+        for (_, a) in &arrived {
+            let d = a.detection;
+            let inside = (1.0..2.0).contains(&d.t_capture.as_secs_f64());
+            let expect = if inside { 25.0 } else { 50.0 };
+            assert_eq!(d.ring_diameter_px, expect, "{d:?}");
+            assert_eq!(d.height_above_pad_m, Some(if inside { 7.0 } else { 3.5 }));
         }
     }
 

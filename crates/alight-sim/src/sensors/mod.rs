@@ -25,7 +25,7 @@ pub mod standin;
 pub use camera::{CameraSensorConfig, CameraSource, DetectionSource, FrameOutput};
 pub use faults::{Arrival, DetectionFaults, FaultConfig, FaultStats};
 pub use fc_odometry::{FcOdometryConfig, FcOdometrySim, FcReset};
-pub use rangefinder::{rangefinder, RangefinderConfig};
+pub use rangefinder::{RangefinderConfig, RangefinderSim};
 pub use rendered::RenderedCamera;
 pub use rtk::{RtkConfig, RtkSim};
 pub use standin::CameraStandIn;

@@ -83,13 +83,7 @@ impl RtkConfig {
         {
             out.push("rtk.lever_arm_m: must be finite and within 5 m".to_string());
         }
-        for (i, [a, b]) in self.outages.iter().enumerate() {
-            if !(a.is_finite() && b.is_finite() && *a >= 0.0 && b > a) {
-                out.push(format!(
-                    "rtk.outages[{i}] = [{a}, {b}]: start ≥ 0 and end after start"
-                ));
-            }
-        }
+        alight_msgs::check::windows("rtk.outages", &self.outages, &mut out);
         for (key, v) in [
             ("random_outage_interval_s", self.random_outage_interval_s),
             ("random_outage_length_s", self.random_outage_length_s),

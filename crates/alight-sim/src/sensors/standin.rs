@@ -26,7 +26,7 @@
 //! [`DetectionSource::false_detection`] from the frame's perturbed pose, as step 3.
 //!
 //! Randomness: every draw comes from `rng::stream(seed, Stream::Camera)` in a fixed order per
-//! frame (2 pixel-noise, 3 attitude). No heap allocation after [`CameraStandIn::new`].
+//! frame (2 pixel-noise, 3 attitude, 1 ring-diameter). No heap allocation after [`CameraStandIn::new`].
 
 use super::camera::{CameraSensorConfig, DetectionSource, FrameOutput};
 use crate::rng::{stream, Stream};
@@ -142,6 +142,7 @@ impl CameraStandIn {
             normal(&mut self.rng),
             normal(&mut self.rng),
         ) * self.attitude_std_rad;
+        let diameter_error = 1.0 + self.config.ring_diameter_noise * normal(&mut self.rng);
         // The attitude the localizer believes: the truth perturbed in the world frame.
         let pose = UavState {
             q_wb: Quat::from_scaled_axis(att) * uav.q_wb,
@@ -161,8 +162,9 @@ impl CameraStandIn {
                         t_capture: t,
                         p_w,
                         pixel: noisy,
-                        ring_diameter_px: diameter,
+                        ring_diameter_px: diameter * diameter_error.max(0.1),
                         sigma_m,
+                        height_above_pad_m: None,
                     })
             });
         let frame = StandInFrame {
@@ -276,6 +278,7 @@ impl DetectionSource for CameraStandIn {
             pixel,
             ring_diameter_px: f * self.ring_diameter_m / range,
             sigma_m,
+            height_above_pad_m: None,
         })
     }
 

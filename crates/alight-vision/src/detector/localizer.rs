@@ -50,6 +50,8 @@ pub struct Localization {
     pub range_m: f64,
     /// The same distance from the ring's apparent size, m (`None` if the size is unusable).
     pub range_from_size_m: Option<f64>,
+    /// The UAV centre's height above the pad from that size ([`OnPlane::height_from_size`]).
+    pub height_from_size_m: Option<f64>,
 }
 
 /// Localise `det` with the default [`LocalizerConfig`].
@@ -83,12 +85,13 @@ pub fn localize_with(
     if !pad_height_m.is_finite() || !det.centre_px.iter().all(|v| v.is_finite()) {
         return None;
     }
+    let on = on_pad_plane(cfg, camera, mount, uav, det.centre_px, pad_height_m)?;
     let OnPlane {
         p_w,
         range_m,
         mut sigma_m,
         ..
-    } = on_pad_plane(cfg, camera, mount, uav, det.centre_px, pad_height_m)?;
+    } = on;
     // Cross-check: range from the ring's apparent size (major axis: not foreshortened).
     let e = &det.ellipse;
     let range_from_size_m = {
@@ -116,6 +119,7 @@ pub fn localize_with(
         sigma_m,
         range_m,
         range_from_size_m,
+        height_from_size_m: range_from_size_m.and_then(|d| on.height_from_size(uav.p_w.z, d)),
     })
 }
 
@@ -130,6 +134,19 @@ pub struct OnPlane {
     pub sigma_m: f64,
     /// The angle one pixel subtends there, rad.
     pub rad_per_px: f64,
+    /// The optical centre's height above the ground, m.
+    pub origin_z_m: f64,
+}
+
+impl OnPlane {
+    /// The height of the UAV's centre (at `uav_z_m`) above the pad plane if the pattern lies
+    /// `range_from_size_m` along the ray instead of where the ray meets the plane: the camera's
+    /// offset from the centre kept, its height above the pattern scaled by the two ranges' ratio.
+    pub fn height_from_size(&self, uav_z_m: f64, range_from_size_m: f64) -> Option<f64> {
+        let ratio = range_from_size_m / self.range_m.max(1e-9);
+        let h = (uav_z_m - self.origin_z_m) + (self.origin_z_m - self.p_w.z) * ratio;
+        (h.is_finite() && ratio > 0.0).then_some(h)
+    }
 }
 
 /// The ray through pixel `px` seen from `uav` met with the plane z = `pad_height_m`, with the σ
@@ -163,6 +180,7 @@ pub fn on_pad_plane(
         range_m,
         sigma_m: range_m * sigma_ang / cos_inc,
         rad_per_px,
+        origin_z_m: ray.origin_w.z,
     })
 }
 
@@ -174,5 +192,6 @@ pub fn pad_detection(det: &Detection, loc: &Localization, t_capture: Time) -> Pa
         pixel: det.centre_px,
         ring_diameter_px: det.ellipse.major_axis_px(),
         sigma_m: loc.sigma_m,
+        height_above_pad_m: loc.height_from_size_m,
     }
 }

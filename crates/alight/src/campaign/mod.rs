@@ -272,6 +272,7 @@ pub(crate) mod testing {
             landing_time_s: landed.then_some(landing),
             touchdown_error_m: landed.then(|| 0.4 * u(5)),
             touchdown_relative_speed_mps: landed.then(|| 0.5 * u(6)),
+            touchdown_detected_after_s: landed.then(|| 0.2 + 0.1 * u(8)),
             fall: None,
             oracle_landing_time_s: ((h >> 8) & 3 != 0).then(|| landing * (0.3 + 0.5 * u(7))),
             phases,

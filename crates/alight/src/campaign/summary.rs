@@ -464,6 +464,7 @@ mod tests {
             landing_time_s: t,
             touchdown_error_m: t.map(|t| t / 100.0),
             touchdown_relative_speed_mps: t.map(|t| t / 1000.0),
+            touchdown_detected_after_s: t.map(|_| 0.2),
             oracle_landing_time_s: oracle,
             ..fake_report("s", seed)
         }
