@@ -73,7 +73,14 @@ fn run(yaw_offset_deg: f64, outage: Option<(f64, f64)>, reset_at: Option<f64>) -
             });
         }
         let range = Some(s.p_w.z - 0.1);
-        let e = est.update(now, &odometry, &fixes, range, &[], VerticalSources::default());
+        let e = est.update(
+            now,
+            &odometry,
+            &fixes,
+            range,
+            &[],
+            VerticalSources::default(),
+        );
         let Some(e) = e else { continue };
         yaw = e.health.yaw_offset_rad.to_degrees();
         if let Some(p) = last_p {

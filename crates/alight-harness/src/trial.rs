@@ -496,16 +496,14 @@ impl Trial {
                     // The stand-in's pixel, localised by the stack with what it believed at the
                     // exposure.
                     let d = a.detection;
-                    let relocalized = perception
-                        .believed_state(d.t_capture)
-                        .and_then(|pose| {
-                            perception.localize_pixel(
-                                d.t_capture,
-                                &pose,
-                                d.pixel,
-                                Some(d.ring_diameter_px),
-                            )
-                        });
+                    let relocalized = perception.believed_state(d.t_capture).and_then(|pose| {
+                        perception.localize_pixel(
+                            d.t_capture,
+                            &pose,
+                            d.pixel,
+                            Some(d.ring_diameter_px),
+                        )
+                    });
                     if let Some(r) = relocalized {
                         a.detection = PadDetection {
                             sigma_m: d.sigma_m.max(r.sigma_m),

@@ -14,6 +14,8 @@ fn the_fused_estimate_beats_the_flight_controller_and_holds_through_faults() {
         "uav-rtk-float",
         "uav-baro-drift",
         "uav-fc-reset",
+        "uav-rangefinder-blocked",
+        "uav-vision-height-step",
     ]
     .iter()
     .map(|n| Scenario::load(n).unwrap())

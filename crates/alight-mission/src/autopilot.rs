@@ -145,11 +145,18 @@ impl Autopilot {
         estimate: Option<&CarState>,
         range_m: Option<f64>,
     ) -> MachineInputs {
-        let touchdown = self.phase == Phase::Land
-            && self
-                .touchdown
-                .update(&self.config, t, uav, self.touchdown_height_m, range_m);
-        if self.phase != Phase::Land {
+        let aborted = matches!(self.phase, Phase::AscendAndRepeat | Phase::Failsafe);
+        let strict = aborted;
+        let touchdown = (self.phase == Phase::Land || aborted)
+            && self.touchdown.update(
+                &self.config,
+                t,
+                uav,
+                self.touchdown_height_m,
+                range_m,
+                strict,
+            );
+        if !(self.phase == Phase::Land || aborted) {
             self.touchdown.reset();
         }
         let c = &self.config;

@@ -143,7 +143,10 @@ impl MissionConfig {
                     "touchdown_height_tolerance_m",
                     self.touchdown_height_tolerance_m,
                 ),
-                ("touchdown_stopped_speed_mps", self.touchdown_stopped_speed_mps),
+                (
+                    "touchdown_stopped_speed_mps",
+                    self.touchdown_stopped_speed_mps,
+                ),
                 ("touchdown_confirm_s", self.touchdown_confirm_s),
                 ("abort_height_m", self.abort_height_m),
                 ("abort_error_m", self.abort_error_m),

@@ -24,7 +24,7 @@ pub struct MachineInputs {
     pub relative_speed_mps: f64,
     /// The predicted road stays straight for the landing (always true when not required).
     pub straight_ahead: bool,
-    /// The rangefinder reads the touchdown distance (legs on the roof).
+    /// The legs are on the roof (`touchdown.rs`).
     pub touchdown: bool,
     /// Tilt of the UAV from level, degrees.
     pub tilt_deg: f64,
@@ -106,7 +106,10 @@ pub fn transition(phase: Phase, i: &MachineInputs, c: &MissionConfig) -> Phase {
             }
         }
         AscendAndRepeat => {
-            if !i.car_tracked {
+            if i.touchdown {
+                // The legs reached the roof before the climb began: the magnets hold them.
+                Landed
+            } else if !i.car_tracked {
                 if i.height_m < c.approach_height_m {
                     Failsafe
                 } else {
@@ -119,7 +122,9 @@ pub fn transition(phase: Phase, i: &MachineInputs, c: &MissionConfig) -> Phase {
             }
         }
         Failsafe => {
-            if i.at_target {
+            if i.touchdown {
+                Landed
+            } else if i.at_target {
                 FlyToWaitingPoint
             } else {
                 Failsafe
@@ -179,13 +184,17 @@ mod tests {
                     let next = transition(phase, i, &config);
                     reached.insert(next);
                     let lost = !i.car_tracked || i.detection_age_s > config.lost_after_s;
-                    // Landed is absorbing and reached only from Land on touchdown.
+                    // Landed is absorbing and reached only on touchdown from Land (or from an
+                    // aborted landing, ascend-and-repeat or failsafe, whose legs still reached
+                    // the roof).
                     if phase == Landed {
                         assert_eq!(next, Landed);
                     }
                     if next == Landed {
                         assert!(
-                            phase == Landed || (phase == Land && i.touchdown),
+                            phase == Landed
+                                || (matches!(phase, Land | AscendAndRepeat | Failsafe)
+                                    && i.touchdown),
                             "{phase:?} {i:?}"
                         );
                     }
@@ -224,6 +233,7 @@ mod tests {
                     // across the arena at low height.
                     if phase == AscendAndRepeat
                         && !i.car_tracked
+                        && !i.touchdown
                         && i.height_m < config.approach_height_m
                     {
                         assert_eq!(next, Failsafe);

@@ -8,13 +8,17 @@
 //!   centre with the legs on the pad (`touchdown_height_m`: pad height + leg length), is within
 //!   `touchdown_height_tolerance_m`.
 //! - **Has something stopped it?** In Land the set point lies below the roof, so the UAV
-//!   descends until the roof stops it: a vertical speed slower than `touchdown_stopped_speed_mps`
-//!   held for `touchdown_confirm_s` is the roof's push (the flight controller's velocity reaches
+//!   descends until the roof stops it: a vertical speed (up or down) slower than
+//!   `touchdown_stopped_speed_mps` held for `touchdown_confirm_s` is the roof's push (the flight controller's velocity reaches
 //!   the estimate within its delay). A rangefinder reading of at most `touchdown_range_m` (a
 //!   mount where the roof reads above the minimum range) answers it at once.
 //!
 //! Both must hold. Further from the roof (up to three tolerances, an estimate that drifted) the
 //! stop must hold five times as long. No single sensor switches the motors off.
+//!
+//! After an aborted landing (ascend and repeat, failsafe) the legs may still reach the roof before the
+//! climb begins, and the magnets hold them: there the detector is `strict`, at the roof and
+//! stopped for five times as long, so the turn from descent to climb is never taken for it.
 
 use crate::config::MissionConfig;
 use alight_msgs::{Time, UavState};
@@ -41,10 +45,11 @@ impl TouchdownDetector {
         uav: &UavState,
         touchdown_height_m: f64,
         range_m: Option<f64>,
+        strict: bool,
     ) -> bool {
         let above_roof = uav.p_w.z - touchdown_height_m;
         let tolerance = config.touchdown_height_tolerance_m;
-        let stopped = uav.v_w.z > -config.touchdown_stopped_speed_mps;
+        let stopped = uav.v_w.z.abs() < config.touchdown_stopped_speed_mps;
         if !stopped || above_roof > 3.0 * tolerance {
             self.stopped_since = None;
         } else if self.stopped_since.is_none() {
@@ -55,6 +60,9 @@ impl TouchdownDetector {
             .map_or(0.0, |since| (t - since).as_secs_f64());
         let confirm = config.touchdown_confirm_s;
         let at_roof = above_roof <= tolerance;
+        if strict {
+            return at_roof && stopped_for >= 5.0 * confirm;
+        }
         let range_contact = range_m.is_some_and(|r| r <= config.touchdown_range_m);
         (at_roof && (range_contact || stopped_for >= confirm)) || stopped_for >= 5.0 * confirm
     }
@@ -85,7 +93,7 @@ mod tests {
         (0..ticks).find_map(|k| {
             let t = Time::from_millis(from_ms + 10 * k);
             detector
-                .update(&c, t, s, TOUCHDOWN_Z, range)
+                .update(&c, t, s, TOUCHDOWN_Z, range, false)
                 .then_some(10 * k)
         })
     }
@@ -110,6 +118,36 @@ mod tests {
     fn a_short_reading_at_the_roof_is_a_touchdown_at_once() {
         let mut d = TouchdownDetector::default();
         assert_eq!(run(&mut d, 0, 10, &state(1.75, -0.8), Some(0.12)), Some(0));
+    }
+
+    #[test]
+    fn after_an_abort_only_a_long_stop_at_the_roof_counts() {
+        let c = MissionConfig::default();
+        let mut d = TouchdownDetector::default();
+        let at_roof = state(TOUCHDOWN_Z + 0.05, 0.1);
+        let strict = |d: &mut TouchdownDetector, k: i64| {
+            d.update(
+                &c,
+                Time::from_millis(10 * k),
+                &at_roof,
+                TOUCHDOWN_Z,
+                Some(0.1),
+                true,
+            )
+        };
+        let first = (0..200).find(|&k| strict(&mut d, k)).expect("detected");
+        assert!((first as f64 * 0.01 - 5.0 * c.touchdown_confirm_s).abs() < 0.011);
+        // Climbing away is not stopped.
+        let mut d = TouchdownDetector::default();
+        let climbing = state(TOUCHDOWN_Z + 0.1, 0.8);
+        assert!((0..200).all(|k| !d.update(
+            &c,
+            Time::from_millis(10 * k),
+            &climbing,
+            TOUCHDOWN_Z,
+            None,
+            true
+        )));
     }
 
     #[test]

@@ -240,9 +240,9 @@ impl Perception {
     /// Where this localizer would put a pattern seen at `pixel` from `pose` (a detector's pixel
     /// from elsewhere: the camera stand-in, false positives injected into the detection stream):
     /// the ray through the pixel met with the pad plane, with the σ of a detection there. With
-    /// the ring's measured diameter the height above the pad follows from it (the range the size
-    /// gives: outer diameter / (diameter × the angle per pixel there)); without it the ring is
-    /// given the size a real pattern would have at that range, and no height.
+    /// the ring's measured diameter the height above the pad follows from it (the ring subtends
+    /// α = diameter × the angle per pixel there, so it lies (D/2) / tan(α/2) away); without it
+    /// the ring is given the size a real pattern would have at that range, and no height.
     pub fn localize_pixel(
         &self,
         t: Time,
@@ -253,10 +253,14 @@ impl Perception {
         let l = &self.localizer;
         let on = on_pad_plane(l, &self.camera, &self.mount, pose, pixel, self.pad_height_m)?;
         let sigma_m = on.sigma_m.max(l.min_sigma_m);
-        let predicted_px = l.ring_outer_diameter_m / (on.range_m * on.rad_per_px).max(1e-9);
+        let half = 0.5 * l.ring_outer_diameter_m;
+        let predicted_px = 2.0 * (half / on.range_m).atan() / on.rad_per_px.max(1e-12);
         let measured = ring_diameter_px.filter(|d| d.is_finite() && *d > 0.0);
         let height_above_pad_m = measured.and_then(|d| {
-            on.height_from_size(pose.p_w.z, l.ring_outer_diameter_m / (d * on.rad_per_px))
+            let alpha = d * on.rad_per_px;
+            (alpha < 3.0)
+                .then(|| half / (0.5 * alpha).tan())
+                .and_then(|range| on.height_from_size(pose.p_w.z, range))
         });
         (sigma_m.is_finite() && on.range_m.is_finite()).then_some(PadDetection {
             t_capture: t,

@@ -292,7 +292,7 @@ pub fn tick_cost(scenario: &str, seeds: u64, seed0: u64, json: bool) -> ExitCode
 }
 
 /// The fault scenarios `alight eval uav-estimation` runs by default.
-pub const UAV_FAULT_SCENARIOS: &str = "uav-rtk-outage,uav-rtk-float,uav-baro-drift,uav-fc-reset";
+pub const UAV_FAULT_SCENARIOS: &str = "uav-rtk-outage,uav-rtk-float,uav-baro-drift,uav-fc-reset,uav-rangefinder-blocked,uav-vision-height-step";
 
 /// `alight eval uav-estimation`.
 pub fn uav_estimation(

@@ -339,7 +339,8 @@ impl UavEstimator {
     /// `vision_height_sigma` of the height, at least `vision_height_min_sigma_m`; a step beyond
     /// `vision_height_max_jump_m` is an outlier (a false detection, a mis-measured ring).
     fn vision_height(&mut self, v: &VisionHeight, now: Time) {
-        let (height_m, t_capture, pad_height_m) = (v.height_above_pad_m, v.t_capture, v.pad_height_m);
+        let (height_m, t_capture, pad_height_m) =
+            (v.height_above_pad_m, v.t_capture, v.pad_height_m);
         let c = &self.config;
         if !(height_m.is_finite() && height_m > 0.0 && height_m <= c.vision_height_max_m) {
             return;

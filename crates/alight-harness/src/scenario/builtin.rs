@@ -57,6 +57,14 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "uav-fc-reset",
         include_str!("../../../../scenarios/uav-fc-reset.toml"),
     ),
+    (
+        "uav-rangefinder-blocked",
+        include_str!("../../../../scenarios/uav-rangefinder-blocked.toml"),
+    ),
+    (
+        "uav-vision-height-step",
+        include_str!("../../../../scenarios/uav-vision-height-step.toml"),
+    ),
 ];
 
 /// Names of the built-in scenarios.

@@ -245,7 +245,10 @@ mod tests {
         // Tilted by 20°, the slant range is longer by 1/cos.
         tilted.q_wb = Quat::from_euler_angles(20f64.to_radians(), 0.0, 0.0);
         let slant = rf.read(Time::ZERO, &ct, &tilted, &c).unwrap();
-        assert!((slant - 4.0 / 20f64.to_radians().cos()).abs() < 0.01, "{slant}");
+        assert!(
+            (slant - 4.0 / 20f64.to_radians().cos()).abs() < 0.01,
+            "{slant}"
+        );
     }
 
     #[test]
@@ -297,8 +300,7 @@ mod tests {
             .filter_map(|_| rf.read(Time::from_secs_f64(3.0), &ct, &beside, &c))
             .collect();
         let mean = readings.iter().sum::<f64>() / readings.len() as f64;
-        let var =
-            readings.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / readings.len() as f64;
+        let var = readings.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / readings.len() as f64;
         assert!((mean - 4.0).abs() < 0.005, "{mean}");
         assert!((var.sqrt() - 0.02).abs() < 0.003, "{}", var.sqrt());
     }

@@ -128,6 +128,13 @@ pub struct Summary {
     pub touchdown_error_m: TailStats,
     /// Touchdown speed relative to the pad, over landed trials, m/s.
     pub touchdown_relative_speed_mps: TailStats,
+    /// When the stack switched its motors off after the touchdown (its touchdown detection),
+    /// over landed trials where it did within the magnets' hold, s.
+    #[serde(default)]
+    pub touchdown_detected_after_s: TailStats,
+    /// Landed trials whose touchdown the stack did not detect within the hold.
+    #[serde(default)]
+    pub touchdown_undetected: usize,
     /// landing_time_s / oracle_landing_time_s, over landed trials with an oracle.
     pub oracle_ratio: RatioStats,
     /// Mean time per trial in each phase of the state machine, over all trials (a phase a trial
@@ -213,6 +220,7 @@ impl Summary {
         let landing = sorted_finite(landed.iter().filter_map(|r| r.landing_time_s));
         let error = sorted_finite(landed.iter().filter_map(|r| r.touchdown_error_m));
         let speed = sorted_finite(landed.iter().filter_map(|r| r.touchdown_relative_speed_mps));
+        let detected = sorted_finite(landed.iter().filter_map(|r| r.touchdown_detected_after_s));
         let ratio = sorted_finite(landed.iter().filter_map(|r| {
             match (r.landing_time_s, r.oracle_landing_time_s) {
                 (Some(t), Some(o)) if o > 0.0 => Some(t / o),
@@ -263,6 +271,8 @@ impl Summary {
             },
             touchdown_error_m: tail_stats(&error),
             touchdown_relative_speed_mps: tail_stats(&speed),
+            touchdown_detected_after_s: tail_stats(&detected),
+            touchdown_undetected: landed.len() - detected.len(),
             oracle_ratio: RatioStats {
                 median: percentile(&ratio, 0.5),
                 p90: percentile(&ratio, 0.9),
@@ -364,6 +374,10 @@ impl Summary {
                 "touchdown relative speed, m/s",
                 &self.touchdown_relative_speed_mps,
             ),
+            (
+                "touchdown detected after, s",
+                &self.touchdown_detected_after_s,
+            ),
         ] {
             let _ = writeln!(
                 s,
@@ -373,6 +387,13 @@ impl Summary {
                 "",
                 c(t.p95),
                 c(t.max)
+            );
+        }
+        if self.touchdown_undetected > 0 {
+            let _ = writeln!(
+                s,
+                "  touchdown not detected (motors still on after the hold): {} landed trials",
+                self.touchdown_undetected
             );
         }
         let _ = writeln!(
