@@ -120,7 +120,7 @@ pub struct TrialReport {
     /// The stack's beliefs this scenario sets against the world (`pad.height_m` → the value).
     #[serde(default)]
     pub belief_overrides: BTreeMap<String, f64>,
-    /// Simulated time, s.
+    /// Simulated time, s (after a landing: until the stack switched its motors off).
     pub sim_time_s: f64,
     /// Wall-clock time of the trial, s (the only non-deterministic field).
     pub wall_time_s: f64,

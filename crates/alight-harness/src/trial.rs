@@ -144,6 +144,9 @@ pub struct Trial {
     held: Option<(Ending, Time)>,
     /// When the stack first switched its motors off.
     motors_off_at: Option<Time>,
+    /// When a held landing's trial ended (the period the motors went off), if later than the
+    /// landing.
+    ended_at: Option<Time>,
 }
 
 /// How long the magnets hold the UAV on the roof waiting for the stack to detect its touchdown, s.
@@ -388,6 +391,7 @@ impl Trial {
             ending: None,
             held: None,
             motors_off_at: None,
+            ended_at: None,
         })
     }
 
@@ -628,6 +632,7 @@ impl Trial {
         if let Some((landing, deadline)) = self.held {
             if !out.motors_on || t >= deadline {
                 self.ending = Some(landing);
+                self.ended_at = Some(t + CONTROL_PERIOD);
             }
         }
         self.world.set_command(command);
@@ -751,6 +756,7 @@ impl Trial {
         let state = *self.world.uav_state();
         if self.ending.is_none() {
             self.ending = self.held.map(|(landing, _)| landing);
+            self.ended_at = self.held.map(|_| self.t);
         }
         if self.ending.is_none() {
             self.monitor.observe(
@@ -860,7 +866,7 @@ impl Trial {
             phase_sequence,
             metrics,
             belief_overrides: self.belief_overrides,
-            sim_time_s: at.as_secs_f64(),
+            sim_time_s: self.ended_at.unwrap_or(at).as_secs_f64(),
             wall_time_s: 0.0,
         };
         (report, self.log)
