@@ -48,6 +48,10 @@ pub struct CarEstimatorConfig {
     pub measurement_sigma_m: f64,
     /// Growth of the measurement noise with the UAV's height above the pad, m per m.
     pub measurement_sigma_per_height: f64,
+    /// The UAV state's horizontal error, m (1 σ), added in quadrature: a detection is localised
+    /// from the estimated UAV state, so it carries that error too (§7's fused estimate: 0.045 m
+    /// RMS with RTK fixed, docs/results.md).
+    pub uav_position_sigma_m: f64,
     /// Squared Mahalanobis gate (χ²(2); 13.8 keeps 99.9 % of true detections).
     pub gate_chi2: f64,
     /// Detections farther than this from the predicted position are rejected whatever the
@@ -87,6 +91,7 @@ impl Default for CarEstimatorConfig {
             process_noise: CarProcessNoise::default(),
             measurement_sigma_m: 0.02,
             measurement_sigma_per_height: 0.006,
+            uav_position_sigma_m: 0.04,
             gate_chi2: 13.8,
             max_innovation_m: 6.0,
             max_rejections_in_a_row: 12,
@@ -122,6 +127,12 @@ impl CarEstimatorConfig {
             ],
             &mut out,
         );
+        if !(self.uav_position_sigma_m >= 0.0 && self.uav_position_sigma_m < 10.0) {
+            out.push(format!(
+                "{prefix}.uav_position_sigma_m must be in [0, 10), got {}",
+                self.uav_position_sigma_m
+            ));
+        }
         if !(self.measurement_sigma_per_height >= 0.0 && self.measurement_sigma_per_height < 1.0) {
             out.push(format!(
                 "{prefix}.measurement_sigma_per_height must be in [0, 1), got {}",
@@ -265,8 +276,9 @@ impl CarEstimator {
 
     /// Measurement noise (1 σ per axis) at UAV height `height_m` above the pad.
     pub fn measurement_sigma(&self, height_m: f64) -> f64 {
-        self.config.measurement_sigma_m
-            + self.config.measurement_sigma_per_height * height_m.max(0.0)
+        let c = &self.config;
+        (c.measurement_sigma_m + c.measurement_sigma_per_height * height_m.max(0.0))
+            .hypot(c.uav_position_sigma_m)
     }
 
     /// Take one detection; `height_m` is the UAV's height above the pad.
