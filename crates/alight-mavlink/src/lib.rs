@@ -1,0 +1,28 @@
+//! # alight-mavlink
+//!
+//! The edge between the stack and a MAVLink flight controller, as pure code (time passed in, no
+//! I/O), so that it can be tested without a link and the same rules serve the companion side
+//! (`alight fly`) and the simulator's emulation of a vehicle:
+//!
+//! - [`frames`]: world ENU / body FLU (the stack's) ↔ local NED / body FRD (MAVLink's), only here;
+//! - [`profile`]: what differs between PX4 and ArduPilot — the custom-mode numbers of the offboard
+//!   and hold modes, how they read the attitude target's thrust and body rates;
+//! - [`command`]: the stack's attitude command as `SET_ATTITUDE_TARGET`, against the autopilot's
+//!   own yaw;
+//! - [`thrust`]: newtons ↔ the normalised thrust in [0, 1] a flight controller takes (thrust
+//!   curve, battery compensation, hover throttle learned in flight);
+//! - [`timesync`]: the autopilot's clock mapped to the stack's from TIMESYNC round trips;
+//! - [`supervisor`]: when the companion may command, when it must stop, which mode it asks for.
+
+pub mod command;
+pub mod frames;
+pub mod profile;
+pub mod supervisor;
+pub mod thrust;
+pub mod timesync;
+
+pub use command::{AttitudeTarget, CommandEncoder};
+pub use profile::{AutopilotKind, FlightMode};
+pub use supervisor::{Actions, Ending, Stage, Supervisor, SupervisorConfig};
+pub use thrust::{ThrustModel, ThrustModelConfig};
+pub use timesync::ClockSync;
