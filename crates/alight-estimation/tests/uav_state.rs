@@ -158,3 +158,72 @@ fn an_ekf_reset_does_not_move_the_estimate() {
         r.horizontal_rms
     );
 }
+
+/// Hover 3 m above a pad 1.5 m up without RTK, the baro drifting 1 m over 40 s, the detector's
+/// height at 30 Hz scaled by `vision_scale` (1: the truth); the worst height error over the
+/// last 20 s and the vision source's health.
+fn hover_on_vision(vision_scale: f64) -> (f64, alight_estimation::uav_state::SourceHealth) {
+    use alight_estimation::uav_state::VisionHeight;
+    let config = UavEstimatorConfig::default();
+    let p = Vec3::new(2.0, 3.0, 4.5);
+    let mut est = UavEstimator::new(&config, p);
+    let sources = VerticalSources {
+        rtk: true,
+        rangefinder: false,
+        vision: true,
+    };
+    let mut worst = 0.0f64;
+    let mut last = None;
+    for k in 0..4000 {
+        let t = k as f64 * 0.01;
+        let now = Time::from_millis(10 * k);
+        let odometry = [FcOdometry {
+            t: now,
+            p_fc: Vec3::new(0.0, 0.0, t / 40.0),
+            v_fc: Vec3::zeros(),
+            q_fcb: Quat::identity(),
+            omega_b: Vec3::zeros(),
+            reset_counter: 0,
+        }];
+        let vision = [VisionHeight {
+            t_capture: Time::from_millis(10 * k - 40),
+            height_above_pad_m: 3.0 * vision_scale,
+            pad_height_m: 1.5,
+        }];
+        let seen: &[VisionHeight] = if k % 3 == 0 && k > 4 { &vision } else { &[] };
+        let e = est
+            .update(now, &odometry, &[], None, seen, sources)
+            .unwrap();
+        if t > 20.0 {
+            worst = worst.max((e.state.p_w.z - p.z).abs());
+        }
+        last = Some(e.health.vision);
+    }
+    (worst, last.unwrap())
+}
+
+#[test]
+fn the_detectors_height_holds_the_height_against_a_drifting_baro() {
+    let (worst, health) = hover_on_vision(1.0);
+    assert!(
+        worst < 0.05,
+        "height error {worst} m with the vision height"
+    );
+    assert!(
+        health.accepted > 1000 && health.suspensions == 0,
+        "{health:?}"
+    );
+    // Without it the baro's metre of drift is the error.
+    let (blind, _) = hover_on_vision(f64::NAN);
+    assert!(blind > 0.4, "{blind}");
+}
+
+#[test]
+fn a_vision_height_that_would_step_the_estimate_is_rejected() {
+    // The inner ring taken for the outer: every height 1.67 × the truth (+2 m).
+    let (worst, health) = hover_on_vision(1.0 / 0.6);
+    assert!(health.accepted == 0, "{health:?}");
+    assert!(health.gated > 100 && health.suspensions > 0, "{health:?}");
+    // The height follows the baro alone: its drift, not a 2 m step.
+    assert!(worst < 1.0, "{worst}");
+}

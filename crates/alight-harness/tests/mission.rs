@@ -149,3 +149,20 @@ fn faults_act_on_the_rendered_camera_as_on_the_stand_in() {
         r.metric("perception_detections")
     );
 }
+
+#[test]
+fn touchdown_is_detected_on_the_roof_with_the_rangefinder_below_its_range_or_blocked() {
+    // With the legs on the roof the rangefinder is below its 0.2 m minimum (no reading); in
+    // `uav-rangefinder-blocked` it reads 0.25 m the whole flight. The magnets hold the UAV and
+    // the trial goes on until the stack switches its motors off.
+    for name in ["mbzirc2017", "uav-rangefinder-blocked"] {
+        let scenario = Scenario::load(name).unwrap();
+        for seed in 1..=3 {
+            let r = mission(&scenario, seed);
+            assert_eq!(r.outcome, Outcome::Landed, "{name} seed {seed}: {r:?}");
+            let after = r.touchdown_detected_after_s.expect("touchdown detected");
+            assert!((0.0..1.0).contains(&after), "{name} seed {seed}: {after} s");
+            assert!(r.sim_time_s > r.landing_time_s.unwrap());
+        }
+    }
+}

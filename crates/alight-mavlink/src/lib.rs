@@ -12,14 +12,18 @@
 //! - [`thrust`]: newtons ↔ the normalised thrust in [0, 1] a flight controller takes (thrust
 //!   curve, battery compensation, hover throttle learned in flight);
 //! - [`timesync`]: the autopilot's clock mapped to the stack's from TIMESYNC round trips;
-//! - [`supervisor`]: when the companion may command, when it must stop, which mode it asks for.
+//! - [`supervisor`]: when the companion may command, when it must stop, which mode it asks for;
+//! - [`wire`]: MAVLink 2 frames to and from bytes (the `mavlink` crate's codec), garbage counted;
+//! - [`link`]: the `--connect` grammar and a non-blocking UDP link.
 
 pub mod command;
 pub mod frames;
+pub mod link;
 pub mod profile;
 pub mod supervisor;
 pub mod thrust;
 pub mod timesync;
+pub mod wire;
 
 pub use command::{AttitudeTarget, CommandEncoder};
 pub use profile::{AutopilotKind, FlightMode};

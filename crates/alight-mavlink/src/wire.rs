@@ -1,0 +1,131 @@
+//! MAVLink 2 frames to and from bytes, with the `mavlink` crate's codec (common dialect).
+//!
+//! A datagram (or a stream's bytes) may hold several frames and any amount of garbage: the
+//! decoder skips to each frame start, checks its CRC and keeps the frames that pass; what it
+//! skipped and what failed are counted, never an error that stops the link.
+
+use mavlink::dialects::common::MavMessage;
+use mavlink::error::MessageReadError;
+use mavlink::{MavHeader, MavlinkReader};
+
+/// A decoded frame.
+pub type Frame = (MavHeader, MavMessage);
+
+/// What one decode saw.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct DecodeStats {
+    /// Frames decoded.
+    pub frames: u64,
+    /// Frames or stretches of bytes refused (bad CRC, unknown message, garbage).
+    pub rejected: u64,
+}
+
+/// Append the MAVLink 2 encoding of `msg` to `out`.
+pub fn encode(header: MavHeader, msg: &MavMessage, out: &mut Vec<u8>) {
+    // Writing to a Vec cannot fail.
+    let _ = mavlink::write_v2_msg(out, header, msg);
+}
+
+/// Decode every frame in `bytes` into `out` (appended).
+pub fn decode(bytes: &[u8], out: &mut Vec<Frame>) -> DecodeStats {
+    let mut stats = DecodeStats::default();
+    let mut reader = MavlinkReader::new(bytes);
+    // Each call consumes input; the loop ends at the end of the bytes. The bound guards
+    // against a decoder that would not advance.
+    for _ in 0..=bytes.len() {
+        match reader.read_any_message::<MavMessage>() {
+            Ok(frame) => {
+                stats.frames += 1;
+                out.push(frame);
+            }
+            Err(MessageReadError::Io(_)) => break,
+            Err(MessageReadError::Parse(_)) => stats.rejected += 1,
+        }
+    }
+    stats
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mavlink::dialects::common::{
+        MavAutopilot, MavModeFlag, MavState, MavType, HEARTBEAT_DATA, TIMESYNC_DATA,
+    };
+
+    fn heartbeat() -> MavMessage {
+        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: 6 << 16,
+            mavtype: MavType::MAV_TYPE_QUADROTOR,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
+            base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+            system_status: MavState::MAV_STATE_ACTIVE,
+            mavlink_version: 3,
+        })
+    }
+
+    fn header(seq: u8) -> MavHeader {
+        MavHeader {
+            system_id: 1,
+            component_id: 1,
+            sequence: seq,
+        }
+    }
+
+    #[test]
+    fn frames_round_trip_several_to_a_datagram() {
+        let mut bytes = Vec::new();
+        encode(header(0), &heartbeat(), &mut bytes);
+        let sync = MavMessage::TIMESYNC(TIMESYNC_DATA {
+            tc1: 0,
+            ts1: 42,
+            ..Default::default()
+        });
+        encode(header(1), &sync, &mut bytes);
+        let mut out = Vec::new();
+        let stats = decode(&bytes, &mut out);
+        assert_eq!(
+            stats,
+            DecodeStats {
+                frames: 2,
+                rejected: 0
+            }
+        );
+        assert_eq!(out[0].1, heartbeat());
+        assert_eq!(out[1].1, sync);
+        assert_eq!(out[1].0.sequence, 1);
+    }
+
+    #[test]
+    fn garbage_around_and_inside_frames_is_skipped_and_counted() {
+        let mut bytes = vec![0xfd, 0x00, 0x13, 0x37, 0xfe, 0x02];
+        encode(header(7), &heartbeat(), &mut bytes);
+        let mut broken = Vec::new();
+        encode(header(8), &heartbeat(), &mut broken);
+        let n = broken.len();
+        broken[n - 1] ^= 0xff; // a bad CRC
+        bytes.extend_from_slice(&broken);
+        bytes.extend_from_slice(&[0xfd; 9]);
+        encode(header(9), &heartbeat(), &mut bytes);
+        let mut out = Vec::new();
+        decode(&bytes, &mut out);
+        let seqs: Vec<u8> = out.iter().map(|(h, _)| h.sequence).collect();
+        assert_eq!(seqs, [7, 9]);
+    }
+
+    #[test]
+    fn random_bytes_never_panic() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut out = Vec::new();
+        for len in [0usize, 1, 7, 280, 2048] {
+            let bytes: Vec<u8> = (0..len)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    x as u8
+                })
+                .collect();
+            decode(&bytes, &mut out);
+        }
+    }
+}
