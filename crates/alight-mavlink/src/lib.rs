@@ -13,6 +13,7 @@
 //!   curve, battery compensation, hover throttle learned in flight);
 //! - [`timesync`]: the autopilot's clock mapped to the stack's from TIMESYNC round trips;
 //! - [`supervisor`]: when the companion may command, when it must stop, which mode it asks for;
+//! - [`telemetry`]: `ODOMETRY`, `GPS_RAW_INT`, `DISTANCE_SENSOR` ↔ the stack's sensor messages;
 //! - [`wire`]: MAVLink 2 frames to and from bytes (the `mavlink` crate's codec), garbage counted;
 //! - [`link`]: the `--connect` grammar and a non-blocking UDP link.
 
@@ -21,6 +22,7 @@ pub mod frames;
 pub mod link;
 pub mod profile;
 pub mod supervisor;
+pub mod telemetry;
 pub mod thrust;
 pub mod timesync;
 pub mod wire;
