@@ -14,6 +14,8 @@
 //! - [`timesync`]: the autopilot's clock mapped to the stack's from TIMESYNC round trips;
 //! - [`supervisor`]: when the companion may command, when it must stop, which mode it asks for;
 //! - [`telemetry`]: `ODOMETRY`, `GPS_RAW_INT`, `DISTANCE_SENSOR` ↔ the stack's sensor messages;
+//! - [`vehicle`]: the PX4 and ArduPilot rules a simulated vehicle obeys (offboard entry and loss,
+//!   guided timeout, thrust semantics, angle boost, refused disarm on a moving roof);
 //! - [`wire`]: MAVLink 2 frames to and from bytes (the `mavlink` crate's codec), garbage counted;
 //! - [`link`]: the `--connect` grammar and a non-blocking UDP link.
 
@@ -25,6 +27,7 @@ pub mod supervisor;
 pub mod telemetry;
 pub mod thrust;
 pub mod timesync;
+pub mod vehicle;
 pub mod wire;
 
 pub use command::{AttitudeTarget, CommandEncoder};
