@@ -30,6 +30,8 @@ pub mod timesync;
 pub mod vehicle;
 pub mod wire;
 
+pub use mavlink;
+
 pub use command::{AttitudeTarget, CommandEncoder};
 pub use profile::{AutopilotKind, FlightMode};
 pub use supervisor::{Actions, Ending, Stage, Supervisor, SupervisorConfig};

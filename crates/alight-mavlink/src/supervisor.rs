@@ -14,9 +14,15 @@
 //!      request nothing;
 //!    - *stale telemetry*: none for `stale_after_s` (0.2 s): request the hold mode (PX4
 //!      AUTO.LOITER, ArduCopter BRAKE) and stop streaming;
+//!    - *late telemetry*: messages arriving more than `late_after_s` (60 ms) after they were
+//!      valid, for `late_for_s` (0.5 s) in a row ([`Supervisor::note_latency`]): the stack's
+//!      feedback would act on a past the flight controller has left; the same as stale;
 //!    - *landed*: the stack detected its touchdown: request a forced disarm (the autopilots'
 //!      land detectors refuse a normal one on a moving roof), if the interlock allows it;
 //!    - *operator abort*: request the hold mode and stop.
+//!
+//!    After stale telemetry or an abort the hold request is repeated every `mode_retry_s`
+//!    until a heartbeat reports the hold (a request sent into a dead link is lost).
 
 use crate::profile::FlightMode;
 use serde::Serialize;
@@ -32,6 +38,10 @@ pub struct SupervisorConfig {
     pub mode_retry_s: f64,
     /// A forced disarm after touchdown is allowed (the interlock).
     pub allow_forced_disarm: bool,
+    /// Telemetry older than this on arrival is late, s.
+    pub late_after_s: f64,
+    /// … for this long in a row ends the flight, s.
+    pub late_for_s: f64,
 }
 
 impl Default for SupervisorConfig {
@@ -41,6 +51,8 @@ impl Default for SupervisorConfig {
             offboard_warmup_s: 1.2,
             mode_retry_s: 0.5,
             allow_forced_disarm: true,
+            late_after_s: 0.06,
+            late_for_s: 0.5,
         }
     }
 }
@@ -69,6 +81,8 @@ pub enum Ending {
     PilotTookOver,
     /// Telemetry stopped.
     StaleTelemetry,
+    /// Telemetry kept arriving too late.
+    LateTelemetry,
     /// Touchdown detected; disarm requested (or not, without the interlock).
     Landed,
     /// The operator aborted.
@@ -95,6 +109,8 @@ pub struct Supervisor {
     stage: Stage,
     streaming_since_s: f64,
     last_request_s: f64,
+    late_since_s: Option<f64>,
+    late: bool,
 }
 
 impl Supervisor {
@@ -105,6 +121,19 @@ impl Supervisor {
             stage: Stage::Waiting,
             streaming_since_s: 0.0,
             last_request_s: f64::NEG_INFINITY,
+            late_since_s: None,
+            late: false,
+        }
+    }
+
+    /// A telemetry message arrived at `now_s`, `latency_s` after it was valid (the autopilot's
+    /// stamp on the stack's clock).
+    pub fn note_latency(&mut self, now_s: f64, latency_s: f64) {
+        if latency_s > self.config.late_after_s {
+            let since = *self.late_since_s.get_or_insert(now_s);
+            self.late |= now_s - since >= self.config.late_for_s;
+        } else {
+            self.late_since_s = None;
         }
     }
 
@@ -113,8 +142,17 @@ impl Supervisor {
         self.stage
     }
 
-    fn end(&mut self, ending: Ending, request: Option<FlightMode>, disarm: bool) -> Actions {
+    fn end(
+        &mut self,
+        now_s: f64,
+        ending: Ending,
+        request: Option<FlightMode>,
+        disarm: bool,
+    ) -> Actions {
         self.stage = Stage::Ended(ending);
+        if request.is_some() {
+            self.last_request_s = now_s;
+        }
         Actions {
             stream: false,
             command: false,
@@ -139,16 +177,31 @@ impl Supervisor {
             request_mode: None,
             force_disarm: false,
         };
-        if let Stage::Ended(_) = self.stage {
+        if let Stage::Ended(e) = self.stage {
+            let wants_hold = matches!(
+                e,
+                Ending::StaleTelemetry | Ending::LateTelemetry | Ending::OperatorAbort
+            );
+            let due = now_s - self.last_request_s >= self.config.mode_retry_s;
+            if wants_hold && due && mode != Some(FlightMode::Hold) {
+                self.last_request_s = now_s;
+                return Actions {
+                    request_mode: Some(FlightMode::Hold),
+                    ..idle
+                };
+            }
             return idle;
         }
         let fresh = telemetry_age_s.is_some_and(|a| a <= self.config.stale_after_s);
         let active = !matches!(self.stage, Stage::Waiting);
         if abort {
-            return self.end(Ending::OperatorAbort, Some(FlightMode::Hold), false);
+            return self.end(now_s, Ending::OperatorAbort, Some(FlightMode::Hold), false);
         }
         if active && !fresh {
-            return self.end(Ending::StaleTelemetry, Some(FlightMode::Hold), false);
+            return self.end(now_s, Ending::StaleTelemetry, Some(FlightMode::Hold), false);
+        }
+        if active && self.late {
+            return self.end(now_s, Ending::LateTelemetry, Some(FlightMode::Hold), false);
         }
         if !fresh {
             return idle;
@@ -186,11 +239,11 @@ impl Supervisor {
             }
             Stage::Commanding => {
                 if mode != Some(FlightMode::Companion) {
-                    return self.end(Ending::PilotTookOver, None, false);
+                    return self.end(now_s, Ending::PilotTookOver, None, false);
                 }
                 if touchdown {
                     let disarm = self.config.allow_forced_disarm;
-                    return self.end(Ending::Landed, None, disarm);
+                    return self.end(now_s, Ending::Landed, None, disarm);
                 }
                 Actions {
                     command: true,
@@ -264,6 +317,43 @@ mod tests {
         assert_eq!(a.request_mode, Some(FlightMode::Hold));
         assert!(!a.stream);
         assert_eq!(s.stage(), Stage::Ended(Ending::StaleTelemetry));
+        // Repeated until the heartbeat says hold (the first may have been lost).
+        assert_eq!(
+            s.step(10.2, None, Some(FlightMode::Companion), false, false)
+                .request_mode,
+            None
+        );
+        assert_eq!(
+            s.step(10.5, None, Some(FlightMode::Companion), false, false)
+                .request_mode,
+            Some(FlightMode::Hold)
+        );
+        assert_eq!(
+            s.step(11.5, None, Some(FlightMode::Hold), false, false)
+                .request_mode,
+            None
+        );
+    }
+
+    #[test]
+    fn telemetry_late_for_half_a_second_hands_over_to_the_hold() {
+        let mut s = Supervisor::new(SupervisorConfig::default());
+        run_until_commanding(&mut s);
+        for k in 0..40 {
+            let t = 10.0 + k as f64 * 0.01;
+            // A single late message now and then is not it.
+            s.note_latency(t, if k % 10 == 0 { 0.1 } else { 0.01 });
+            assert!(
+                s.step(t, Some(0.01), Some(FlightMode::Companion), false, false)
+                    .command
+            );
+        }
+        for k in 0..60 {
+            let t = 11.0 + k as f64 * 0.01;
+            s.note_latency(t, 0.1);
+            s.step(t, Some(0.01), Some(FlightMode::Companion), false, false);
+        }
+        assert_eq!(s.stage(), Stage::Ended(Ending::LateTelemetry));
     }
 
     #[test]

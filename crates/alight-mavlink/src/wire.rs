@@ -16,7 +16,8 @@ pub type Frame = (MavHeader, MavMessage);
 pub struct DecodeStats {
     /// Frames decoded.
     pub frames: u64,
-    /// Frames or stretches of bytes refused (bad CRC, unknown message, garbage).
+    /// Refusals: frames that did not parse, and inputs with bytes but no valid frame at all
+    /// (the codec skips bad CRCs and stray bytes silently while it looks for the next frame).
     pub rejected: u64,
 }
 
@@ -41,6 +42,9 @@ pub fn decode(bytes: &[u8], out: &mut Vec<Frame>) -> DecodeStats {
             Err(MessageReadError::Io(_)) => break,
             Err(MessageReadError::Parse(_)) => stats.rejected += 1,
         }
+    }
+    if stats.frames == 0 && !bytes.is_empty() {
+        stats.rejected += 1;
     }
     stats
 }
@@ -110,6 +114,15 @@ mod tests {
         decode(&bytes, &mut out);
         let seqs: Vec<u8> = out.iter().map(|(h, _)| h.sequence).collect();
         assert_eq!(seqs, [7, 9]);
+        // A datagram of nothing but a broken frame is one refusal.
+        let stats = decode(&broken, &mut Vec::new());
+        assert_eq!(
+            stats,
+            DecodeStats {
+                frames: 0,
+                rejected: 1
+            }
+        );
     }
 
     #[test]
