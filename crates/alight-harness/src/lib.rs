@@ -21,6 +21,7 @@ pub mod eval_uav_estimation;
 pub mod eval_vision;
 pub mod log;
 pub mod mavlink_loop;
+pub mod mavlink_vehicle;
 pub mod monitor;
 pub mod oracle;
 pub mod perceived;

@@ -13,6 +13,8 @@
 //! - [`stack`]: the stack's one configuration, [`StackConfig`];
 //! - [`touchdown`]: when the legs are on the roof (the motors go off), without trusting the
 //!   rangefinder alone;
+//! - [`companion`]: the stack behind a MAVLink flight controller's edge (clock, supervision,
+//!   telemetry in, attitude targets out), pure;
 //! - [`state_source`]: the UAV state the stack flies on (§7: fused from the sensors, the flight
 //!   controller's as it is, or a simulator's truth for comparison).
 //!
@@ -20,6 +22,7 @@
 
 pub mod approach;
 pub mod autopilot;
+pub mod companion;
 pub mod config;
 pub mod machine;
 pub mod phase;

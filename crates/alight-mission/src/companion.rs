@@ -1,0 +1,396 @@
+//! The companion computer's side of a MAVLink flight: the stack (the §7 state source, the
+//! perception that localises camera pixels, the autopilot) behind the flight controller's edge
+//! (`alight_mavlink`): clock mapping, supervision, telemetry in, attitude targets and mode
+//! requests out. Pure: time and the frames that arrived are passed in, the frames to send come
+//! out; the same code runs in the in-process loopback and behind a real link.
+//!
+//! Order of a flight (`alight_mavlink::supervisor`): stream targets with idle thrust from the
+//! first telemetry, arm, request the companion mode after the warm-up (PX4 1.2 s: it needs a
+//! second of setpoints; ArduPilot 0.1 s), take the mode as granted on its COMMAND_ACK or the next
+//! heartbeat, then run the autopilot every period on the estimate; on touchdown a forced disarm.
+//! Telemetry from any system or component other than the vehicle's is ignored and counted.
+
+use crate::autopilot::{Autopilot, AutopilotError};
+use crate::pilot::{PilotInputs, PilotOutput};
+use crate::stack::StackConfig;
+use crate::state_source::{StateSource, UavSensors};
+use alight_mavlink::mavlink::dialects::common::{
+    AttitudeTargetTypemask, MavCmd, MavMessage, MavModeFlag, MavResult, COMMAND_LONG_DATA,
+    SET_ATTITUDE_TARGET_DATA, TIMESYNC_DATA,
+};
+use alight_mavlink::mavlink::MavHeader;
+use alight_mavlink::profile::FORCE_DISARM_MAGIC;
+use alight_mavlink::telemetry::{
+    fix_from_mavlink, odometry_from_mavlink, range_from_mavlink, GeoOrigin,
+};
+use alight_mavlink::{
+    AutopilotKind, ClockSync, CommandEncoder, FlightMode, Stage, Supervisor, SupervisorConfig,
+    ThrustModel, ThrustModelConfig,
+};
+use alight_msgs::{AttitudeCommand, FcOdometry, GnssFix, PadDetection, Time, UavState, Vec3};
+use alight_vision::{DetectorError, Perception};
+
+/// The vehicle's system and component ids the companion listens to.
+pub const VEHICLE_IDS: (u8, u8) = (1, 1);
+/// The companion's own (`MAV_COMP_ID_ONBOARD_COMPUTER`).
+pub const COMPANION_IDS: (u8, u8) = (1, 191);
+
+/// A camera detection before localisation: the pattern's pixel, seen at `t_capture` (the
+/// vehicle's clock, ns) — what a camera source hands the companion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PixelDetection {
+    /// Exposure time on the vehicle's clock, ns.
+    pub t_capture_vehicle_ns: i64,
+    /// The pattern's centre, pixels.
+    pub pixel: [f64; 2],
+    /// The ring's apparent diameter, pixels.
+    pub ring_diameter_px: f64,
+    /// The detector's claimed 1-σ, m.
+    pub sigma_m: f64,
+}
+
+/// Why the companion could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum CompanionError {
+    /// The stack's autopilot.
+    #[error(transparent)]
+    Autopilot(#[from] AutopilotError),
+    /// Perception.
+    #[error("vision: {0}")]
+    Perception(#[from] DetectorError),
+    /// The camera calibration.
+    #[error("camera.intrinsics: {0}")]
+    Camera(String),
+}
+
+/// What the companion did so far.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CompanionStats {
+    /// Frames from other systems or components, ignored.
+    pub foreign_ignored: u64,
+    /// Telemetry dropped before the clock was mapped.
+    pub unsynced_dropped: u64,
+    /// Camera detections localised.
+    pub detections: u64,
+}
+
+/// The companion (module docs).
+pub struct Companion {
+    kind: AutopilotKind,
+    source: StateSource,
+    pilot: Autopilot,
+    perception: Perception,
+    supervisor: Supervisor,
+    encoder: CommandEncoder,
+    clock: ClockSync,
+    origin: GeoOrigin,
+    start: Vec3,
+    odometry: Vec<FcOdometry>,
+    fixes: Vec<GnssFix>,
+    detections: Vec<PadDetection>,
+    previous_detections: Vec<PadDetection>,
+    range: Option<f64>,
+    last_telemetry: Option<Time>,
+    reported_mode: Option<FlightMode>,
+    reported_armed: bool,
+    requested: Option<FlightMode>,
+    arm_requested: bool,
+    last_sync_s: f64,
+    last_arm_s: f64,
+    last_out: Option<PilotOutput>,
+    seq: u8,
+    stats: CompanionStats,
+}
+
+impl Companion {
+    /// The companion for `stack` against `kind`, the UAV starting at `start` (world ENU), the
+    /// local frame's geodetic `origin`.
+    pub fn new(
+        stack: &StackConfig,
+        kind: AutopilotKind,
+        start: Vec3,
+        origin: GeoOrigin,
+        control_period: Time,
+    ) -> Result<Self, CompanionError> {
+        let camera = stack
+            .camera
+            .intrinsics
+            .to_camera()
+            .map_err(|e| CompanionError::Camera(e.to_string()))?;
+        let perception = Perception::localizer_only(
+            &stack.vision,
+            &camera,
+            &stack.camera.mount,
+            &stack.pad.pattern(),
+            stack.pad.height_m,
+            control_period,
+        )?;
+        Ok(Companion {
+            kind,
+            source: StateSource::new(&stack.estimator.uav, start, stack.pad.height_m),
+            pilot: Autopilot::new(stack)?,
+            perception,
+            supervisor: Supervisor::new(SupervisorConfig {
+                offboard_warmup_s: match kind {
+                    AutopilotKind::Px4 => 1.2,
+                    AutopilotKind::Ardupilot => 0.1,
+                },
+                ..SupervisorConfig::default()
+            }),
+            encoder: CommandEncoder {
+                kind,
+                autopilot_boosts: false,
+                thrust: ThrustModel::new(&ThrustModelConfig {
+                    max_thrust_n: stack.airframe.max_thrust_n,
+                    battery_compensation: false,
+                    ..ThrustModelConfig::default()
+                }),
+            },
+            clock: ClockSync::new(),
+            origin,
+            start,
+            odometry: Vec::with_capacity(16),
+            fixes: Vec::with_capacity(16),
+            detections: Vec::with_capacity(16),
+            previous_detections: Vec::with_capacity(16),
+            range: None,
+            last_telemetry: None,
+            reported_mode: None,
+            reported_armed: false,
+            requested: None,
+            arm_requested: false,
+            last_sync_s: f64::NEG_INFINITY,
+            last_arm_s: f64::NEG_INFINITY,
+            last_out: None,
+            seq: 0,
+            stats: CompanionStats::default(),
+        })
+    }
+
+    /// The supervision's stage.
+    pub fn stage(&self) -> Stage {
+        self.supervisor.stage()
+    }
+
+    /// The counters.
+    pub fn stats(&self) -> CompanionStats {
+        self.stats
+    }
+
+    /// The autopilot's last output.
+    pub fn last_output(&self) -> Option<&PilotOutput> {
+        self.last_out.as_ref()
+    }
+
+    /// The clock mapping (for logs: the offset to the autopilot's clock).
+    pub fn clock(&self) -> &ClockSync {
+        &self.clock
+    }
+
+    /// One period at `now` (the companion's clock): the frames that arrived and the camera
+    /// detections that arrived; the messages to send are appended to `out` with their headers.
+    pub fn step(
+        &mut self,
+        now: Time,
+        frames: &[(MavHeader, MavMessage)],
+        camera: &[PixelDetection],
+        out: &mut Vec<(MavHeader, MavMessage)>,
+    ) {
+        let kind = self.kind;
+        self.odometry.clear();
+        self.fixes.clear();
+        for (header, msg) in frames {
+            if (header.system_id, header.component_id) != VEHICLE_IDS {
+                self.stats.foreign_ignored += 1;
+                continue;
+            }
+            self.take(now, kind, msg);
+        }
+        let now_s = now.as_secs_f64();
+        if now_s - self.last_sync_s >= 0.5 {
+            self.last_sync_s = now_s;
+            let (tc1, ts1) = ClockSync::request(now.as_nanos());
+            self.send(
+                out,
+                MavMessage::TIMESYNC(TIMESYNC_DATA {
+                    tc1,
+                    ts1,
+                    ..Default::default()
+                }),
+            );
+        }
+        // The stack.
+        let phase = self.last_out.and_then(|o| o.phase);
+        let car = self.last_out.and_then(|o| o.car_estimate);
+        let sensors = UavSensors {
+            odometry: &self.odometry,
+            fixes: &self.fixes,
+            range_m: self.range,
+            detections: &self.previous_detections,
+        };
+        let state = self.source.update(
+            now,
+            &sensors,
+            phase,
+            car.as_ref(),
+            &UavState::at_rest(self.start),
+        );
+        self.perception.record_state(now, &state);
+        self.detections.clear();
+        for d in camera {
+            let Some(local) = self.clock.to_local(d.t_capture_vehicle_ns) else {
+                continue;
+            };
+            let t = Time::from_nanos(local);
+            let located = self.perception.believed_state(t).and_then(|pose| {
+                self.perception
+                    .localize_pixel(t, &pose, d.pixel, Some(d.ring_diameter_px))
+            });
+            if let Some(r) = located {
+                self.stats.detections += 1;
+                self.detections.push(PadDetection {
+                    sigma_m: d.sigma_m.max(r.sigma_m),
+                    ..r
+                });
+            }
+        }
+        self.previous_detections.clone_from(&self.detections);
+        let age = self.last_telemetry.map(|l| (now - l).as_secs_f64());
+        let touchdown = self.last_out.is_some_and(|o| !o.motors_on);
+        let actions = self
+            .supervisor
+            .step(now_s, age, self.reported_mode, touchdown, false);
+        let commanding = matches!(self.supervisor.stage(), Stage::Commanding) || actions.command;
+        let output = commanding.then(|| {
+            self.pilot.update(&PilotInputs {
+                t: now,
+                uav: &state,
+                detections: &self.detections,
+                range_m: self.range,
+            })
+        });
+        if output.is_some() {
+            self.last_out = output;
+        }
+        if actions.stream {
+            let yaw_offset = self
+                .source
+                .last_estimate()
+                .map_or(0.0, |e| e.health.yaw_offset_rad);
+            let command = match output {
+                Some(o) if actions.command => o.command,
+                // Before commanding: the attitude as it is, idle thrust (on the ground).
+                _ => AttitudeCommand {
+                    q_wb: state.q_wb,
+                    omega_b: Vec3::zeros(),
+                    thrust_n: 0.0,
+                },
+            };
+            let t = self.encoder.encode(&command, yaw_offset, None);
+            self.send(
+                out,
+                MavMessage::SET_ATTITUDE_TARGET(SET_ATTITUDE_TARGET_DATA {
+                    time_boot_ms: (now.as_nanos() / 1_000_000) as u32,
+                    q: t.q,
+                    body_roll_rate: t.body_rates[0],
+                    body_pitch_rate: t.body_rates[1],
+                    body_yaw_rate: t.body_rates[2],
+                    thrust: t.thrust,
+                    target_system: VEHICLE_IDS.0,
+                    target_component: VEHICLE_IDS.1,
+                    type_mask: AttitudeTargetTypemask::from_bits_truncate(t.type_mask),
+                    ..Default::default()
+                }),
+            );
+            if !self.reported_armed && now_s - self.last_arm_s >= 0.5 {
+                self.last_arm_s = now_s;
+                self.arm_requested = true;
+                self.send(
+                    out,
+                    command_long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0]),
+                );
+            }
+        }
+        if let Some(mode) = actions.request_mode {
+            self.requested = Some(mode);
+            let p = kind.set_mode_params(mode);
+            self.send(out, command_long(MavCmd::MAV_CMD_DO_SET_MODE, p));
+        }
+        if actions.force_disarm {
+            self.arm_requested = false;
+            let p = [0.0, FORCE_DISARM_MAGIC, 0.0];
+            self.send(out, command_long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, p));
+        }
+    }
+
+    fn take(&mut self, now: Time, kind: AutopilotKind, msg: &MavMessage) {
+        match msg {
+            MavMessage::TIMESYNC(d) => {
+                self.clock.observe(d.tc1, d.ts1, now.as_nanos());
+            }
+            MavMessage::HEARTBEAT(d) => {
+                self.reported_mode = Some(kind.decode(d.custom_mode));
+                self.reported_armed = d
+                    .base_mode
+                    .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
+            }
+            MavMessage::ODOMETRY(d) => {
+                let Some(local) = self.clock.to_local(d.time_usec as i64 * 1000) else {
+                    self.stats.unsynced_dropped += 1;
+                    return;
+                };
+                if let Some(m) = odometry_from_mavlink(d, Time::from_nanos(local)) {
+                    self.supervisor
+                        .note_latency(now.as_secs_f64(), (now - m.t).as_secs_f64());
+                    self.odometry.push(m);
+                    self.last_telemetry = Some(now);
+                }
+            }
+            MavMessage::GPS_RAW_INT(d) => match self.clock.to_local(d.time_usec as i64 * 1000) {
+                Some(local) => {
+                    self.fixes
+                        .push(fix_from_mavlink(d, &self.origin, Time::from_nanos(local)))
+                }
+                None => self.stats.unsynced_dropped += 1,
+            },
+            MavMessage::DISTANCE_SENSOR(d) => self.range = range_from_mavlink(d),
+            // An accepted request holds until the next heartbeat says otherwise.
+            MavMessage::COMMAND_ACK(d) if d.result == MavResult::MAV_RESULT_ACCEPTED => match d
+                .command
+            {
+                MavCmd::MAV_CMD_DO_SET_MODE => {
+                    self.reported_mode = self.requested.or(self.reported_mode)
+                }
+                MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => self.reported_armed = self.arm_requested,
+                _ => {}
+            },
+            _ => {}
+        }
+    }
+
+    fn send(&mut self, out: &mut Vec<(MavHeader, MavMessage)>, msg: MavMessage) {
+        let header = MavHeader {
+            system_id: COMPANION_IDS.0,
+            component_id: COMPANION_IDS.1,
+            sequence: self.seq,
+        };
+        self.seq = self.seq.wrapping_add(1);
+        out.push((header, msg));
+    }
+}
+
+fn command_long(command: MavCmd, p: [f32; 3]) -> MavMessage {
+    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        param1: p[0],
+        param2: p[1],
+        param3: p[2],
+        param4: 0.0,
+        param5: 0.0,
+        param6: 0.0,
+        param7: 0.0,
+        command,
+        target_system: VEHICLE_IDS.0,
+        target_component: VEHICLE_IDS.1,
+        confirmation: 0,
+    })
+}
