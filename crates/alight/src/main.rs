@@ -19,11 +19,14 @@ mod campaign;
 mod config;
 mod detect;
 mod eval;
+mod fly;
 mod json;
 mod log_cmd;
 mod misses;
 mod output;
+mod realtime;
 mod replay;
+mod serve;
 mod sim;
 
 use alight_harness::{Scenario, Task};
@@ -74,6 +77,46 @@ enum Command {
         /// they change, at most 10 Hz).
         #[arg(long, requires = "log")]
         log_every_tick: bool,
+        /// Serve the simulated vehicle over MAVLink here (`udpin:HOST:PORT`, `udpout:HOST:PORT`)
+        /// and fly what a companion (`alight fly`) commands, in real time.
+        #[arg(long, value_name = "ADDR", requires = "autopilot_as")]
+        serve_mavlink: Option<String>,
+        /// With `--serve-mavlink`: the autopilot whose rules the vehicle obeys.
+        #[arg(long = "as", value_name = "AUTOPILOT", value_parser = ["px4", "ardupilot"])]
+        autopilot_as: Option<String>,
+        /// With `--serve-mavlink`: serve the camera's detections here (`udpin:HOST:PORT`).
+        #[arg(long, value_name = "ADDR", requires = "serve_mavlink")]
+        serve_camera: Option<String>,
+        /// With `--serve-mavlink`: run the clock this many times real time.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// With `--serve-mavlink`: give up when no companion speaks within this long, s.
+        #[arg(long, default_value_t = 60.0)]
+        wait_s: f64,
+    },
+    /// Fly the stack against a flight controller over MAVLink (docs/mavlink.md).
+    Fly {
+        /// Where the flight controller is: `udpin:HOST:PORT` or `udpout:HOST:PORT`.
+        #[arg(long, value_name = "ADDR")]
+        connect: String,
+        /// Its stack.
+        #[arg(long, value_parser = ["px4", "ardupilot"])]
+        autopilot: String,
+        /// Camera source: `sim:HOST:PORT` (the simulator's `--serve-camera`).
+        #[arg(long, value_name = "SOURCE")]
+        camera: Option<String>,
+        /// The stack's configuration: a scenario (its stack tables and arena start).
+        #[arg(long, default_value = "mbzirc2017")]
+        scenario: String,
+        /// Run the clock this many times real time (the simulator's `--speed`).
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Stop after this long on the (scaled) clock, s.
+        #[arg(long, default_value_t = 900.0)]
+        timeout_s: f64,
+        /// Print one JSON object instead of the summary.
+        #[arg(long)]
+        json: bool,
     },
     /// Feed a flight log's recorded inputs into the stack and check every recorded output bit
     /// for bit (exit 0 identical, 1 diverged, 2 the log cannot be read).
@@ -229,7 +272,27 @@ fn main() -> ExitCode {
             log,
             log_images,
             log_every_tick,
+            serve_mavlink,
+            autopilot_as,
+            serve_camera,
+            speed,
+            wait_s,
         } => {
+            if let Some(address) = serve_mavlink.as_deref() {
+                let scenario = match load_scenario(&scenario) {
+                    Ok(s) => s,
+                    Err(code) => return code,
+                };
+                let args = serve::ServeArgs {
+                    address,
+                    kind: autopilot_kind(autopilot_as.as_deref()),
+                    camera: serve_camera.as_deref(),
+                    speed,
+                    json,
+                    wait_s,
+                };
+                return serve::serve(&scenario, seed, &args);
+            }
             let record = log.as_deref().map(|path| {
                 (
                     path,
@@ -249,6 +312,29 @@ fn main() -> ExitCode {
             )
         }
         Command::Replay { file, stack, json } => replay::run(&file, stack.as_deref(), json),
+        Command::Fly {
+            connect,
+            autopilot,
+            camera,
+            scenario,
+            speed,
+            timeout_s,
+            json,
+        } => {
+            let scenario = match load_scenario(&scenario) {
+                Ok(s) => s,
+                Err(code) => return code,
+            };
+            let args = fly::FlyArgs {
+                connect: &connect,
+                kind: autopilot_kind(Some(&autopilot)),
+                camera: camera.as_deref(),
+                speed,
+                timeout_s,
+                json,
+            };
+            fly::fly(&scenario, &args)
+        }
         Command::Log {
             what: LogCommand::Info { file, json },
         } => log_cmd::info(&file, json),
@@ -375,6 +461,14 @@ fn load_scenario(name: &str) -> Result<Scenario, ExitCode> {
         eprintln!("error: {e}");
         ExitCode::from(2)
     })
+}
+
+/// The autopilot a command-line value names (clap has checked it).
+fn autopilot_kind(name: Option<&str>) -> alight_mavlink::AutopilotKind {
+    match name {
+        Some("ardupilot") => alight_mavlink::AutopilotKind::Ardupilot,
+        _ => alight_mavlink::AutopilotKind::Px4,
+    }
 }
 
 /// Apply `--camera SOURCE` to a scenario.

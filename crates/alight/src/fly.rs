@@ -1,0 +1,159 @@
+//! `alight fly --connect ADDR --autopilot px4|ardupilot [--camera sim:ADDR2] [--scenario F]
+//! [--speed K]`: the stack against a flight controller over MAVLink (docs/mavlink.md): the
+//! `Companion` every 10 ms of the (scaled) wall clock, fed what arrived on the link and the
+//! camera channel. It ends when the supervision ends (landed, a pilot took over, stale or late
+//! telemetry) or after `--timeout-s`; `--json` reports how, and the exit code is 0 only for a
+//! landing. It refuses to fly when TIMESYNC shows the autopilot's clock at another rate
+//! (`--speed` must match the simulator's).
+
+use crate::realtime::{CameraDatagram, ScaledClock};
+use alight_harness::mavlink_vehicle::ARENA_ORIGIN;
+use alight_harness::Scenario;
+use alight_mavlink::link::{Address, Link};
+use alight_mavlink::{AutopilotKind, Ending, Stage};
+use alight_mission::companion::{Companion, PixelDetection, COMPANION_IDS};
+use alight_msgs::{Time, Vec3};
+use std::net::UdpSocket;
+use std::process::ExitCode;
+
+/// What `fly` needs.
+pub struct FlyArgs<'a> {
+    /// `--connect`.
+    pub connect: &'a str,
+    /// `--autopilot`.
+    pub kind: AutopilotKind,
+    /// `--camera sim:HOST:PORT`.
+    pub camera: Option<&'a str>,
+    /// Clock speed.
+    pub speed: f64,
+    /// Give up after this long (the scaled clock), s.
+    pub timeout_s: f64,
+    /// Print JSON.
+    pub json: bool,
+}
+
+fn fail(message: String) -> ExitCode {
+    eprintln!("error: {message}");
+    ExitCode::from(2)
+}
+
+/// Run it (module docs).
+pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
+    if !(a.speed.is_finite() && a.speed > 0.0 && a.speed <= 100.0) {
+        return fail(format!("--speed {}: must be in (0, 100]", a.speed));
+    }
+    let address: Address = match a.connect.parse() {
+        Ok(x) => x,
+        Err(e) => return fail(format!("--connect {e}")),
+    };
+    let mut link = match Link::open(address, COMPANION_IDS.0, COMPANION_IDS.1) {
+        Ok(l) => l,
+        Err(e) => return fail(format!("--connect {}: {e}", a.connect)),
+    };
+    let camera = match a.camera {
+        None => None,
+        Some(c) => {
+            let Some(rest) = c.strip_prefix("sim:") else {
+                return fail(format!(
+                    "--camera {c}: this build reads `sim:HOST:PORT` (the simulator's camera channel)"
+                ));
+            };
+            let socket = UdpSocket::bind("0.0.0.0:0").and_then(|s| {
+                s.connect(rest)?;
+                s.set_nonblocking(true)?;
+                Ok(s)
+            });
+            match socket {
+                Ok(s) => Some(s),
+                Err(e) => return fail(format!("--camera {c}: {e}")),
+            }
+        }
+    };
+    let stack = scenario.stack();
+    let mut start = Vec3::from(scenario.arena.start_m);
+    start.z += scenario.world().contact.leg_length_m;
+    let period = Time::from_millis(10);
+    let mut companion = match Companion::new(&stack, a.kind, start, ARENA_ORIGIN, period) {
+        Ok(c) => c,
+        Err(e) => return fail(format!("{e}")),
+    };
+    let clock = ScaledClock::new(a.speed);
+    let (mut inbound, mut outbound) = (Vec::new(), Vec::new());
+    let mut pixels: Vec<PixelDetection> = Vec::new();
+    let mut buffer = [0u8; 1024];
+    let mut tick = 0i64;
+    let mut rate_checked = false;
+    let ending = loop {
+        let now = Time::from_nanos(tick * period.as_nanos());
+        clock.sleep_until(now);
+        tick += 1;
+        link.poll(&mut inbound);
+        pixels.clear();
+        if let Some(cam) = &camera {
+            // Subscribe (and stay subscribed) by speaking to the channel.
+            if tick % 50 == 1 {
+                let _ = cam.send(b"subscribe");
+            }
+            while let Ok(n) = cam.recv(&mut buffer) {
+                if let Ok(d) = serde_json::from_slice::<CameraDatagram>(&buffer[..n]) {
+                    pixels.push(PixelDetection {
+                        t_capture_vehicle_ns: d.t_ns,
+                        pixel: d.pixel,
+                        ring_diameter_px: d.ring_diameter_px,
+                        sigma_m: d.sigma_m,
+                    });
+                }
+            }
+        }
+        companion.step(now, &inbound, &pixels, &mut outbound);
+        inbound.clear();
+        for (_, msg) in outbound.drain(..) {
+            link.send(&msg);
+        }
+        if !rate_checked {
+            if let Some(rate) = companion.clock().rate(2_000_000_000) {
+                rate_checked = true;
+                if (rate - 1.0).abs() > 0.05 {
+                    return fail(format!(
+                        "the autopilot's clock runs {rate:.2}× ours: give both sides the same --speed"
+                    ));
+                }
+            }
+        }
+        if let Stage::Ended(e) = companion.stage() {
+            break Some(e);
+        }
+        if now.as_secs_f64() > a.timeout_s {
+            break None;
+        }
+    };
+    let stats = companion.stats();
+    let report = serde_json::json!({
+        "autopilot": a.kind.name(),
+        "ending": ending.map(|e| format!("{e:?}")),
+        "phase": companion.last_output().and_then(|o| o.phase).map(|p| p.name()),
+        "time_s": Time::from_nanos(tick * period.as_nanos()).as_secs_f64(),
+        "timesync_offset_ns": companion.clock().offset_ns(),
+        "link": {
+            "frames_in": link.stats().frames,
+            "rejected": link.stats().rejected,
+            "sent": link.stats().sent,
+        },
+        "foreign_ignored": stats.foreign_ignored,
+        "detections": stats.detections,
+    });
+    if a.json {
+        println!("{report}");
+    } else {
+        println!(
+            "alight fly ({}): {}",
+            a.kind.name(),
+            ending.map_or("timed out".to_string(), |e| format!("{e:?}"))
+        );
+    }
+    if ending == Some(Ending::Landed) {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}

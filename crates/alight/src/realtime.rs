@@ -1,0 +1,44 @@
+//! The wall clock for the real-time shells (`fly`, `sim --serve-mavlink`): a scaled clock and a
+//! period that sleeps until its next tick. Only these shells read a clock; the stack and the
+//! world get their time from it.
+
+use alight_msgs::Time;
+use std::time::{Duration, Instant};
+
+/// A clock running `speed` times the wall clock from its start.
+pub struct ScaledClock {
+    start: Instant,
+    speed: f64,
+}
+
+impl ScaledClock {
+    /// Starting now.
+    pub fn new(speed: f64) -> Self {
+        ScaledClock {
+            start: Instant::now(),
+            speed,
+        }
+    }
+
+    /// Sleep until this clock reads `t` (at once if it already does).
+    pub fn sleep_until(&self, t: Time) {
+        let wall = t.as_secs_f64() / self.speed;
+        let left = wall - self.start.elapsed().as_secs_f64();
+        if left > 0.0 {
+            std::thread::sleep(Duration::from_secs_f64(left));
+        }
+    }
+}
+
+/// The camera channel's datagram: one detection as JSON (`t_ns` on the vehicle's clock).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CameraDatagram {
+    /// Exposure time on the vehicle's clock, ns.
+    pub t_ns: i64,
+    /// The pattern's centre, pixels.
+    pub pixel: [f64; 2],
+    /// The ring's apparent diameter, pixels.
+    pub ring_diameter_px: f64,
+    /// The detector's claimed 1-σ, m.
+    pub sigma_m: f64,
+}

@@ -1,0 +1,173 @@
+//! `alight sim --serve-mavlink ADDR --as px4|ardupilot [--serve-camera ADDR2] [--speed K]`: the
+//! simulator as a MAVLink vehicle (docs/mavlink.md). The world waits, UAV on the ground, for the
+//! companion's first message, then runs in real time (or `--speed` times it); every control
+//! period it takes what arrived, flies the emulated autopilot's command and sends its
+//! telemetry. With `--serve-camera` the stand-in's detections go, one JSON datagram each, to
+//! whoever sent a datagram to ADDR2 last. At the end it prints the outcome as `alight sim`
+//! does (`--json`: `outcome`, `landing_time_s`, …); exit 0 when landed.
+
+use crate::realtime::{CameraDatagram, ScaledClock};
+use alight_harness::mavlink_vehicle::SimVehicle;
+use alight_harness::{Outcome, Scenario};
+use alight_mavlink::link::{Address, Link};
+use alight_mavlink::AutopilotKind;
+use alight_mission::companion::VEHICLE_IDS;
+use alight_msgs::Time;
+use std::net::UdpSocket;
+use std::process::ExitCode;
+
+/// What `--serve-mavlink` needs.
+pub struct ServeArgs<'a> {
+    /// The MAVLink address.
+    pub address: &'a str,
+    /// The autopilot emulated.
+    pub kind: AutopilotKind,
+    /// The camera channel's address (`udpin:HOST:PORT`).
+    pub camera: Option<&'a str>,
+    /// Clock speed.
+    pub speed: f64,
+    /// Print JSON.
+    pub json: bool,
+    /// Give up waiting for a companion after this long (wall clock), s.
+    pub wait_s: f64,
+}
+
+fn fail(message: String) -> ExitCode {
+    eprintln!("error: {message}");
+    ExitCode::from(2)
+}
+
+/// Run it (module docs).
+pub fn serve(scenario: &Scenario, seed: u64, a: &ServeArgs) -> ExitCode {
+    if !(a.speed.is_finite() && a.speed > 0.0 && a.speed <= 100.0) {
+        return fail(format!("--speed {}: must be in (0, 100]", a.speed));
+    }
+    let address: Address = match a.address.parse() {
+        Ok(x) => x,
+        Err(e) => return fail(format!("--serve-mavlink {e}")),
+    };
+    let mut link = match Link::open(address, VEHICLE_IDS.0, VEHICLE_IDS.1) {
+        Ok(l) => l,
+        Err(e) => return fail(format!("--serve-mavlink {}: {e}", a.address)),
+    };
+    let camera = match a.camera.map(|c| c.parse::<Address>()) {
+        None => None,
+        Some(Ok(Address::UdpIn(addr))) => match UdpSocket::bind(addr).and_then(|s| {
+            s.set_nonblocking(true)?;
+            Ok(s)
+        }) {
+            Ok(s) => Some(s),
+            Err(e) => return fail(format!("--serve-camera {addr}: {e}")),
+        },
+        Some(Ok(_)) => return fail("--serve-camera: use udpin:HOST:PORT".to_string()),
+        Some(Err(e)) => return fail(format!("--serve-camera {e}")),
+    };
+    let mut vehicle = match SimVehicle::new(scenario, seed, a.kind) {
+        Ok(v) => v,
+        Err(e) => return fail(format!("{e}")),
+    };
+    let (mut inbound, mut outbound, mut detections) = (Vec::new(), Vec::new(), Vec::new());
+    let mut camera_peer = None;
+    let mut pending: Vec<(Time, CameraDatagram)> = Vec::new();
+    let mut buffer = [0u8; 512];
+    // Wait for the companion.
+    let waited = std::time::Instant::now();
+    while inbound.is_empty() {
+        link.poll(&mut inbound);
+        if waited.elapsed().as_secs_f64() > a.wait_s {
+            return fail(format!(
+                "no MAVLink from a companion on {} within {} s",
+                a.address, a.wait_s
+            ));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    let clock = ScaledClock::new(a.speed);
+    loop {
+        let t = vehicle.time();
+        clock.sleep_until(t);
+        link.poll(&mut inbound);
+        vehicle.step(&inbound, &mut outbound, &mut detections);
+        inbound.clear();
+        for (_, msg) in outbound.drain(..) {
+            link.send(&msg);
+        }
+        if let Some(cam) = &camera {
+            while let Ok((_, from)) = cam.recv_from(&mut buffer) {
+                camera_peer = Some(from);
+            }
+            pending.extend(detections.drain(..).map(|(at, d)| {
+                (
+                    at,
+                    CameraDatagram {
+                        t_ns: d.t_capture_vehicle_ns,
+                        pixel: d.pixel,
+                        ring_diameter_px: d.ring_diameter_px,
+                        sigma_m: d.sigma_m,
+                    },
+                )
+            }));
+            let now = vehicle.time();
+            let (due, later): (Vec<_>, Vec<_>) = pending.drain(..).partition(|(at, _)| *at <= now);
+            pending = later;
+            if let Some(peer) = camera_peer {
+                for (_, d) in due {
+                    if let Ok(text) = serde_json::to_vec(&d) {
+                        let _ = cam.send_to(&text, peer);
+                    }
+                }
+            }
+        } else {
+            detections.clear();
+        }
+        if vehicle.ending().is_some() {
+            break;
+        }
+    }
+    let ending = vehicle.ending();
+    let landed = vehicle.landed();
+    let outcome = ending.map_or(Outcome::Timeout, |e| e.outcome);
+    let report = serde_json::json!({
+        "schema_version": alight_harness::SCHEMA_VERSION,
+        "scenario": scenario.name,
+        "seed": seed,
+        "autopilot": a.kind.name(),
+        "outcome": outcome,
+        "landing_time_s": landed.map(|(t, _)| t.as_secs_f64()),
+        "touchdown_error_m": landed.map(|(_, e)| e),
+        "final_mode": vehicle.mode_name(),
+        "armed": vehicle.autopilot().armed(),
+        "failsafe": vehicle.autopilot().failsafe().map(|f| format!("{f:?}")),
+        "sim_time_s": ending.map_or(vehicle.time(), |e| e.at).as_secs_f64(),
+        "link": {
+            "frames_in": link.stats().frames,
+            "rejected": link.stats().rejected,
+            "sent": link.stats().sent,
+        },
+    });
+    if a.json {
+        println!("{report}");
+    } else {
+        println!(
+            "alight sim --serve-mavlink ({}): {:?}{}; final mode {}, {}",
+            a.kind.name(),
+            outcome,
+            landed.map_or(String::new(), |(t, e)| format!(
+                " at {:.2} s, {:.3} m from the pad's centre",
+                t.as_secs_f64(),
+                e
+            )),
+            vehicle.mode_name(),
+            if vehicle.autopilot().armed() {
+                "armed"
+            } else {
+                "disarmed"
+            }
+        );
+    }
+    if outcome == Outcome::Landed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}

@@ -1,0 +1,105 @@
+//! `alight fly` against `alight sim --serve-mavlink` over UDP on this machine, two processes in
+//! (4×) real time: takes off, finds, follows and lands on the car for each autopilot; and the
+//! command-line errors that name what is wrong.
+#![allow(clippy::unwrap_used)]
+
+use std::net::UdpSocket;
+use std::process::{Command, Stdio};
+
+fn free_port() -> u16 {
+    UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn loopback(autopilot: &str, seed: u64) -> (serde_json::Value, serde_json::Value) {
+    let (link, camera) = (free_port(), free_port());
+    let vehicle = Command::new(env!("CARGO_BIN_EXE_alight"))
+        .args([
+            "sim",
+            "--serve-mavlink",
+            &format!("udpin:127.0.0.1:{link}"),
+            "--as",
+            autopilot,
+            "--serve-camera",
+            &format!("udpin:127.0.0.1:{camera}"),
+            "--speed",
+            "4",
+            "--seed",
+            &seed.to_string(),
+            "--wait-s",
+            "20",
+            "--json",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let fly = Command::new(env!("CARGO_BIN_EXE_alight"))
+        .args([
+            "fly",
+            "--connect",
+            &format!("udpout:127.0.0.1:{link}"),
+            "--autopilot",
+            autopilot,
+            "--camera",
+            &format!("sim:127.0.0.1:{camera}"),
+            "--speed",
+            "4",
+            "--timeout-s",
+            "200",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    let served = vehicle.wait_with_output().unwrap();
+    let parse = |o: &std::process::Output| -> serde_json::Value {
+        let text = String::from_utf8_lossy(&o.stdout);
+        serde_json::from_str(text.trim())
+            .unwrap_or_else(|e| panic!("{e}: {text} / {}", String::from_utf8_lossy(&o.stderr)))
+    };
+    (parse(&fly), parse(&served))
+}
+
+#[test]
+fn fly_lands_on_the_car_through_the_simulated_px4_and_ardupilot() {
+    for autopilot in ["px4", "ardupilot"] {
+        let (fly, vehicle) = loopback(autopilot, 1);
+        assert_eq!(fly["ending"], "Landed", "{fly} {vehicle}");
+        assert_eq!(vehicle["outcome"], "landed", "{fly} {vehicle}");
+        assert_eq!(
+            vehicle["armed"], false,
+            "forced disarm on the roof: {vehicle}"
+        );
+        assert!(fly["detections"].as_u64().unwrap() > 50, "{fly}");
+        // TIMESYNC found the vehicle's 7.5 s boot offset (less the start-up gap).
+        let offset = fly["timesync_offset_ns"].as_i64().unwrap() as f64 * 1e-9;
+        assert!((6.0..7.6).contains(&offset), "{fly}");
+    }
+}
+
+#[test]
+fn bad_addresses_are_named() {
+    let out = Command::new(env!("CARGO_BIN_EXE_alight"))
+        .args([
+            "fly",
+            "--connect",
+            "serial:/dev/ttyACM0:921600",
+            "--autopilot",
+            "px4",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("serial"), "{err}");
+    let out = Command::new(env!("CARGO_BIN_EXE_alight"))
+        .args(["sim", "--serve-mavlink", "pigeon:1", "--as", "px4"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("expected udpin"));
+}
