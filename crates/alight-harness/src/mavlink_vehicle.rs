@@ -203,6 +203,8 @@ impl SimVehicle {
                             .on_arm(d.param1 > 0.5, forced, moving)
                             .is_ok()
                     }
+                    // Its streams run at the simulated sensors' rates: accepted as they are.
+                    MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => true,
                     _ => false,
                 };
                 let ack = MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {

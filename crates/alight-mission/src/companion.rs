@@ -9,14 +9,19 @@
 //! second of setpoints; ArduPilot 0.1 s), take the mode as granted on its COMMAND_ACK or the next
 //! heartbeat, then run the autopilot every period on the estimate; on touchdown a forced disarm.
 //! Telemetry from any system or component other than the vehicle's is ignored and counted.
+//!
+//! It speaks as `MAV_TYPE_ONBOARD_CONTROLLER` / `MAV_AUTOPILOT_INVALID` (a HEARTBEAT every
+//! second) and, at its first period and again every 5 s until the vehicle's telemetry flows,
+//! asks for its streams with `MAV_CMD_SET_MESSAGE_INTERVAL`: ODOMETRY at 50 Hz, GPS_RAW_INT at
+//! 10 Hz, DISTANCE_SENSOR at 50 Hz.
 
 use crate::autopilot::{Autopilot, AutopilotError};
 use crate::pilot::{PilotInputs, PilotOutput};
 use crate::stack::StackConfig;
 use crate::state_source::{StateSource, UavSensors};
 use alight_mavlink::mavlink::dialects::common::{
-    AttitudeTargetTypemask, MavCmd, MavMessage, MavModeFlag, MavResult, COMMAND_LONG_DATA,
-    SET_ATTITUDE_TARGET_DATA, TIMESYNC_DATA,
+    AttitudeTargetTypemask, MavAutopilot, MavCmd, MavMessage, MavModeFlag, MavResult, MavState,
+    MavType, COMMAND_LONG_DATA, HEARTBEAT_DATA, SET_ATTITUDE_TARGET_DATA, TIMESYNC_DATA,
 };
 use alight_mavlink::mavlink::MavHeader;
 use alight_mavlink::profile::FORCE_DISARM_MAGIC;
@@ -97,6 +102,8 @@ pub struct Companion {
     arm_requested: bool,
     last_sync_s: f64,
     last_arm_s: f64,
+    last_heartbeat_s: f64,
+    last_interval_request_s: f64,
     last_out: Option<PilotOutput>,
     seq: u8,
     stats: CompanionStats,
@@ -161,6 +168,8 @@ impl Companion {
             arm_requested: false,
             last_sync_s: f64::NEG_INFINITY,
             last_arm_s: f64::NEG_INFINITY,
+            last_heartbeat_s: f64::NEG_INFINITY,
+            last_interval_request_s: f64::NEG_INFINITY,
             last_out: None,
             seq: 0,
             stats: CompanionStats::default(),
@@ -207,6 +216,28 @@ impl Companion {
             self.take(now, kind, msg);
         }
         let now_s = now.as_secs_f64();
+        if now_s - self.last_heartbeat_s >= 1.0 {
+            self.last_heartbeat_s = now_s;
+            self.send(
+                out,
+                MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+                    custom_mode: 0,
+                    mavtype: MavType::MAV_TYPE_ONBOARD_CONTROLLER,
+                    autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+                    base_mode: MavModeFlag::empty(),
+                    system_status: MavState::MAV_STATE_ACTIVE,
+                    mavlink_version: 3,
+                }),
+            );
+        }
+        if self.last_telemetry.is_none() && now_s - self.last_interval_request_s >= 5.0 {
+            self.last_interval_request_s = now_s;
+            // ODOMETRY (331) 50 Hz, GPS_RAW_INT (24) 10 Hz, DISTANCE_SENSOR (132) 50 Hz.
+            for (id, hz) in [(331.0, 50.0), (24.0, 10.0), (132.0, 50.0)] {
+                let p = [id, 1e6 / hz, 0.0];
+                self.send(out, command_long(MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, p));
+            }
+        }
         if now_s - self.last_sync_s >= 0.5 {
             self.last_sync_s = now_s;
             let (tc1, ts1) = ClockSync::request(now.as_nanos());

@@ -1,7 +1,9 @@
 //! `alight fly --connect ADDR --autopilot px4|ardupilot [--camera sim:ADDR2] [--scenario F]
-//! [--speed K]`: the stack against a flight controller over MAVLink (docs/mavlink.md): the
-//! `Companion` every 10 ms of the (scaled) wall clock, fed what arrived on the link and the
-//! camera channel. It ends when the supervision ends (landed, a pilot took over, stale or late
+//! [--speed K]`: the stack against a flight controller over MAVLink (docs/mavlink.md). The loop
+//! is driven by the autopilot's odometry: it polls the link every 0.2 ms and runs the
+//! `Companion` as soon as an ODOMETRY arrives (or 10 ms after its last run without one), fed
+//! what arrived on the link and the camera channel; the time from the odometry's arrival to the
+//! attitude target's departure is measured (`loop_latency_us` in `--json`). It ends when the supervision ends (landed, a pilot took over, stale or late
 //! telemetry) or after `--timeout-s`; `--json` reports how, and the exit code is 0 only for a
 //! landing. It refuses to fly when TIMESYNC shows the autopilot's clock at another rate
 //! (`--speed` must match the simulator's).
@@ -81,17 +83,33 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
     let (mut inbound, mut outbound) = (Vec::new(), Vec::new());
     let mut pixels: Vec<PixelDetection> = Vec::new();
     let mut buffer = [0u8; 1024];
-    let mut tick = 0i64;
     let mut rate_checked = false;
+    let mut last_step: Option<Time> = None;
+    let mut latencies_us: Vec<f64> = Vec::with_capacity(100_000);
+    let mut subscribed_at: Option<Time> = None;
+    let mut now: Time;
     let ending = loop {
-        let now = Time::from_nanos(tick * period.as_nanos());
-        clock.sleep_until(now);
-        tick += 1;
+        let arrived_at = std::time::Instant::now();
         link.poll(&mut inbound);
+        now = clock.now();
+        let odometry = inbound.iter().any(|(h, m)| {
+            (h.system_id, h.component_id) == alight_mission::companion::VEHICLE_IDS
+                && matches!(
+                    m,
+                    alight_mavlink::mavlink::dialects::common::MavMessage::ODOMETRY(_)
+                )
+        });
+        let due = last_step.is_none_or(|l| now - l >= period);
+        if !odometry && !due {
+            std::thread::sleep(std::time::Duration::from_micros(200));
+            continue;
+        }
+        last_step = Some(now);
         pixels.clear();
         if let Some(cam) = &camera {
             // Subscribe (and stay subscribed) by speaking to the channel.
-            if tick % 50 == 1 {
+            if subscribed_at.is_none_or(|s| (now - s).as_secs_f64() >= 0.5) {
+                subscribed_at = Some(now);
                 let _ = cam.send(b"subscribe");
             }
             while let Ok(n) = cam.recv(&mut buffer) {
@@ -109,6 +127,9 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
         inbound.clear();
         for (_, msg) in outbound.drain(..) {
             link.send(&msg);
+        }
+        if odometry && latencies_us.len() < latencies_us.capacity() {
+            latencies_us.push(arrived_at.elapsed().as_secs_f64() * 1e6);
         }
         if !rate_checked {
             if let Some(rate) = companion.clock().rate(2_000_000_000) {
@@ -128,11 +149,22 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
         }
     };
     let stats = companion.stats();
+    latencies_us.sort_by(f64::total_cmp);
+    let quantile = |p: f64| {
+        (!latencies_us.is_empty())
+            .then(|| latencies_us[((latencies_us.len() - 1) as f64 * p).round() as usize])
+    };
     let report = serde_json::json!({
         "autopilot": a.kind.name(),
         "ending": ending.map(|e| format!("{e:?}")),
         "phase": companion.last_output().and_then(|o| o.phase).map(|p| p.name()),
-        "time_s": Time::from_nanos(tick * period.as_nanos()).as_secs_f64(),
+        "time_s": now.as_secs_f64(),
+        "loop_latency_us": {
+            "median": quantile(0.5),
+            "p99": quantile(0.99),
+            "max": quantile(1.0),
+            "n": latencies_us.len(),
+        },
         "timesync_offset_ns": companion.clock().offset_ns(),
         "link": {
             "frames_in": link.stats().frames,

@@ -20,6 +20,11 @@ impl ScaledClock {
         }
     }
 
+    /// Time on this clock.
+    pub fn now(&self) -> Time {
+        Time::from_secs_f64(self.start.elapsed().as_secs_f64() * self.speed)
+    }
+
     /// Sleep until this clock reads `t` (at once if it already does).
     pub fn sleep_until(&self, t: Time) {
         let wall = t.as_secs_f64() / self.speed;
