@@ -5,13 +5,15 @@ ground and checks what alight sends.
     python3 scripts/pymavlink_vehicle.py PORT [SECONDS]
 
 Binds udpin:127.0.0.1:PORT as system 1, component 1 (a PX4 autopilot), streams HEARTBEAT
-(1 Hz) and ODOMETRY (50 Hz, at rest), answers TIMESYNC requests, accepts every COMMAND_LONG and
-reports OFFBOARD in its heartbeat once asked for it. After SECONDS (default 4) it checks:
+(1 Hz) and ODOMETRY (50 Hz, at rest), answers TIMESYNC requests and PARAM_REQUEST_READ
+(COM_OF_LOSS_T = 1), accepts every COMMAND_LONG and reports OFFBOARD in its heartbeat once asked
+for it. After SECONDS (default 4) it checks:
 
 - alight's HEARTBEAT: MAV_TYPE_ONBOARD_CONTROLLER, MAV_AUTOPILOT_INVALID, component 191;
 - SET_ATTITUDE_TARGET: at least 40 Hz, normalised quaternions, thrust in [0, 1], the PX4 type
   mask (roll and pitch rates ignored: 3), addressed to system 1 component 1;
-- the order: the OFFBOARD request (MAV_CMD_DO_SET_MODE 1, 6, 0) no sooner than 1 s after the
+- the order: the parameter read (COM_OF_LOSS_T) before the first attitude target, the OFFBOARD
+  request (MAV_CMD_DO_SET_MODE 1, 6, 0) no sooner than 1 s after the
   first attitude target, an arm request, SET_MESSAGE_INTERVAL for ODOMETRY, TIMESYNC requests.
 
 Prints one line per check and exits 1 if any fails.
@@ -37,6 +39,7 @@ def main():
     offboard = False
     next_odometry = next_heartbeat = start
     targets, heartbeats, modes, arms, intervals, syncs = [], [], [], [], [], 0
+    params = []
     while time.monotonic() - start < seconds:
         now = time.monotonic()
         if now >= next_heartbeat and getattr(m, "clients", None):
@@ -69,6 +72,13 @@ def main():
         elif kind == "TIMESYNC" and msg.tc1 == 0:
             syncs += 1
             mav.timesync_send(int((time.monotonic() - boot) * 1e9), msg.ts1)
+        elif kind == "PARAM_REQUEST_READ":
+            name = msg.param_id.rstrip("\x00") if isinstance(msg.param_id, str) else msg.param_id
+            params.append((t, name))
+            if name == "COM_OF_LOSS_T":
+                mav.param_value_send(
+                    b"COM_OF_LOSS_T", 1.0, mavutil.mavlink.MAV_PARAM_TYPE_REAL32, 1, 0
+                )
         elif kind == "COMMAND_LONG":
             if msg.command == mavutil.mavlink.MAV_CMD_DO_SET_MODE:
                 modes.append((t, msg.param1, msg.param2, msg.param3))
@@ -105,6 +115,9 @@ def main():
         check(all((m.target_system, m.target_component) == (1, 1) for _, m in targets),
               "addressed to system 1, component 1")
         first = targets[0][0]
+        asked = [t for t, n in params if n == "COM_OF_LOSS_T"]
+        check(bool(asked) and asked[0] < first,
+              f"COM_OF_LOSS_T read before the first target ({asked[:1]}, first target {first:.2f} s)")
         check(bool(modes) and modes[0][0] - first >= 1.0,
               f"OFFBOARD requested {modes[0][0] - first if modes else float('nan'):.2f} s after the first target (≥ 1 s)")
         check(bool(modes) and modes[0][1:] == (1.0, 6.0, 0.0), f"DO_SET_MODE params {modes[:1]}")

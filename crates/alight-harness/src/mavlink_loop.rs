@@ -26,6 +26,7 @@ use alight_mavlink::mavlink::dialects::common::{
     MavAutopilot, MavMessage, MavModeFlag, MavState, MavType, HEARTBEAT_DATA,
 };
 use alight_mavlink::mavlink::MavHeader;
+use alight_mavlink::vehicle::VehicleRules;
 use alight_mavlink::wire::{decode, encode, Frame};
 use alight_mavlink::{AutopilotKind, Stage};
 use alight_mission::companion::{Companion, CompanionError, PixelDetection};
@@ -50,6 +51,9 @@ pub struct LoopOptions {
     pub garbage: bool,
     /// Another system (42) sends heartbeats in a pilot's mode every period.
     pub foreign_system: bool,
+    /// The vehicle is set up against the field guide (PX4 `COM_OF_LOSS_T` 5 s; ArduPilot
+    /// `GUID_OPTIONS` without bit 3).
+    pub misconfigured: bool,
 }
 
 impl LoopOptions {
@@ -62,6 +66,7 @@ impl LoopOptions {
             link_down_s: None,
             garbage: false,
             foreign_system: false,
+            misconfigured: false,
         }
     }
 }
@@ -95,6 +100,8 @@ pub struct LoopReport {
     pub rejected: u64,
     /// Frames from other systems the companion ignored.
     pub foreign_ignored: u64,
+    /// Why the companion refused to fly (empty: it did not).
+    pub refusal: Vec<String>,
 }
 
 /// One direction of the link: bytes waiting for their delivery time.
@@ -170,7 +177,12 @@ pub fn fly(
     options: &LoopOptions,
 ) -> Result<LoopReport, TrialError> {
     let kind = options.autopilot;
-    let mut vehicle = SimVehicle::new(scenario, seed, kind)?;
+    let mut rules = VehicleRules::recommended(kind, scenario.world().vehicle.mass_kg);
+    if options.misconfigured {
+        rules.offboard_loss_timeout_s = 5.0;
+        rules.thrust_is_thrust = false;
+    }
+    let mut vehicle = SimVehicle::with_rules(scenario, seed, rules)?;
     let stack = scenario.stack();
     let mut companion = Companion::new(&stack, kind, vehicle.start(), ARENA_ORIGIN, CONTROL_PERIOD)
         .map_err(|e| match e {
@@ -259,5 +271,9 @@ pub fn fly(
         frames_to_vehicle: up.frames,
         rejected: up.rejected + down.rejected,
         foreign_ignored: companion.stats().foreign_ignored,
+        refusal: companion
+            .refusal()
+            .map(<[String]>::to_vec)
+            .unwrap_or_default(),
     })
 }

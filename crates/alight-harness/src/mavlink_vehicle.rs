@@ -74,6 +74,17 @@ pub struct SimVehicle {
 impl SimVehicle {
     /// The world of `scenario` and `seed` behind the rules of `kind` (recommended settings).
     pub fn new(scenario: &Scenario, seed: u64, kind: AutopilotKind) -> Result<Self, TrialError> {
+        let mass = scenario.world().vehicle.mass_kg;
+        Self::with_rules(scenario, seed, VehicleRules::recommended(kind, mass))
+    }
+
+    /// … behind `rules` (a misconfigured vehicle, for the tests).
+    pub fn with_rules(
+        scenario: &Scenario,
+        seed: u64,
+        rules: VehicleRules,
+    ) -> Result<Self, TrialError> {
+        let kind = rules.kind;
         let problems = scenario.problems();
         if !problems.is_empty() {
             return Err(TrialError::Invalid { problems });
@@ -89,10 +100,7 @@ impl SimVehicle {
         Ok(SimVehicle {
             kind,
             world,
-            autopilot: EmulatedAutopilot::new(
-                VehicleRules::recommended(kind, world_config.vehicle.mass_kg),
-                ThrustModel::new(&thrust),
-            ),
+            autopilot: EmulatedAutopilot::new(rules, ThrustModel::new(&thrust)),
             faults: DetectionFaults::new(&world_config.camera.faults(), seed),
             origin: ARENA_ORIGIN,
             range_limits: (

@@ -122,3 +122,28 @@ fn loopback_landing_times_stay_near_the_simulators() {
         );
     }
 }
+
+#[test]
+fn a_misconfigured_autopilot_is_refused_saying_which_parameter_and_why() {
+    let scenario = Scenario::load("mbzirc2017").unwrap();
+    for (kind, parameter) in [
+        (AutopilotKind::Px4, "COM_OF_LOSS_T"),
+        (AutopilotKind::Ardupilot, "GUID_OPTIONS"),
+    ] {
+        let options = LoopOptions {
+            misconfigured: true,
+            ..LoopOptions::clean(kind)
+        };
+        let r = fly(&scenario, 1, &options).unwrap();
+        assert_eq!(r.companion_ending.as_deref(), Some("Refused"), "{r:?}");
+        assert!(
+            !r.armed && r.outcome != Outcome::Crashed,
+            "never armed: {r:?}"
+        );
+        assert!(
+            r.refusal.iter().any(|m| m.contains(parameter)),
+            "{kind:?}: {:?}",
+            r.refusal
+        );
+    }
+}

@@ -87,6 +87,8 @@ pub enum Ending {
     Landed,
     /// The operator aborted.
     OperatorAbort,
+    /// The companion refused to fly (a parameter the bridge depends on is wrong or unanswered).
+    Refused,
 }
 
 /// What the companion does this period.
@@ -140,6 +142,13 @@ impl Supervisor {
     /// The stage.
     pub fn stage(&self) -> Stage {
         self.stage
+    }
+
+    /// Refuse to fly (before streaming: nothing is requested).
+    pub fn refuse(&mut self) {
+        if !matches!(self.stage, Stage::Ended(_)) {
+            self.stage = Stage::Ended(Ending::Refused);
+        }
     }
 
     fn end(

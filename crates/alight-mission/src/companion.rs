@@ -10,6 +10,10 @@
 //! heartbeat, then run the autopilot every period on the estimate; on touchdown a forced disarm.
 //! Telemetry from any system or component other than the vehicle's is ignored and counted.
 //!
+//! Before anything else it reads the parameters it depends on (`PARAM_REQUEST_READ`, repeated
+//! every second) and refuses to fly — [`Companion::refusal`] says which and why — when one is
+//! wrong (`alight_mavlink::profile`'s rules) or unanswered after 5 s.
+//!
 //! It speaks as `MAV_TYPE_ONBOARD_CONTROLLER` / `MAV_AUTOPILOT_INVALID` (a HEARTBEAT every
 //! second) and, at its first period and again every 5 s until the vehicle's telemetry flows,
 //! asks for its streams with `MAV_CMD_SET_MESSAGE_INTERVAL`: ODOMETRY at 50 Hz, GPS_RAW_INT at
@@ -21,9 +25,11 @@ use crate::stack::StackConfig;
 use crate::state_source::{StateSource, UavSensors};
 use alight_mavlink::mavlink::dialects::common::{
     AttitudeTargetTypemask, MavAutopilot, MavCmd, MavMessage, MavModeFlag, MavResult, MavState,
-    MavType, COMMAND_LONG_DATA, HEARTBEAT_DATA, SET_ATTITUDE_TARGET_DATA, TIMESYNC_DATA,
+    MavType, COMMAND_LONG_DATA, HEARTBEAT_DATA, PARAM_REQUEST_READ_DATA, SET_ATTITUDE_TARGET_DATA,
+    TIMESYNC_DATA,
 };
 use alight_mavlink::mavlink::MavHeader;
+use alight_mavlink::profile::RequiredParameter;
 use alight_mavlink::profile::FORCE_DISARM_MAGIC;
 use alight_mavlink::telemetry::{
     fix_from_mavlink, odometry_from_mavlink, range_from_mavlink, GeoOrigin,
@@ -107,7 +113,13 @@ pub struct Companion {
     last_out: Option<PilotOutput>,
     seq: u8,
     stats: CompanionStats,
+    parameters: Vec<(RequiredParameter, Option<f32>)>,
+    parameters_asked_s: Option<(f64, f64)>,
+    refusal: Option<Vec<String>>,
 }
+
+/// How long the parameters may go unanswered, s.
+const PARAMETER_TIMEOUT_S: f64 = 5.0;
 
 impl Companion {
     /// The companion for `stack` against `kind`, the UAV starting at `start` (world ENU), the
@@ -173,12 +185,78 @@ impl Companion {
             last_out: None,
             seq: 0,
             stats: CompanionStats::default(),
+            parameters: kind
+                .required_parameters()
+                .iter()
+                .map(|p| (*p, None))
+                .collect(),
+            parameters_asked_s: None,
+            refusal: None,
         })
     }
 
     /// The supervision's stage.
     pub fn stage(&self) -> Stage {
         self.supervisor.stage()
+    }
+
+    /// Why the companion refused to fly (each line a parameter, its value and the reason).
+    pub fn refusal(&self) -> Option<&[String]> {
+        self.refusal.as_deref()
+    }
+
+    /// Read the parameters (module docs); true once they are all known and right.
+    fn check_parameters(&mut self, now_s: f64, out: &mut Vec<(MavHeader, MavMessage)>) -> bool {
+        if self.refusal.is_some() {
+            return false;
+        }
+        let missing: Vec<&'static str> = self
+            .parameters
+            .iter()
+            .filter(|(_, v)| v.is_none())
+            .map(|(p, _)| p.name)
+            .collect();
+        if missing.is_empty() {
+            let wrong: Vec<String> = self
+                .parameters
+                .iter()
+                .filter_map(|(p, v)| v.and_then(|v| p.mismatch(v)))
+                .collect();
+            if wrong.is_empty() {
+                return true;
+            }
+            self.refusal = Some(wrong);
+            self.supervisor.refuse();
+            return false;
+        }
+        let (first, last) = *self
+            .parameters_asked_s
+            .get_or_insert((now_s, f64::NEG_INFINITY));
+        if now_s - first > PARAMETER_TIMEOUT_S {
+            self.refusal = Some(
+                missing
+                    .iter()
+                    .map(|name| format!("{name}: no answer to PARAM_REQUEST_READ within {PARAMETER_TIMEOUT_S} s"))
+                    .collect(),
+            );
+            self.supervisor.refuse();
+            return false;
+        }
+        if now_s - last >= 1.0 {
+            self.parameters_asked_s = Some((first, now_s));
+            for name in missing {
+                self.send(
+                    out,
+                    MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+                        param_index: -1,
+                        target_system: VEHICLE_IDS.0,
+                        target_component: VEHICLE_IDS.1,
+                        param_id: name.into(),
+                    }),
+                );
+            }
+        }
+        false
     }
 
     /// The counters.
@@ -286,6 +364,9 @@ impl Companion {
             }
         }
         self.previous_detections.clone_from(&self.detections);
+        if !self.check_parameters(now_s, out) {
+            return;
+        }
         let age = self.last_telemetry.map(|l| (now - l).as_secs_f64());
         let touchdown = self.last_out.is_some_and(|o| !o.motors_on);
         let actions = self
@@ -385,6 +466,18 @@ impl Companion {
                 None => self.stats.unsynced_dropped += 1,
             },
             MavMessage::DISTANCE_SENSOR(d) => self.range = range_from_mavlink(d),
+            MavMessage::PARAM_VALUE(d) => {
+                let name = d
+                    .param_id
+                    .to_str()
+                    .unwrap_or_default()
+                    .trim_end_matches('\0');
+                for (p, v) in &mut self.parameters {
+                    if p.name == name {
+                        *v = Some(d.param_value);
+                    }
+                }
+            }
             // An accepted request holds until the next heartbeat says otherwise.
             MavMessage::COMMAND_ACK(d) if d.result == MavResult::MAV_RESULT_ACCEPTED => match d
                 .command

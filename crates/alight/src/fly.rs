@@ -148,6 +148,12 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
             break None;
         }
     };
+    if let Some(why) = companion.refusal() {
+        for line in why {
+            eprintln!("error: refusing to fly: {line}");
+        }
+        return ExitCode::from(2);
+    }
     let stats = companion.stats();
     latencies_us.sort_by(f64::total_cmp);
     let quantile = |p: f64| {

@@ -1,5 +1,5 @@
 //! `alight fly` against `alight sim --serve-mavlink` over UDP on this machine, two processes in
-//! (4×) real time: takes off, finds, follows and lands on the car for each autopilot; and the
+//! (2×) real time: takes off, finds, follows and lands on the car for each autopilot; and the
 //! command-line errors that name what is wrong.
 #![allow(clippy::unwrap_used)]
 
@@ -26,7 +26,7 @@ fn loopback(autopilot: &str, seed: u64) -> (serde_json::Value, serde_json::Value
             "--serve-camera",
             &format!("udpin:127.0.0.1:{camera}"),
             "--speed",
-            "4",
+            "2",
             "--seed",
             &seed.to_string(),
             "--wait-s",
@@ -48,7 +48,7 @@ fn loopback(autopilot: &str, seed: u64) -> (serde_json::Value, serde_json::Value
             "--camera",
             &format!("sim:127.0.0.1:{camera}"),
             "--speed",
-            "4",
+            "2",
             "--timeout-s",
             "200",
             "--json",
