@@ -51,6 +51,8 @@ pub struct LoopOptions {
     pub garbage: bool,
     /// Another system (42) sends heartbeats in a pilot's mode every period.
     pub foreign_system: bool,
+    /// The operator aborts at this time, s.
+    pub abort_at_s: Option<f64>,
     /// The vehicle is set up against the field guide (PX4 `COM_OF_LOSS_T` 5 s; ArduPilot
     /// `GUID_OPTIONS` without bit 3).
     pub misconfigured: bool,
@@ -67,6 +69,7 @@ impl LoopOptions {
             garbage: false,
             foreign_system: false,
             misconfigured: false,
+            abort_at_s: None,
         }
     }
 }
@@ -237,6 +240,9 @@ pub fn fly(
             if let Some((_, d)) = camera_wire.pop_front() {
                 camera_now.push(d);
             }
+        }
+        if options.abort_at_s.is_some_and(|a| now.as_secs_f64() >= a) {
+            companion.abort();
         }
         companion.step(now, &inbound, &camera_now, &mut outbound);
         up.send(now, &mut outbound);

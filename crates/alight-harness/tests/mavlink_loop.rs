@@ -147,3 +147,22 @@ fn a_misconfigured_autopilot_is_refused_saying_which_parameter_and_why() {
         );
     }
 }
+
+#[test]
+fn an_operator_abort_hands_over_to_the_hold() {
+    let scenario = Scenario::load("mbzirc2017").unwrap();
+    for kind in [AutopilotKind::Px4, AutopilotKind::Ardupilot] {
+        let options = LoopOptions {
+            abort_at_s: Some(10.0),
+            ..LoopOptions::clean(kind)
+        };
+        let r = fly(&scenario, 1, &options).unwrap();
+        assert_eq!(
+            r.companion_ending.as_deref(),
+            Some("OperatorAbort"),
+            "{r:?}"
+        );
+        assert_eq!(r.final_mode, "hold", "{r:?}");
+        assert!(r.armed && r.outcome != Outcome::Crashed, "{r:?}");
+    }
+}

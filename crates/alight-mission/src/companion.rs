@@ -116,6 +116,7 @@ pub struct Companion {
     parameters: Vec<(RequiredParameter, Option<f32>)>,
     parameters_asked_s: Option<(f64, f64)>,
     refusal: Option<Vec<String>>,
+    abort: bool,
 }
 
 /// How long the parameters may go unanswered, s.
@@ -192,12 +193,23 @@ impl Companion {
                 .collect(),
             parameters_asked_s: None,
             refusal: None,
+            abort: false,
         })
     }
 
     /// The supervision's stage.
     pub fn stage(&self) -> Stage {
         self.supervisor.stage()
+    }
+
+    /// The operator aborts: from the next period the supervision hands over to the hold.
+    pub fn abort(&mut self) {
+        self.abort = true;
+    }
+
+    /// The mode the vehicle last reported (heartbeat or an accepted request).
+    pub fn reported_mode(&self) -> Option<FlightMode> {
+        self.reported_mode
     }
 
     /// Why the companion refused to fly (each line a parameter, its value and the reason).
@@ -371,7 +383,7 @@ impl Companion {
         let touchdown = self.last_out.is_some_and(|o| !o.motors_on);
         let actions = self
             .supervisor
-            .step(now_s, age, self.reported_mode, touchdown, false);
+            .step(now_s, age, self.reported_mode, touchdown, self.abort);
         let commanding = matches!(self.supervisor.stage(), Stage::Commanding) || actions.command;
         let output = commanding.then(|| {
             self.pilot.update(&PilotInputs {

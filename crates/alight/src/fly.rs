@@ -6,7 +6,8 @@
 //! attitude target's departure is measured (`loop_latency_us` in `--json`). It ends when the supervision ends (landed, a pilot took over, stale or late
 //! telemetry) or after `--timeout-s`; `--json` reports how, and the exit code is 0 only for a
 //! landing. It refuses to fly when TIMESYNC shows the autopilot's clock at another rate
-//! (`--speed` must match the simulator's).
+//! (`--speed` must match the simulator's). Ctrl-C is the operator's abort: the supervision hands
+//! over to the hold, repeating the request for up to 2 s until a heartbeat shows it.
 
 use crate::realtime::{CameraDatagram, ScaledClock};
 use alight_harness::mavlink_vehicle::ARENA_ORIGIN;
@@ -79,7 +80,14 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
         Ok(c) => c,
         Err(e) => return fail(format!("{e}")),
     };
+    let abort = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    {
+        let abort = abort.clone();
+        // A second handler cannot be set (tests run one `fly` per process): then no Ctrl-C abort.
+        let _ = ctrlc::set_handler(move || abort.store(true, std::sync::atomic::Ordering::SeqCst));
+    }
     let clock = ScaledClock::new(a.speed);
+    let mut ended_at: Option<Time> = None;
     let (mut inbound, mut outbound) = (Vec::new(), Vec::new());
     let mut pixels: Vec<PixelDetection> = Vec::new();
     let mut buffer = [0u8; 1024];
@@ -123,6 +131,9 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
                 }
             }
         }
+        if abort.load(std::sync::atomic::Ordering::SeqCst) {
+            companion.abort();
+        }
         companion.step(now, &inbound, &pixels, &mut outbound);
         inbound.clear();
         for (_, msg) in outbound.drain(..) {
@@ -142,7 +153,16 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
             }
         }
         if let Stage::Ended(e) = companion.stage() {
-            break Some(e);
+            // A hand-over to the hold waits (up to 2 s) for the heartbeat to show it.
+            let wants_hold = matches!(
+                e,
+                Ending::StaleTelemetry | Ending::LateTelemetry | Ending::OperatorAbort
+            );
+            let since = *ended_at.get_or_insert(now);
+            let held = companion.reported_mode() == Some(alight_mavlink::FlightMode::Hold);
+            if !wants_hold || held || (now - since).as_secs_f64() > 2.0 {
+                break Some(e);
+            }
         }
         if now.as_secs_f64() > a.timeout_s {
             break None;

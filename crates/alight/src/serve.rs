@@ -3,7 +3,8 @@
 //! companion's first message, then runs in real time (or `--speed` times it); every control
 //! period it takes what arrived, flies the emulated autopilot's command and sends its
 //! telemetry. With `--serve-camera` the stand-in's detections go, one JSON datagram each, to
-//! whoever sent a datagram to ADDR2 last. At the end it prints the outcome as `alight sim`
+//! whoever sent a datagram to ADDR2 last. It ends at a landing, a crash or a fall, the mission's
+//! time limit, or when the companion has been silent for `--wait-s`. At the end it prints the outcome as `alight sim`
 //! does (`--json`: `outcome`, `landing_time_s`, …); exit 0 when landed.
 
 use crate::realtime::{CameraDatagram, ScaledClock};
@@ -83,10 +84,18 @@ pub fn serve(scenario: &Scenario, seed: u64, a: &ServeArgs) -> ExitCode {
         std::thread::sleep(std::time::Duration::from_millis(2));
     }
     let clock = ScaledClock::new(a.speed);
+    let mut last_heard = std::time::Instant::now();
+    let mut companion_silent = false;
     loop {
         let t = vehicle.time();
         clock.sleep_until(t);
         link.poll(&mut inbound);
+        if !inbound.is_empty() {
+            last_heard = std::time::Instant::now();
+        } else if last_heard.elapsed().as_secs_f64() > a.wait_s {
+            companion_silent = true;
+            break;
+        }
         vehicle.step(&inbound, &mut outbound, &mut detections);
         inbound.clear();
         for (_, msg) in outbound.drain(..) {
@@ -139,6 +148,7 @@ pub fn serve(scenario: &Scenario, seed: u64, a: &ServeArgs) -> ExitCode {
         "armed": vehicle.autopilot().armed(),
         "failsafe": vehicle.autopilot().failsafe().map(|f| format!("{f:?}")),
         "sim_time_s": ending.map_or(vehicle.time(), |e| e.at).as_secs_f64(),
+        "companion_silent": companion_silent,
         "link": {
             "frames_in": link.stats().frames,
             "rejected": link.stats().rejected,
