@@ -41,13 +41,6 @@ pub const ARENA_ORIGIN: GeoOrigin = GeoOrigin {
     alt_m: 5.0,
 };
 
-fn param_name<const N: usize>(id: &alight_mavlink::mavlink::types::CharArray<N>) -> String {
-    id.to_str()
-        .unwrap_or_default()
-        .trim_end_matches('\0')
-        .to_string()
-}
-
 /// How the simulated flight ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VehicleEnding {
@@ -179,7 +172,8 @@ impl SimVehicle {
                 );
             }
             MavMessage::PARAM_REQUEST_READ(d) => {
-                if let Some(v) = self.autopilot.rules().parameter(&param_name(&d.param_id)) {
+                let name = alight_mavlink::profile::parameter_name(&d.param_id);
+                if let Some(v) = self.autopilot.rules().parameter(name) {
                     let reply = MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
                         param_value: v,
                         param_count: 1,

@@ -141,6 +141,11 @@ impl AutopilotKind {
     }
 }
 
+/// A MAVLink parameter id as text (its 16 bytes, NUL-padded; not UTF-8: empty).
+pub fn parameter_name<const N: usize>(id: &mavlink::types::CharArray<N>) -> &str {
+    id.to_str().unwrap_or_default().trim_end_matches('\0')
+}
+
 /// A parameter the bridge depends on.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RequiredParameter {

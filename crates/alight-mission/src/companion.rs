@@ -115,6 +115,7 @@ pub struct Companion {
     stats: CompanionStats,
     parameters: Vec<(RequiredParameter, Option<f32>)>,
     parameters_asked_s: Option<(f64, f64)>,
+    parameters_ok: bool,
     refusal: Option<Vec<String>>,
     abort: bool,
 }
@@ -192,6 +193,7 @@ impl Companion {
                 .map(|p| (*p, None))
                 .collect(),
             parameters_asked_s: None,
+            parameters_ok: false,
             refusal: None,
             abort: false,
         })
@@ -219,9 +221,13 @@ impl Companion {
 
     /// Read the parameters (module docs); true once they are all known and right.
     fn check_parameters(&mut self, now_s: f64, out: &mut Vec<(MavHeader, MavMessage)>) -> bool {
+        if self.parameters_ok {
+            return true;
+        }
         if self.refusal.is_some() {
             return false;
         }
+        // Before the flight: allocating here is start-up, not the control loop.
         let missing: Vec<&'static str> = self
             .parameters
             .iter()
@@ -235,6 +241,7 @@ impl Companion {
                 .filter_map(|(p, v)| v.and_then(|v| p.mismatch(v)))
                 .collect();
             if wrong.is_empty() {
+                self.parameters_ok = true;
                 return true;
             }
             self.refusal = Some(wrong);
@@ -479,11 +486,7 @@ impl Companion {
             },
             MavMessage::DISTANCE_SENSOR(d) => self.range = range_from_mavlink(d),
             MavMessage::PARAM_VALUE(d) => {
-                let name = d
-                    .param_id
-                    .to_str()
-                    .unwrap_or_default()
-                    .trim_end_matches('\0');
+                let name = alight_mavlink::profile::parameter_name(&d.param_id);
                 for (p, v) in &mut self.parameters {
                     if p.name == name {
                         *v = Some(d.param_value);
