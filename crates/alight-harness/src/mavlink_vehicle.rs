@@ -22,9 +22,8 @@ use alight_mavlink::mavlink::MavHeader;
 use alight_mavlink::profile::FORCE_DISARM_MAGIC;
 use alight_mavlink::telemetry::{fix_to_mavlink, odometry_to_mavlink, range_to_mavlink, GeoOrigin};
 use alight_mavlink::vehicle::{EmulatedAutopilot, VehicleRules};
-use alight_mavlink::{
-    AttitudeTarget, AutopilotKind, ClockSync, FlightMode, ThrustModel, ThrustModelConfig,
-};
+use alight_mavlink::wire::Outbox;
+use alight_mavlink::{AttitudeTarget, AutopilotKind, ClockSync, ThrustModel, ThrustModelConfig};
 use alight_mission::companion::{PixelDetection, VEHICLE_IDS};
 use alight_msgs::{AttitudeCommand, Time, Vec3};
 use alight_sim::contact::Contact;
@@ -61,7 +60,7 @@ pub struct SimVehicle {
     landed: Option<(Time, f64)>,
     ending: Option<VehicleEnding>,
     end: Time,
-    seq: u8,
+    outbox: Outbox,
 }
 
 impl SimVehicle {
@@ -103,7 +102,7 @@ impl SimVehicle {
             landed: None,
             ending: None,
             end,
-            seq: 0,
+            outbox: Outbox::new(VEHICLE_IDS),
         })
     }
 
@@ -133,13 +132,7 @@ impl SimVehicle {
     }
 
     fn send(&mut self, out: &mut Vec<(MavHeader, MavMessage)>, msg: MavMessage) {
-        let header = MavHeader {
-            system_id: VEHICLE_IDS.0,
-            component_id: VEHICLE_IDS.1,
-            sequence: self.seq,
-        };
-        self.seq = self.seq.wrapping_add(1);
-        out.push((header, msg));
+        self.outbox.push(out, msg);
     }
 
     fn handle(
@@ -337,11 +330,6 @@ impl SimVehicle {
 
     /// The mode's name (`companion`, `hold`, `land`, `other`).
     pub fn mode_name(&self) -> &'static str {
-        match self.autopilot.mode() {
-            FlightMode::Companion => "companion",
-            FlightMode::Hold => "hold",
-            FlightMode::Land => "land",
-            FlightMode::Other(_) => "other",
-        }
+        self.autopilot.mode().name()
     }
 }

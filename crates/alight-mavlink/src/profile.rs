@@ -60,6 +60,18 @@ pub enum FlightMode {
     Other(u32),
 }
 
+impl FlightMode {
+    /// The name reports use (`companion`, `hold`, `land`, `other`).
+    pub fn name(self) -> &'static str {
+        match self {
+            FlightMode::Companion => "companion",
+            FlightMode::Hold => "hold",
+            FlightMode::Land => "land",
+            FlightMode::Other(_) => "other",
+        }
+    }
+}
+
 impl AutopilotKind {
     /// The name used on the command line (`px4`, `ardupilot`).
     pub fn name(self) -> &'static str {

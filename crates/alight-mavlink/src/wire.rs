@@ -21,6 +21,31 @@ pub struct DecodeStats {
     pub rejected: u64,
 }
 
+/// Frames from one system and component, numbered in sequence (the header each sender keeps).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Outbox {
+    ids: (u8, u8),
+    sequence: u8,
+}
+
+impl Outbox {
+    /// Frames from `ids` = (system, component).
+    pub fn new(ids: (u8, u8)) -> Self {
+        Outbox { ids, sequence: 0 }
+    }
+
+    /// Append `msg` to `out` with the next header.
+    pub fn push(&mut self, out: &mut Vec<Frame>, msg: MavMessage) {
+        let header = MavHeader {
+            system_id: self.ids.0,
+            component_id: self.ids.1,
+            sequence: self.sequence,
+        };
+        self.sequence = self.sequence.wrapping_add(1);
+        out.push((header, msg));
+    }
+}
+
 /// Append the MAVLink 2 encoding of `msg` to `out`.
 pub fn encode(header: MavHeader, msg: &MavMessage, out: &mut Vec<u8>) {
     // Writing to a Vec cannot fail.

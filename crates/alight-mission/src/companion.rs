@@ -34,6 +34,7 @@ use alight_mavlink::profile::FORCE_DISARM_MAGIC;
 use alight_mavlink::telemetry::{
     fix_from_mavlink, odometry_from_mavlink, range_from_mavlink, GeoOrigin,
 };
+use alight_mavlink::wire::Outbox;
 use alight_mavlink::{
     AutopilotKind, ClockSync, CommandEncoder, FlightMode, Stage, Supervisor, SupervisorConfig,
     ThrustModel, ThrustModelConfig,
@@ -111,7 +112,7 @@ pub struct Companion {
     last_heartbeat_s: f64,
     last_interval_request_s: f64,
     last_out: Option<PilotOutput>,
-    seq: u8,
+    outbox: Outbox,
     stats: CompanionStats,
     parameters: Vec<(RequiredParameter, Option<f32>)>,
     parameters_asked_s: Option<(f64, f64)>,
@@ -185,7 +186,7 @@ impl Companion {
             last_heartbeat_s: f64::NEG_INFINITY,
             last_interval_request_s: f64::NEG_INFINITY,
             last_out: None,
-            seq: 0,
+            outbox: Outbox::new(COMPANION_IDS),
             stats: CompanionStats::default(),
             parameters: kind
                 .required_parameters()
@@ -508,13 +509,7 @@ impl Companion {
     }
 
     fn send(&mut self, out: &mut Vec<(MavHeader, MavMessage)>, msg: MavMessage) {
-        let header = MavHeader {
-            system_id: COMPANION_IDS.0,
-            component_id: COMPANION_IDS.1,
-            sequence: self.seq,
-        };
-        self.seq = self.seq.wrapping_add(1);
-        out.push((header, msg));
+        self.outbox.push(out, msg);
     }
 }
 

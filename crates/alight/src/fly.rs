@@ -9,7 +9,7 @@
 //! (`--speed` must match the simulator's). Ctrl-C is the operator's abort: the supervision hands
 //! over to the hold, repeating the request for up to 2 s until a heartbeat shows it.
 
-use crate::realtime::{CameraDatagram, ScaledClock};
+use crate::realtime::{check_speed, fail, link_json, CameraDatagram, ScaledClock};
 use alight_harness::mavlink_vehicle::ARENA_ORIGIN;
 use alight_harness::Scenario;
 use alight_mavlink::link::{Address, Link};
@@ -35,15 +35,10 @@ pub struct FlyArgs<'a> {
     pub json: bool,
 }
 
-fn fail(message: String) -> ExitCode {
-    eprintln!("error: {message}");
-    ExitCode::from(2)
-}
-
 /// Run it (module docs).
 pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
-    if !(a.speed.is_finite() && a.speed > 0.0 && a.speed <= 100.0) {
-        return fail(format!("--speed {}: must be in (0, 100]", a.speed));
+    if let Err(code) = check_speed(a.speed) {
+        return code;
     }
     let address: Address = match a.connect.parse() {
         Ok(x) => x,
@@ -192,11 +187,7 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
             "n": latencies_us.len(),
         },
         "timesync_offset_ns": companion.clock().offset_ns(),
-        "link": {
-            "frames_in": link.stats().frames,
-            "rejected": link.stats().rejected,
-            "sent": link.stats().sent,
-        },
+        "link": link_json(&link.stats()),
         "foreign_ignored": stats.foreign_ignored,
         "detections": stats.detections,
     });

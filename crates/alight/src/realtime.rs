@@ -2,8 +2,30 @@
 //! period that sleeps until its next tick. Only these shells read a clock; the stack and the
 //! world get their time from it.
 
+use alight_mavlink::link::LinkStats;
 use alight_msgs::Time;
+use std::process::ExitCode;
 use std::time::{Duration, Instant};
+
+/// Print `message` as an error; exit code 2 (the input or the set-up is unusable).
+pub fn fail(message: String) -> ExitCode {
+    eprintln!("error: {message}");
+    ExitCode::from(2)
+}
+
+/// `--speed` must be in (0, 100].
+pub fn check_speed(speed: f64) -> Result<(), ExitCode> {
+    if speed.is_finite() && speed > 0.0 && speed <= 100.0 {
+        Ok(())
+    } else {
+        Err(fail(format!("--speed {speed}: must be in (0, 100]")))
+    }
+}
+
+/// A link's counters as the reports print them.
+pub fn link_json(s: &LinkStats) -> serde_json::Value {
+    serde_json::json!({ "frames_in": s.frames, "rejected": s.rejected, "sent": s.sent })
+}
 
 /// A clock running `speed` times the wall clock from its start.
 pub struct ScaledClock {

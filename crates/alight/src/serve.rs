@@ -7,7 +7,7 @@
 //! time limit, or when the companion has been silent for `--wait-s`. At the end it prints the outcome as `alight sim`
 //! does (`--json`: `outcome`, `landing_time_s`, …); exit 0 when landed.
 
-use crate::realtime::{CameraDatagram, ScaledClock};
+use crate::realtime::{check_speed, fail, link_json, CameraDatagram, ScaledClock};
 use alight_harness::mavlink_vehicle::SimVehicle;
 use alight_harness::{Outcome, Scenario};
 use alight_mavlink::link::{Address, Link};
@@ -33,15 +33,10 @@ pub struct ServeArgs<'a> {
     pub wait_s: f64,
 }
 
-fn fail(message: String) -> ExitCode {
-    eprintln!("error: {message}");
-    ExitCode::from(2)
-}
-
 /// Run it (module docs).
 pub fn serve(scenario: &Scenario, seed: u64, a: &ServeArgs) -> ExitCode {
-    if !(a.speed.is_finite() && a.speed > 0.0 && a.speed <= 100.0) {
-        return fail(format!("--speed {}: must be in (0, 100]", a.speed));
+    if let Err(code) = check_speed(a.speed) {
+        return code;
     }
     let address: Address = match a.address.parse() {
         Ok(x) => x,
@@ -149,11 +144,7 @@ pub fn serve(scenario: &Scenario, seed: u64, a: &ServeArgs) -> ExitCode {
         "failsafe": vehicle.autopilot().failsafe().map(|f| format!("{f:?}")),
         "sim_time_s": ending.map_or(vehicle.time(), |e| e.at).as_secs_f64(),
         "companion_silent": companion_silent,
-        "link": {
-            "frames_in": link.stats().frames,
-            "rejected": link.stats().rejected,
-            "sent": link.stats().sent,
-        },
+        "link": link_json(&link.stats()),
     });
     if a.json {
         println!("{report}");
