@@ -16,6 +16,7 @@
 //! A trial is a pure function of scenario and seed ([`trial::run_trial`]).
 
 pub mod eval_estimation;
+pub mod eval_precland;
 pub mod eval_tick;
 pub mod eval_uav_estimation;
 pub mod eval_vision;
@@ -23,6 +24,7 @@ pub mod log;
 pub mod mavlink_loop;
 pub mod mavlink_vehicle;
 pub mod monitor;
+pub mod operator;
 pub mod oracle;
 pub mod perceived;
 pub mod record;

@@ -17,8 +17,13 @@
 //!   with TIMESYNC, ignores what other systems send (counted), runs the stack's state source on
 //!   the telemetry, the `Supervisor`'s order (stream, arm, request the mode, command), the
 //!   autopilot only once commanding, and ends with a forced disarm on touchdown.
+//! - **Stock precision landing** (`LoopOptions::landing_target`): the companion only sends
+//!   `LANDING_TARGET`; a scripted operator at the ground station (`crate::operator`) takes off,
+//!   flies ahead of the car by sight and switches to the autopilot's precision landing; the
+//!   flight is given up 60 s after the switch.
 
 use crate::mavlink_vehicle::{SimVehicle, ARENA_ORIGIN};
+use crate::operator::PrecisionLandingOperator;
 use crate::report::Outcome;
 use crate::scenario::Scenario;
 use crate::trial::{TrialError, CONTROL_PERIOD};
@@ -29,7 +34,7 @@ use alight_mavlink::mavlink::MavHeader;
 use alight_mavlink::vehicle::VehicleRules;
 use alight_mavlink::wire::{decode, encode, Frame};
 use alight_mavlink::{AutopilotKind, Stage};
-use alight_mission::companion::{Companion, CompanionError, PixelDetection};
+use alight_mission::companion::{Companion, CompanionError, CompanionOutput, PixelDetection};
 use alight_msgs::Time;
 use serde::Serialize;
 use std::collections::VecDeque;
@@ -56,6 +61,9 @@ pub struct LoopOptions {
     /// The vehicle is set up against the field guide (PX4 `COM_OF_LOSS_T` 5 s; ArduPilot
     /// `GUID_OPTIONS` without bit 3).
     pub misconfigured: bool,
+    /// alight only sends `LANDING_TARGET`; the operator and the autopilot's precision landing do
+    /// the rest (module docs).
+    pub landing_target: bool,
 }
 
 impl LoopOptions {
@@ -70,6 +78,7 @@ impl LoopOptions {
             foreign_system: false,
             misconfigured: false,
             abort_at_s: None,
+            landing_target: false,
         }
     }
 }
@@ -105,6 +114,12 @@ pub struct LoopReport {
     pub foreign_ignored: u64,
     /// Why the companion refused to fly (empty: it did not).
     pub refusal: Vec<String>,
+    /// `LANDING_TARGET`s the companion sent.
+    pub landing_targets_sent: u64,
+    /// … and the vehicle's precision landing took.
+    pub landing_targets_taken: u64,
+    /// When the operator switched to the precision landing, s.
+    pub precision_landing_from_s: Option<f64>,
 }
 
 /// One direction of the link: bytes waiting for their delivery time.
@@ -193,6 +208,12 @@ pub fn fly(
             CompanionError::Perception(e) => TrialError::Perception(e),
             CompanionError::Camera(e) => TrialError::Camera(e),
         })?;
+    let mut operator = options
+        .landing_target
+        .then(|| PrecisionLandingOperator::new(4.0));
+    if options.landing_target {
+        companion = companion.with_output(CompanionOutput::LandingTarget);
+    }
     let (mut up, mut down) = (
         Pipe::new(options, options.command_delay),
         Pipe::new(options, options.link_delay),
@@ -218,6 +239,16 @@ pub fn fly(
     loop {
         let t = vehicle.time();
         up.receive(t, &mut inbound);
+        if let Some(op) = &mut operator {
+            // The ground station's radio: straight to the vehicle.
+            op.step(&vehicle, &mut inbound);
+            let given_up = op
+                .switched_at_s()
+                .is_some_and(|s| t.as_secs_f64() > s + 60.0);
+            if given_up {
+                break;
+            }
+        }
         vehicle.step(&inbound, &mut outbound, &mut camera_new);
         if options.foreign_system {
             outbound.push(foreign_heartbeat(seq_foreign));
@@ -281,5 +312,8 @@ pub fn fly(
             .refusal()
             .map(<[String]>::to_vec)
             .unwrap_or_default(),
+        landing_targets_sent: companion.stats().landing_targets,
+        landing_targets_taken: vehicle.autopilot().precision_landing().targets(),
+        precision_landing_from_s: operator.as_ref().and_then(|o| o.switched_at_s()),
     })
 }

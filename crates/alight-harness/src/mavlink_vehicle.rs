@@ -6,7 +6,10 @@
 //! It speaks as system 1, component 1, its clock the world's plus a boot offset: ODOMETRY from
 //! the simulated flight controller (at its rate), GPS_RAW_INT from the RTK receiver, a
 //! DISTANCE_SENSOR every period, a HEARTBEAT every second; it answers TIMESYNC,
-//! PARAM_REQUEST_READ and commands (COMMAND_ACK). The stand-in camera's detections come out on
+//! PARAM_REQUEST_READ and commands (COMMAND_ACK) — from the companion or an operator's ground
+//! station: modes, arming, takeoff, reposition — and takes `LANDING_TARGET` into its precision
+//! landing (a body vector looked up `PLND_LAG` back in its own attitude history for ArduPilot, a
+//! position in its local frame for PX4). The stand-in camera's detections come out on
 //! their own channel at their arrival times (pixels and ring size, exposure on the vehicle's
 //! clock). After a landing contact the magnets hold it on the roof; the flight ends when it is
 //! disarmed there (or 3 s later), or at a crash or a fall.
@@ -14,18 +17,20 @@
 use crate::report::Outcome;
 use crate::scenario::Scenario;
 use crate::trial::{setup, Setup, TrialError};
+use alight_mavlink::landing_target::LandingTarget;
 use alight_mavlink::mavlink::dialects::common::{
     MavAutopilot, MavCmd, MavMessage, MavModeFlag, MavParamType, MavResult, MavState, MavType,
     COMMAND_ACK_DATA, HEARTBEAT_DATA, PARAM_VALUE_DATA, TIMESYNC_DATA,
 };
 use alight_mavlink::mavlink::MavHeader;
+use alight_mavlink::precland::PrecisionLandingRules;
 use alight_mavlink::profile::FORCE_DISARM_MAGIC;
 use alight_mavlink::telemetry::{fix_to_mavlink, odometry_to_mavlink, range_to_mavlink, GeoOrigin};
 use alight_mavlink::vehicle::{EmulatedAutopilot, VehicleRules};
 use alight_mavlink::wire::Outbox;
 use alight_mavlink::{AttitudeTarget, AutopilotKind, ClockSync, ThrustModel, ThrustModelConfig};
 use alight_mission::companion::{PixelDetection, VEHICLE_IDS};
-use alight_msgs::{AttitudeCommand, Time, Vec3};
+use alight_msgs::{AttitudeCommand, FcOdometry, Quat, Time, Vec3};
 use alight_sim::contact::Contact;
 use alight_sim::sensors::DetectionFaults;
 use alight_sim::{World, WorldCamera};
@@ -39,6 +44,9 @@ pub const ARENA_ORIGIN: GeoOrigin = GeoOrigin {
     lon_deg: 54.3773,
     alt_m: 5.0,
 };
+
+/// The true poses kept for `PLND_LAG` look-ups: 1.28 s at the control period.
+const POSE_HISTORY: usize = 128;
 
 /// How the simulated flight ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -61,6 +69,9 @@ pub struct SimVehicle {
     ending: Option<VehicleEnding>,
     end: Time,
     outbox: Outbox,
+    poses: [(f64, Vec3, Quat); POSE_HISTORY],
+    pose_count: usize,
+    last_odometry: Option<(FcOdometry, Vec3)>,
 }
 
 impl SimVehicle {
@@ -77,6 +88,16 @@ impl SimVehicle {
         rules: VehicleRules,
     ) -> Result<Self, TrialError> {
         let kind = rules.kind;
+        let mut rules = rules;
+        if kind == AutopilotKind::Ardupilot {
+            // The field guide's PLND_LAG: the camera's mean latency and a period for the link.
+            let c = &scenario.world().camera;
+            let lag = 0.5 * (c.latency_min_s + c.latency_max_s) + 0.01;
+            rules.precision_landing = PrecisionLandingRules {
+                lag_s: lag,
+                ..rules.precision_landing
+            };
+        }
         let problems = scenario.problems();
         if !problems.is_empty() {
             return Err(TrialError::Invalid { problems });
@@ -103,11 +124,73 @@ impl SimVehicle {
             ending: None,
             end,
             outbox: Outbox::new(VEHICLE_IDS),
+            poses: [(f64::NEG_INFINITY, Vec3::zeros(), Quat::identity()); POSE_HISTORY],
+            pose_count: 0,
+            last_odometry: None,
         })
+    }
+
+    /// The car's true pad centre and velocity now (world ENU): what an operator flying by
+    /// sight sees.
+    pub fn car_seen(&self) -> (Vec3, Vec3) {
+        let c = self.world.car_state(self.world.time());
+        (c.p_w, c.v_w())
+    }
+
+    /// The true pose at `t_s` (the nearest kept; the oldest when `t_s` is before it).
+    fn pose_at(&self, t_s: f64) -> (Vec3, Quat) {
+        let n = self.pose_count.min(POSE_HISTORY);
+        let mut best = (
+            f64::INFINITY,
+            self.world.uav_state().p_w,
+            self.world.uav_state().q_wb,
+        );
+        for k in 0..n {
+            let (t, p, q) = self.poses[(self.pose_count - 1 - k) % POSE_HISTORY];
+            let d = (t - t_s).abs();
+            if d < best.0 {
+                best = (d, p, q);
+            }
+        }
+        (best.1, best.2)
+    }
+
+    /// A `LANDING_TARGET` in the frame the vehicle's controller flies (the world's).
+    fn landing_target_in_world(&self, now_s: f64, target: &LandingTarget) -> Option<Vec3> {
+        match (self.kind, target) {
+            // ArduPilot takes the measurement as PLND_LAG old and rotates it with its attitude then.
+            (AutopilotKind::Ardupilot, LandingTarget::Body { v_b, .. }) => {
+                let lag = self.autopilot.rules().precision_landing.lag_s;
+                let (p, q) = self.pose_at(now_s - lag);
+                Some(p + q * v_b)
+            }
+            // PX4 flies its local frame: the target relative to its latest local position.
+            (AutopilotKind::Px4, LandingTarget::Local { p_local, .. }) => {
+                let (m, truth) = self.last_odometry?;
+                let back = Quat::from_axis_angle(&Vec3::z_axis(), -self.world.fc_yaw_offset_rad());
+                Some(truth + back * (p_local - m.p_fc))
+            }
+            _ => None,
+        }
     }
 
     /// Where the UAV starts (world ENU).
     pub fn start(&self) -> Vec3 {
+        self.world.uav_state().p_w
+    }
+
+    /// The autopilot emulated.
+    pub fn kind(&self) -> AutopilotKind {
+        self.kind
+    }
+
+    /// The local frame's geodetic origin.
+    pub fn origin(&self) -> &GeoOrigin {
+        &self.origin
+    }
+
+    /// The UAV's true position now (world ENU).
+    pub fn uav_position(&self) -> Vec3 {
         self.world.uav_state().p_w
     }
 
@@ -164,6 +247,23 @@ impl SimVehicle {
                     }),
                 );
             }
+            MavMessage::LANDING_TARGET(d) => {
+                let seen = LandingTarget::from_mavlink(d)
+                    .and_then(|t| self.landing_target_in_world(now_s, &t));
+                if let Some(p) = seen {
+                    self.autopilot.on_landing_target(now_s, p);
+                }
+            }
+            MavMessage::COMMAND_INT(d) if d.command == MavCmd::MAV_CMD_DO_REPOSITION => {
+                let p = self.origin.to_local(
+                    f64::from(d.x) * 1e-7,
+                    f64::from(d.y) * 1e-7,
+                    f64::from(d.z) + self.origin.alt_m,
+                );
+                let accepted =
+                    p.iter().all(|c| c.is_finite()) && self.autopilot.on_reposition(&p).is_ok();
+                self.acknowledge(out, d.command, accepted);
+            }
             MavMessage::PARAM_REQUEST_READ(d) => {
                 let name = alight_mavlink::profile::parameter_name(&d.param_id);
                 if let Some(v) = self.autopilot.rules().parameter(name) {
@@ -198,23 +298,31 @@ impl SimVehicle {
                             .on_arm(d.param1 > 0.5, forced, moving)
                             .is_ok()
                     }
+                    MavCmd::MAV_CMD_NAV_TAKEOFF => {
+                        d.param7.is_finite()
+                            && self.autopilot.on_takeoff(&p, f64::from(d.param7)).is_ok()
+                    }
                     // Its streams run at the simulated sensors' rates: accepted as they are.
                     MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => true,
                     _ => false,
                 };
-                let ack = MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
-                    command: d.command,
-                    result: if accepted {
-                        MavResult::MAV_RESULT_ACCEPTED
-                    } else {
-                        MavResult::MAV_RESULT_DENIED
-                    },
-                    ..Default::default()
-                });
-                self.send(out, ack);
+                self.acknowledge(out, d.command, accepted);
             }
             _ => {}
         }
+    }
+
+    fn acknowledge(&mut self, out: &mut Vec<(MavHeader, MavMessage)>, command: MavCmd, ok: bool) {
+        let ack = MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+            command,
+            result: if ok {
+                MavResult::MAV_RESULT_ACCEPTED
+            } else {
+                MavResult::MAV_RESULT_DENIED
+            },
+            ..Default::default()
+        });
+        self.send(out, ack);
     }
 
     /// One control period: take `frames`, fly, append what the vehicle says to `out` and the
@@ -235,6 +343,8 @@ impl SimVehicle {
             self.handle(now_s, vehicle_ns, msg, out);
         }
         let truth = *self.world.uav_state();
+        self.poses[self.pose_count % POSE_HISTORY] = (now_s, truth.p_w, truth.q_wb);
+        self.pose_count += 1;
         let cmd = self
             .autopilot
             .step(now_s, &truth, self.world.fc_yaw_offset_rad());
@@ -278,6 +388,8 @@ impl SimVehicle {
         }
         let usec = |ns: i64| (ns.max(0) / 1000) as u64;
         while let Some(m) = self.world.poll_odometry() {
+            let (p_then, _) = self.pose_at(m.t.as_secs_f64());
+            self.last_odometry = Some((m, p_then));
             let d = odometry_to_mavlink(&m, usec(m.t.as_nanos() + BOOT_OFFSET_NS));
             self.send(out, MavMessage::ODOMETRY(d));
         }

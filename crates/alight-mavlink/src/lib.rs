@@ -14,6 +14,9 @@
 //! - [`timesync`]: the autopilot's clock mapped to the stack's from TIMESYNC round trips;
 //! - [`supervisor`]: when the companion may command, when it must stop, which mode it asks for;
 //! - [`telemetry`]: `ODOMETRY`, `GPS_RAW_INT`, `DISTANCE_SENSOR` ↔ the stack's sensor messages;
+//! - [`landing_target`]: `LANDING_TARGET` as ArduPilot (body vector) and PX4 (local position)
+//!   take it;
+//! - [`precland`]: the stock precision landings the simulator's vehicle emulates;
 //! - [`vehicle`]: the PX4 and ArduPilot rules a simulated vehicle obeys (offboard entry and loss,
 //!   guided timeout, thrust semantics, angle boost, refused disarm on a moving roof);
 //! - [`wire`]: MAVLink 2 frames to and from bytes (the `mavlink` crate's codec), garbage counted;
@@ -21,7 +24,9 @@
 
 pub mod command;
 pub mod frames;
+pub mod landing_target;
 pub mod link;
+pub mod precland;
 pub mod profile;
 pub mod supervisor;
 pub mod telemetry;

@@ -3,10 +3,11 @@
 //! **Modes** travel as the heartbeat's `custom_mode` and are requested with
 //! `MAV_CMD_DO_SET_MODE` (param1 = `MAV_MODE_FLAG_CUSTOM_MODE_ENABLED`, then the stack's numbers):
 //! - PX4: `custom_mode = main_mode << 16 | sub_mode << 24`; OFFBOARD is main mode 6; the hold is
-//!   AUTO (4) with sub-mode LOITER (3); LAND is AUTO/6. The command's param2 is the main mode,
-//!   param3 the sub-mode.
+//!   AUTO (4) with sub-mode LOITER (3); LAND is AUTO/6, precision landing AUTO/PRECLAND (9). The
+//!   command's param2 is the main mode, param3 the sub-mode.
 //! - ArduCopter: `custom_mode` is the mode number: GUIDED_NOGPS 20 (attitude targets without a
-//!   position estimate), BRAKE 17, LOITER 5, LAND 9; param2 is the number.
+//!   position estimate), BRAKE 17, LOITER 5, LAND 9 (a precision landing when `PLND_ENABLED`
+//!   and a target arrives: it has no mode of its own); param2 is the number.
 //!
 //! **The attitude target** (`SET_ATTITUDE_TARGET`): PX4 uses the quaternion and, of the body
 //! rates, only the yaw rate (the roll and pitch rates are marked ignored); ArduPilot uses all
@@ -31,6 +32,7 @@ const PX4_MAIN_AUTO: u32 = 4;
 const PX4_MAIN_OFFBOARD: u32 = 6;
 const PX4_SUB_LOITER: u32 = 3;
 const PX4_SUB_LAND: u32 = 6;
+const PX4_SUB_PRECLAND: u32 = 9;
 const APM_LOITER: u32 = 5;
 const APM_LAND: u32 = 9;
 const APM_BRAKE: u32 = 17;
@@ -56,6 +58,9 @@ pub enum FlightMode {
     Hold,
     /// The autopilot lands on its own.
     Land,
+    /// The autopilot lands on the target `LANDING_TARGET` reports (PX4 AUTO.PRECLAND; ArduCopter
+    /// LAND, which a heartbeat reports as [`FlightMode::Land`]).
+    PrecisionLand,
     /// Anything else (a pilot's mode): the companion does not command.
     Other(u32),
 }
@@ -67,6 +72,7 @@ impl FlightMode {
             FlightMode::Companion => "companion",
             FlightMode::Hold => "hold",
             FlightMode::Land => "land",
+            FlightMode::PrecisionLand => "precision_land",
             FlightMode::Other(_) => "other",
         }
     }
@@ -88,9 +94,10 @@ impl AutopilotKind {
             (AutopilotKind::Px4, FlightMode::Companion) => px4(PX4_MAIN_OFFBOARD, 0),
             (AutopilotKind::Px4, FlightMode::Hold) => px4(PX4_MAIN_AUTO, PX4_SUB_LOITER),
             (AutopilotKind::Px4, FlightMode::Land) => px4(PX4_MAIN_AUTO, PX4_SUB_LAND),
+            (AutopilotKind::Px4, FlightMode::PrecisionLand) => px4(PX4_MAIN_AUTO, PX4_SUB_PRECLAND),
             (AutopilotKind::Ardupilot, FlightMode::Companion) => APM_GUIDED_NOGPS,
             (AutopilotKind::Ardupilot, FlightMode::Hold) => APM_BRAKE,
-            (AutopilotKind::Ardupilot, FlightMode::Land) => APM_LAND,
+            (AutopilotKind::Ardupilot, FlightMode::Land | FlightMode::PrecisionLand) => APM_LAND,
             (_, FlightMode::Other(n)) => n,
         }
     }
@@ -104,6 +111,7 @@ impl AutopilotKind {
                     (PX4_MAIN_OFFBOARD, _) => FlightMode::Companion,
                     (PX4_MAIN_AUTO, PX4_SUB_LOITER) => FlightMode::Hold,
                     (PX4_MAIN_AUTO, PX4_SUB_LAND) => FlightMode::Land,
+                    (PX4_MAIN_AUTO, PX4_SUB_PRECLAND) => FlightMode::PrecisionLand,
                     _ => FlightMode::Other(custom_mode),
                 }
             }
@@ -149,6 +157,16 @@ impl AutopilotKind {
         match self {
             AutopilotKind::Px4 => &PX4_PARAMETERS,
             AutopilotKind::Ardupilot => &ARDUPILOT_PARAMETERS,
+        }
+    }
+
+    /// The parameters a precision landing on alight's `LANDING_TARGET` depends on
+    /// (`alight fly --output landing-target`).
+    pub fn landing_target_parameters(self) -> &'static [RequiredParameter] {
+        match self {
+            // PX4 takes a LOCAL_NED position as the target's pose without a parameter to set.
+            AutopilotKind::Px4 => &[],
+            AutopilotKind::Ardupilot => &ARDUPILOT_PRECLAND_PARAMETERS,
         }
     }
 }
@@ -217,6 +235,24 @@ const ARDUPILOT_PARAMETERS: [RequiredParameter; 2] = [
         name: "ATC_ANGLE_BOOST",
         rule: ParameterRule::Equals(0.0),
         why: "the stack's thrust already holds the height in a tilt; a boost would add to it",
+    },
+];
+
+const ARDUPILOT_PRECLAND_PARAMETERS: [RequiredParameter; 3] = [
+    RequiredParameter {
+        name: "PLND_ENABLED",
+        rule: ParameterRule::Equals(1.0),
+        why: "precision landing must be on for LAND to use the target",
+    },
+    RequiredParameter {
+        name: "PLND_TYPE",
+        rule: ParameterRule::Equals(1.0),
+        why: "the target comes as MAVLink LANDING_TARGET (type 1)",
+    },
+    RequiredParameter {
+        name: "PLND_OPTIONS",
+        rule: ParameterRule::BitSet(0),
+        why: "bit 0 (moving target) makes the landing follow the car's velocity",
     },
 ];
 

@@ -14,10 +14,14 @@
 //!   without a target it levels and holds its height, drifting with the wind.
 //! - **Disarm on a moving roof**: a normal disarm is refused while the vehicle moves (the land
 //!   detector does not see a landing); the forced disarm (param2 21196) is obeyed.
-//! - **Hold** (PX4 AUTO.LOITER, ArduCopter BRAKE): holds the position where it began.
+//! - **Hold** (PX4 AUTO.LOITER, ArduCopter BRAKE): holds the position where it began, or where
+//!   a takeoff (`MAV_CMD_NAV_TAKEOFF`) or a reposition (`MAV_CMD_DO_REPOSITION`) puts it.
+//! - **Precision landing** (PX4 AUTO.PRECLAND, ArduCopter LAND with `PLND_ENABLED`) on the
+//!   targets `LANDING_TARGET` brings (`crate::precland`); without a target, LAND lands in place.
 
 use crate::command::AttitudeTarget;
 use crate::frames::{attitude_enu_ned, flu_frd, from_wxyz};
+use crate::precland::{Flavour, PrecisionLanding, PrecisionLandingRules};
 use crate::profile::{AutopilotKind, FlightMode, IGNORE_PITCH_RATE, IGNORE_ROLL_RATE};
 use crate::thrust::ThrustModel;
 use alight_msgs::{AttitudeCommand, Quat, UavState, Vec3, GRAVITY_MPS2};
@@ -39,6 +43,8 @@ pub struct VehicleRules {
     pub mass_kg: f64,
     /// Its largest climb rate in the climb-rate reading of the thrust, m/s.
     pub max_climb_mps: f64,
+    /// Its precision landing.
+    pub precision_landing: PrecisionLandingRules,
 }
 
 impl VehicleRules {
@@ -52,11 +58,16 @@ impl VehicleRules {
             angle_boost: false,
             mass_kg,
             max_climb_mps: 2.5,
+            precision_landing: match kind {
+                AutopilotKind::Px4 => PrecisionLandingRules::px4(),
+                AutopilotKind::Ardupilot => PrecisionLandingRules::ardupilot(0.02),
+            },
         }
     }
 
     /// A parameter's value as the vehicle reports it (`None`: it has no such parameter).
     pub fn parameter(&self, name: &str) -> Option<f32> {
+        let pl = &self.precision_landing;
         match (self.kind, name) {
             (AutopilotKind::Px4, "COM_OF_LOSS_T") => Some(self.offboard_loss_timeout_s as f32),
             (AutopilotKind::Ardupilot, "GUID_OPTIONS") => {
@@ -66,6 +77,15 @@ impl VehicleRules {
                 Some(if self.angle_boost { 1.0 } else { 0.0 })
             }
             (AutopilotKind::Ardupilot, "GUID_TIMEOUT") => Some(self.guided_timeout_s as f32),
+            (AutopilotKind::Ardupilot, "PLND_ENABLED") => Some(f32::from(pl.enabled)),
+            (AutopilotKind::Ardupilot, "PLND_TYPE") => Some(1.0),
+            (AutopilotKind::Ardupilot, "PLND_OPTIONS") => Some(f32::from(pl.moving_target)),
+            (AutopilotKind::Ardupilot, "PLND_LAG") => Some(pl.lag_s as f32),
+            (AutopilotKind::Ardupilot, "PLND_XY_DIST_MAX") => Some(pl.max_xy_distance_m as f32),
+            (AutopilotKind::Ardupilot, "LAND_SPEED") => Some((pl.land_speed_mps * 100.0) as f32),
+            (AutopilotKind::Px4, "PLD_HACC_RAD") => Some(pl.acceptance_radius_m as f32),
+            (AutopilotKind::Px4, "PLD_BTOUT") => Some(pl.target_timeout_s as f32),
+            (AutopilotKind::Px4, "MPC_LAND_SPEED") => Some(pl.land_speed_mps as f32),
             _ => None,
         }
     }
@@ -78,6 +98,8 @@ pub enum Refusal {
     NoSetpointStream,
     /// A normal disarm in the air or on a moving roof.
     NotLanded,
+    /// A takeoff or reposition while disarmed (or, for a reposition, not in the hold).
+    NotArmed,
 }
 
 /// What happened that a report names.
@@ -104,12 +126,18 @@ pub struct EmulatedAutopilot {
     hold_at: Option<Vec3>,
     height_hold: Option<f64>,
     failsafe: Option<Failsafe>,
+    precland: PrecisionLanding,
 }
 
 impl EmulatedAutopilot {
     /// Disarmed on the ground in a pilot's mode; `thrust` is the vehicle's true thrust model.
     pub fn new(rules: VehicleRules, thrust: ThrustModel) -> Self {
+        let flavour = match rules.kind {
+            AutopilotKind::Px4 => Flavour::Px4,
+            AutopilotKind::Ardupilot => Flavour::Ardupilot,
+        };
         EmulatedAutopilot {
+            precland: PrecisionLanding::new(flavour, rules.precision_landing),
             rules,
             thrust,
             mode: FlightMode::Other(0),
@@ -182,9 +210,44 @@ impl EmulatedAutopilot {
     }
 
     fn enter(&mut self, mode: FlightMode, p: &Vec3) {
+        // ArduCopter has no mode of its own for it: its LAND lands on a target when one comes.
+        let mode = match (self.rules.kind, mode) {
+            (AutopilotKind::Ardupilot, FlightMode::PrecisionLand) => FlightMode::Land,
+            _ => mode,
+        };
         self.mode = mode;
         self.hold_at = (mode == FlightMode::Hold).then_some(*p);
         self.height_hold = None;
+        self.precland.begin();
+    }
+
+    /// A `LANDING_TARGET` arrived at `now_s`, the target at `p_w` (the world frame its position
+    /// controller flies in).
+    pub fn on_landing_target(&mut self, now_s: f64, p_w: Vec3) {
+        self.precland.observe(now_s, p_w);
+    }
+
+    /// The precision landing (for reports: targets taken, the latest).
+    pub fn precision_landing(&self) -> &PrecisionLanding {
+        &self.precland
+    }
+
+    /// `MAV_CMD_NAV_TAKEOFF` to `height_m` above the ground from `p`: armed, it climbs and holds.
+    pub fn on_takeoff(&mut self, p: &Vec3, height_m: f64) -> Result<(), Refusal> {
+        if !self.armed {
+            return Err(Refusal::NotArmed);
+        }
+        self.enter(FlightMode::Hold, &Vec3::new(p.x, p.y, height_m));
+        Ok(())
+    }
+
+    /// `MAV_CMD_DO_REPOSITION` to `p` (world): in the hold, it flies there and holds.
+    pub fn on_reposition(&mut self, p: &Vec3) -> Result<(), Refusal> {
+        if !self.armed || self.mode != FlightMode::Hold {
+            return Err(Refusal::NotArmed);
+        }
+        self.hold_at = Some(*p);
+        Ok(())
     }
 
     /// An arm (true) or disarm request; `forced` carries the magic number; `moving` says the
@@ -241,10 +304,32 @@ impl EmulatedAutopilot {
                 let at = *self.hold_at.get_or_insert(s.p_w);
                 Some(position_hold(&at, s, self.rules.mass_kg))
             }
-            FlightMode::Land => {
-                let mut target = s.p_w;
-                target.z = s.p_w.z - 0.5;
-                Some(position_hold(&target, s, self.rules.mass_kg))
+            FlightMode::Land | FlightMode::PrecisionLand => {
+                let precise = self.mode == FlightMode::PrecisionLand
+                    || self.rules.kind == AutopilotKind::Ardupilot;
+                let setpoint = if precise {
+                    self.precland.setpoint(now_s, &s.p_w)
+                } else {
+                    None
+                };
+                let (at, v_ff) = match setpoint {
+                    Some(sp) => {
+                        let mut v = sp.v_ff;
+                        v.z = -sp.descent_mps;
+                        let z = if sp.descent_mps > 0.0 {
+                            s.p_w.z
+                        } else {
+                            sp.p.z
+                        };
+                        (Vec3::new(sp.p.x, sp.p.y, z), v)
+                    }
+                    // In place, at the land speed.
+                    None => (
+                        s.p_w,
+                        Vec3::new(0.0, 0.0, -self.rules.precision_landing.land_speed_mps),
+                    ),
+                };
+                Some(position_control(&at, &v_ff, s, self.rules.mass_kg))
             }
             FlightMode::Other(_) => Some(position_hold(&s.p_w, s, self.rules.mass_kg)),
         }
@@ -301,7 +386,12 @@ impl EmulatedAutopilot {
 
 /// A plain position hold: PD to `at`, as a thrust vector.
 fn position_hold(at: &Vec3, s: &UavState, mass_kg: f64) -> AttitudeCommand {
-    let a = (at - s.p_w) * 1.5 - s.v_w * 2.0 + Vec3::new(0.0, 0.0, GRAVITY_MPS2);
+    position_control(at, &Vec3::zeros(), s, mass_kg)
+}
+
+/// The vehicle's own position controller: PD to `at` with the velocity `v_ff` fed forward.
+fn position_control(at: &Vec3, v_ff: &Vec3, s: &UavState, mass_kg: f64) -> AttitudeCommand {
+    let a = (at - s.p_w) * 1.5 + (v_ff - s.v_w) * 2.0 + Vec3::new(0.0, 0.0, GRAVITY_MPS2);
     let a = Vec3::new(a.x.clamp(-4.0, 4.0), a.y.clamp(-4.0, 4.0), a.z.max(1.0));
     let z_b = a.normalize();
     let yaw = crate::frames::yaw_of(&s.q_wb);

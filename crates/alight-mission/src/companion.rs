@@ -14,6 +14,13 @@
 //! every second) and refuses to fly — [`Companion::refusal`] says which and why — when one is
 //! wrong (`alight_mavlink::profile`'s rules) or unanswered after 5 s.
 //!
+//! With [`CompanionOutput::LandingTarget`] it commands nothing (no arming, no mode, no attitude
+//! target): it runs perception, the car tracker and its prediction, and sends `LANDING_TARGET`
+//! at the camera's rate for the autopilot's own precision landing (`alight_mavlink::landing_target`):
+//! to ArduPilot the measured body vector at each exposure, to PX4 the predicted pad position for
+//! the time of sending in PX4's local frame (from the latest ODOMETRY's local position and the
+//! stack's own estimate at its time, with the estimated compass offset).
+//!
 //! It speaks as `MAV_TYPE_ONBOARD_CONTROLLER` / `MAV_AUTOPILOT_INVALID` (a HEARTBEAT every
 //! second) and, at its first period and again every 5 s until the vehicle's telemetry flows,
 //! asks for its streams with `MAV_CMD_SET_MESSAGE_INTERVAL`: ODOMETRY at 50 Hz, GPS_RAW_INT at
@@ -23,6 +30,8 @@ use crate::autopilot::{Autopilot, AutopilotError};
 use crate::pilot::{PilotInputs, PilotOutput};
 use crate::stack::StackConfig;
 use crate::state_source::{StateSource, UavSensors};
+use alight_estimation::car_estimator::CarTracker;
+use alight_mavlink::landing_target::LandingTarget;
 use alight_mavlink::mavlink::dialects::common::{
     AttitudeTargetTypemask, MavAutopilot, MavCmd, MavMessage, MavModeFlag, MavResult, MavState,
     MavType, COMMAND_LONG_DATA, HEARTBEAT_DATA, PARAM_REQUEST_READ_DATA, SET_ATTITUDE_TARGET_DATA,
@@ -39,8 +48,19 @@ use alight_mavlink::{
     AutopilotKind, ClockSync, CommandEncoder, FlightMode, Stage, Supervisor, SupervisorConfig,
     ThrustModel, ThrustModelConfig,
 };
+use alight_msgs::Quat;
 use alight_msgs::{AttitudeCommand, FcOdometry, GnssFix, PadDetection, Time, UavState, Vec3};
 use alight_vision::{DetectorError, Perception};
+
+/// What the companion sends the autopilot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CompanionOutput {
+    /// It flies: attitude targets, arming, modes (`alight fly`'s default).
+    #[default]
+    AttitudeTargets,
+    /// It only reports the target: `LANDING_TARGET` for a stock precision landing.
+    LandingTarget,
+}
 
 /// The vehicle's system and component ids the companion listens to.
 pub const VEHICLE_IDS: (u8, u8) = (1, 1);
@@ -84,6 +104,8 @@ pub struct CompanionStats {
     pub unsynced_dropped: u64,
     /// Camera detections localised.
     pub detections: u64,
+    /// `LANDING_TARGET`s sent.
+    pub landing_targets: u64,
 }
 
 /// The companion (module docs).
@@ -119,6 +141,10 @@ pub struct Companion {
     parameters_ok: bool,
     refusal: Option<Vec<String>>,
     abort: bool,
+    output: CompanionOutput,
+    tracker: CarTracker,
+    pad_height_m: f64,
+    last_odometry: Option<FcOdometry>,
 }
 
 /// How long the parameters may go unanswered, s.
@@ -197,7 +223,37 @@ impl Companion {
             parameters_ok: false,
             refusal: None,
             abort: false,
+            output: CompanionOutput::AttitudeTargets,
+            tracker: stack.car_tracker(),
+            pad_height_m: stack.pad.height_m,
+            last_odometry: None,
         })
+    }
+
+    /// The same companion sending `output` instead (before its first step).
+    pub fn with_output(mut self, output: CompanionOutput) -> Self {
+        self.output = output;
+        let required = match output {
+            CompanionOutput::AttitudeTargets => self.kind.required_parameters(),
+            CompanionOutput::LandingTarget => self.kind.landing_target_parameters(),
+        };
+        self.parameters = required.iter().map(|p| (*p, None)).collect();
+        self
+    }
+
+    /// What it sends.
+    pub fn output(&self) -> CompanionOutput {
+        self.output
+    }
+
+    /// Whether the vehicle's last heartbeat (or accepted request) said armed.
+    pub fn reported_armed(&self) -> bool {
+        self.reported_armed
+    }
+
+    /// The age of the vehicle's telemetry at `now` (`None`: none yet), s.
+    pub fn telemetry_age_s(&self, now: Time) -> Option<f64> {
+        self.last_telemetry.map(|l| (now - l).as_secs_f64())
     }
 
     /// The supervision's stage.
@@ -387,6 +443,10 @@ impl Companion {
         if !self.check_parameters(now_s, out) {
             return;
         }
+        if self.output == CompanionOutput::LandingTarget {
+            self.report_target(now, &state, out);
+            return;
+        }
         let age = self.last_telemetry.map(|l| (now - l).as_secs_f64());
         let touchdown = self.last_out.is_some_and(|o| !o.motors_on);
         let actions = self
@@ -455,6 +515,70 @@ impl Companion {
         }
     }
 
+    /// `LANDING_TARGET` for the autopilot's precision landing (module docs).
+    fn report_target(
+        &mut self,
+        now: Time,
+        state: &UavState,
+        out: &mut Vec<(MavHeader, MavMessage)>,
+    ) {
+        let Some(offset) = self.clock.offset_ns() else {
+            return;
+        };
+        let usec = |local: Time| ((local.as_nanos() + offset).max(0) / 1000) as u64;
+        let height = state.p_w.z - self.pad_height_m;
+        // Only what the car tracker accepts goes out: a false detection fails its gate.
+        let accepted = crate::pilot::handle_detections(&mut self.tracker, &self.detections, height);
+        self.tracker.update(now);
+        let mut targets = [None; 4];
+        match self.kind {
+            AutopilotKind::Ardupilot => {
+                let taken = self
+                    .detections
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| accepted & (1 << i) != 0)
+                    .map(|(_, d)| d);
+                for (slot, d) in targets.iter_mut().zip(taken) {
+                    let Some(pose) = self.perception.believed_state(d.t_capture) else {
+                        continue;
+                    };
+                    let v_b = pose.q_wb.inverse() * (d.p_w - pose.p_w);
+                    *slot = Some(LandingTarget::Body {
+                        time_usec: usec(d.t_capture),
+                        v_b,
+                    });
+                }
+            }
+            AutopilotKind::Px4 if !self.detections.is_empty() => {
+                let predicted = self
+                    .tracker
+                    .prediction()
+                    .sample(now)
+                    .map(|p| p.p_w)
+                    .or_else(|| self.tracker.estimate(now).map(|c| c.p_w));
+                let local = self.last_odometry.and_then(|m| {
+                    let pose = self.perception.believed_state(m.t)?;
+                    let yaw = self
+                        .source
+                        .last_estimate()
+                        .map_or(0.0, |e| e.health.yaw_offset_rad);
+                    let to_fc = Quat::from_axis_angle(&Vec3::z_axis(), yaw);
+                    Some(m.p_fc + to_fc * (predicted? - pose.p_w))
+                });
+                targets[0] = local.map(|p_local| LandingTarget::Local {
+                    time_usec: usec(now),
+                    p_local,
+                });
+            }
+            AutopilotKind::Px4 => {}
+        }
+        for t in targets.into_iter().flatten() {
+            self.stats.landing_targets += 1;
+            self.send(out, MavMessage::LANDING_TARGET(t.to_mavlink()));
+        }
+    }
+
     fn take(&mut self, now: Time, kind: AutopilotKind, msg: &MavMessage) {
         match msg {
             MavMessage::TIMESYNC(d) => {
@@ -472,6 +596,7 @@ impl Companion {
                     return;
                 };
                 if let Some(m) = odometry_from_mavlink(d, Time::from_nanos(local)) {
+                    self.last_odometry = Some(m);
                     self.supervisor
                         .note_latency(now.as_secs_f64(), (now - m.t).as_secs_f64());
                     self.odometry.push(m);

@@ -291,6 +291,82 @@ pub fn tick_cost(scenario: &str, seeds: u64, seed0: u64, json: bool) -> ExitCode
     ExitCode::SUCCESS
 }
 
+/// `alight eval precision-landing`.
+pub fn precision_landing(
+    scenario: &str,
+    speeds: &[f64],
+    seeds: u64,
+    seed0: u64,
+    json: bool,
+) -> ExitCode {
+    let scenario = match crate::load_scenario(scenario) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    if seeds == 0 || seeds > 10_000 {
+        eprintln!("error: --seeds must be in 1..=10000");
+        return ExitCode::from(2);
+    }
+    if speeds.is_empty()
+        || speeds
+            .iter()
+            .any(|v| !v.is_finite() || *v < 0.0 || *v > 200.0)
+    {
+        eprintln!("error: --speeds must be car speeds in [0, 200] km/h");
+        return ExitCode::from(2);
+    }
+    let report = match alight_harness::eval_precland::evaluate_precision_landing(
+        &scenario, speeds, seeds, seed0,
+    ) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: scenario {}: {e}", scenario.name);
+            return ExitCode::from(2);
+        }
+    };
+    if json {
+        return if crate::json::print_versioned(&report) {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::FAILURE
+        };
+    }
+    println!(
+        "alight eval precision-landing — scenario `{}`, seeds {}..{}, alight sends LANDING_TARGET only",
+        report.scenario,
+        seed0,
+        seed0 + seeds - 1
+    );
+    println!(
+        "  {:<10} {:>9} {:>7} {:>7} {:>8} {:>8} {:>11} {:>14} {:>10}",
+        "autopilot",
+        "car km/h",
+        "trials",
+        "landed",
+        "crashed",
+        "fell off",
+        "not landed",
+        "switch→td s",
+        "error m"
+    );
+    let opt = |v: Option<f64>, d: usize| v.map_or("—".to_string(), |x| format!("{x:.d$}"));
+    for c in &report.cells {
+        println!(
+            "  {:<10} {:>9.0} {:>7} {:>7} {:>8} {:>8} {:>11} {:>14} {:>10}",
+            c.autopilot,
+            c.car_speed_kmh,
+            c.trials,
+            c.landed,
+            c.crashed,
+            c.fell_off,
+            c.not_landed,
+            opt(c.median_switch_to_touchdown_s, 2),
+            opt(c.median_touchdown_error_m, 3)
+        );
+    }
+    ExitCode::SUCCESS
+}
+
 /// The fault scenarios `alight eval uav-estimation` runs by default.
 pub const UAV_FAULT_SCENARIOS: &str = "uav-rtk-outage,uav-rtk-float,uav-baro-drift,uav-fc-reset,uav-rangefinder-blocked,uav-vision-height-step";
 

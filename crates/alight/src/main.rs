@@ -242,6 +242,25 @@ enum EvalCommand {
         #[arg(long)]
         json: bool,
     },
+    /// A stock precision landing (emulated PX4 AUTO.PRECLAND and ArduCopter LAND with
+    /// PLND_ENABLED) fed alight's LANDING_TARGET, in the MAVLink loopback, at each car speed.
+    PrecisionLanding {
+        /// A mission scenario (its car's speed replaced by each of --speeds).
+        #[arg(long, default_value = "mbzirc2017")]
+        scenario: String,
+        /// Car speeds, km/h (comma-separated).
+        #[arg(long, value_delimiter = ',', default_value = "0,5,15")]
+        speeds: Vec<f64>,
+        /// Flights per autopilot and speed.
+        #[arg(long, default_value_t = 20)]
+        seeds: u64,
+        /// First seed.
+        #[arg(long, default_value_t = 1)]
+        seed0: u64,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// The cost of the stack's tick (`Autopilot::update`: estimator, predictor, state machine,
     /// MPC, SO(3)), call by call over whole missions: median, p99, maximum.
     TickCost {
@@ -452,6 +471,16 @@ fn main() -> ExitCode {
                     json,
                 },
         } => eval::tick_cost(&scenario, seeds, seed0, json),
+        Command::Eval {
+            what:
+                EvalCommand::PrecisionLanding {
+                    scenario,
+                    speeds,
+                    seeds,
+                    seed0,
+                    json,
+                },
+        } => eval::precision_landing(&scenario, &speeds, seeds, seed0, json),
     }
 }
 
