@@ -8,13 +8,19 @@
 //! landing. It refuses to fly when TIMESYNC shows the autopilot's clock at another rate
 //! (`--speed` must match the simulator's). Ctrl-C is the operator's abort: the supervision hands
 //! over to the hold, repeating the request for up to 2 s until a heartbeat shows it.
+//!
+//! `--output landing-target`: alight commands nothing and sends `LANDING_TARGET` for the
+//! autopilot's own precision landing (the pilot or a ground station flies); it ends when the
+//! vehicle disarms after having been armed (`VehicleDisarmed`), when its telemetry stops for 2 s
+//! after it flowed (`TelemetryEnded`: the vehicle was switched off, or the simulator ended), at
+//! Ctrl-C (`OperatorAbort`), or after `--timeout-s`; exit 0 for the first two.
 
 use crate::realtime::{check_speed, fail, link_json, CameraDatagram, ScaledClock};
 use alight_harness::mavlink_vehicle::ARENA_ORIGIN;
 use alight_harness::Scenario;
 use alight_mavlink::link::{Address, Link};
 use alight_mavlink::{AutopilotKind, Ending, Stage};
-use alight_mission::companion::{Companion, PixelDetection, COMPANION_IDS};
+use alight_mission::companion::{Companion, CompanionOutput, PixelDetection, COMPANION_IDS};
 use alight_msgs::{Time, Vec3};
 use std::net::UdpSocket;
 use std::process::ExitCode;
@@ -31,6 +37,8 @@ pub struct FlyArgs<'a> {
     pub speed: f64,
     /// Give up after this long (the scaled clock), s.
     pub timeout_s: f64,
+    /// What alight sends.
+    pub output: CompanionOutput,
     /// Print JSON.
     pub json: bool,
 }
@@ -72,9 +80,11 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
     start.z += scenario.world().contact.leg_length_m;
     let period = Time::from_millis(10);
     let mut companion = match Companion::new(&stack, a.kind, start, ARENA_ORIGIN, period) {
-        Ok(c) => c,
+        Ok(c) => c.with_output(a.output),
         Err(e) => return fail(format!("{e}")),
     };
+    let reporting_only = a.output == CompanionOutput::LandingTarget;
+    let mut was_armed = false;
     let abort = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     {
         let abort = abort.clone();
@@ -147,6 +157,18 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
                 }
             }
         }
+        if reporting_only {
+            was_armed |= companion.reported_armed();
+            if abort.load(std::sync::atomic::Ordering::SeqCst) {
+                break Some("OperatorAbort".to_string());
+            }
+            if was_armed && !companion.reported_armed() {
+                break Some("VehicleDisarmed".to_string());
+            }
+            if companion.telemetry_age_s(now).is_some_and(|age| age > 2.0) {
+                break Some("TelemetryEnded".to_string());
+            }
+        }
         if let Stage::Ended(e) = companion.stage() {
             // A hand-over to the hold waits (up to 2 s) for the heartbeat to show it.
             let wants_hold = matches!(
@@ -156,7 +178,7 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
             let since = *ended_at.get_or_insert(now);
             let held = companion.reported_mode() == Some(alight_mavlink::FlightMode::Hold);
             if !wants_hold || held || (now - since).as_secs_f64() > 2.0 {
-                break Some(e);
+                break Some(format!("{e:?}"));
             }
         }
         if now.as_secs_f64() > a.timeout_s {
@@ -177,7 +199,12 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
     };
     let report = serde_json::json!({
         "autopilot": a.kind.name(),
-        "ending": ending.map(|e| format!("{e:?}")),
+        "output": match a.output {
+            CompanionOutput::AttitudeTargets => "attitude",
+            CompanionOutput::LandingTarget => "landing-target",
+        },
+        "ending": ending,
+        "final_mode": companion.reported_mode().map(|m| m.name()),
         "phase": companion.last_output().and_then(|o| o.phase).map(|p| p.name()),
         "time_s": now.as_secs_f64(),
         "loop_latency_us": {
@@ -190,6 +217,7 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
         "link": link_json(&link.stats()),
         "foreign_ignored": stats.foreign_ignored,
         "detections": stats.detections,
+        "landing_targets": stats.landing_targets,
     });
     if a.json {
         println!("{report}");
@@ -197,10 +225,18 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
         println!(
             "alight fly ({}): {}",
             a.kind.name(),
-            ending.map_or("timed out".to_string(), |e| format!("{e:?}"))
+            ending.as_deref().unwrap_or("timed out")
         );
     }
-    if ending == Some(Ending::Landed) {
+    let planned = if reporting_only {
+        matches!(
+            ending.as_deref(),
+            Some("VehicleDisarmed" | "TelemetryEnded")
+        )
+    } else {
+        ending.as_deref() == Some("Landed")
+    };
+    if planned {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)

@@ -93,6 +93,11 @@ enum Command {
         /// With `--serve-mavlink`: give up when no companion speaks within this long, s.
         #[arg(long, default_value_t = 60.0)]
         wait_s: f64,
+        /// With `--serve-mavlink`: a scripted operator at the ground station: `precision-landing`
+        /// arms, takes off, flies ahead of the car by sight and switches to the autopilot's
+        /// precision landing (for `alight fly --output landing-target`).
+        #[arg(long, value_name = "SCRIPT", value_parser = ["precision-landing"], requires = "serve_mavlink")]
+        operator: Option<String>,
     },
     /// Fly the stack against a flight controller over MAVLink (docs/mavlink.md).
     Fly {
@@ -114,6 +119,10 @@ enum Command {
         /// Stop after this long on the (scaled) clock, s.
         #[arg(long, default_value_t = 900.0)]
         timeout_s: f64,
+        /// What alight sends: `attitude` (it flies: attitude targets, arming, modes) or
+        /// `landing-target` (LANDING_TARGET only, for the autopilot's own precision landing).
+        #[arg(long, default_value = "attitude", value_parser = ["attitude", "landing-target"])]
+        output: String,
         /// Print one JSON object instead of the summary.
         #[arg(long)]
         json: bool,
@@ -296,6 +305,7 @@ fn main() -> ExitCode {
             serve_camera,
             speed,
             wait_s,
+            operator,
         } => {
             if let Some(address) = serve_mavlink.as_deref() {
                 let scenario = match load_scenario(&scenario) {
@@ -309,6 +319,7 @@ fn main() -> ExitCode {
                     speed,
                     json,
                     wait_s,
+                    operator: operator.is_some(),
                 };
                 return serve::serve(&scenario, seed, &args);
             }
@@ -338,6 +349,7 @@ fn main() -> ExitCode {
             scenario,
             speed,
             timeout_s,
+            output,
             json,
         } => {
             let scenario = match load_scenario(&scenario) {
@@ -350,6 +362,11 @@ fn main() -> ExitCode {
                 camera: camera.as_deref(),
                 speed,
                 timeout_s,
+                output: if output == "landing-target" {
+                    alight_mission::companion::CompanionOutput::LandingTarget
+                } else {
+                    alight_mission::companion::CompanionOutput::AttitudeTargets
+                },
                 json,
             };
             fly::fly(&scenario, &args)

@@ -4,7 +4,11 @@
 //! period it takes what arrived, flies the emulated autopilot's command and sends its
 //! telemetry. With `--serve-camera` the stand-in's detections go, one JSON datagram each, to
 //! whoever sent a datagram to ADDR2 last. It ends at a landing, a crash or a fall, the mission's
-//! time limit, or when the companion has been silent for `--wait-s`. At the end it prints the outcome as `alight sim`
+//! time limit, or when the companion has been silent for `--wait-s`. With `--operator
+//! precision-landing` a scripted ground station (`alight_harness::operator`) arms, takes off,
+//! flies ahead of the car and switches to the precision landing, for a companion that only sends
+//! `LANDING_TARGET`; its commands reach the vehicle directly (its own radio), and the flight is
+//! given up 60 s after the switch. At the end it prints the outcome as `alight sim`
 //! does (`--json`: `outcome`, `landing_time_s`, …); exit 0 when landed.
 
 use crate::realtime::{check_speed, fail, link_json, CameraDatagram, ScaledClock};
@@ -31,6 +35,8 @@ pub struct ServeArgs<'a> {
     pub json: bool,
     /// Give up waiting for a companion after this long (wall clock), s.
     pub wait_s: f64,
+    /// Run the scripted precision-landing operator.
+    pub operator: bool,
 }
 
 /// Run it (module docs).
@@ -78,6 +84,9 @@ pub fn serve(scenario: &Scenario, seed: u64, a: &ServeArgs) -> ExitCode {
         }
         std::thread::sleep(std::time::Duration::from_millis(2));
     }
+    let mut operator = a
+        .operator
+        .then(|| alight_harness::operator::PrecisionLandingOperator::new(4.0));
     let clock = ScaledClock::new(a.speed);
     let mut last_heard = std::time::Instant::now();
     let mut companion_silent = false;
@@ -90,6 +99,15 @@ pub fn serve(scenario: &Scenario, seed: u64, a: &ServeArgs) -> ExitCode {
         } else if last_heard.elapsed().as_secs_f64() > a.wait_s {
             companion_silent = true;
             break;
+        }
+        if let Some(op) = &mut operator {
+            op.step(&vehicle, &mut inbound);
+            if op
+                .switched_at_s()
+                .is_some_and(|s| t.as_secs_f64() > s + 60.0)
+            {
+                break;
+            }
         }
         vehicle.step(&inbound, &mut outbound, &mut detections);
         inbound.clear();
@@ -144,6 +162,8 @@ pub fn serve(scenario: &Scenario, seed: u64, a: &ServeArgs) -> ExitCode {
         "failsafe": vehicle.autopilot().failsafe().map(|f| format!("{f:?}")),
         "sim_time_s": ending.map_or(vehicle.time(), |e| e.at).as_secs_f64(),
         "companion_silent": companion_silent,
+        "precision_landing_from_s": operator.as_ref().and_then(|o| o.switched_at_s()),
+        "landing_targets_taken": vehicle.autopilot().precision_landing().targets(),
         "link": link_json(&link.stats()),
     });
     if a.json {

@@ -15,7 +15,24 @@ fn free_port() -> u16 {
 }
 
 fn loopback(autopilot: &str, seed: u64) -> (serde_json::Value, serde_json::Value) {
+    run_loopback(autopilot, seed, None)
+}
+
+/// With `landing_target`: that scenario file on both sides, the operator on the vehicle's,
+/// `--output landing-target` on the companion's.
+fn run_loopback(
+    autopilot: &str,
+    seed: u64,
+    landing_target: Option<&str>,
+) -> (serde_json::Value, serde_json::Value) {
     let (link, camera) = (free_port(), free_port());
+    let (vehicle_extra, fly_extra): (Vec<&str>, Vec<&str>) = match landing_target {
+        Some(file) => (
+            vec!["--scenario", file, "--operator", "precision-landing"],
+            vec!["--scenario", file, "--output", "landing-target"],
+        ),
+        None => (vec![], vec![]),
+    };
     let vehicle = Command::new(env!("CARGO_BIN_EXE_alight"))
         .args([
             "sim",
@@ -33,6 +50,7 @@ fn loopback(autopilot: &str, seed: u64) -> (serde_json::Value, serde_json::Value
             "20",
             "--json",
         ])
+        .args(&vehicle_extra)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -53,6 +71,7 @@ fn loopback(autopilot: &str, seed: u64) -> (serde_json::Value, serde_json::Value
             "200",
             "--json",
         ])
+        .args(&fly_extra)
         .output()
         .unwrap();
     let served = vehicle.wait_with_output().unwrap();
@@ -78,6 +97,47 @@ fn fly_lands_on_the_car_through_the_simulated_px4_and_ardupilot() {
         // TIMESYNC found the vehicle's 7.5 s boot offset (less the start-up gap).
         let offset = fly["timesync_offset_ns"].as_i64().unwrap() as f64 * 1e-9;
         assert!((6.0..7.6).contains(&offset), "{fly}");
+    }
+}
+
+/// The MBZIRC scenario with the car at `kmh`, as a file both sides read.
+fn scenario_at(kmh: f64) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/mbzirc2017.toml"
+    ))
+    .unwrap();
+    let path =
+        std::env::temp_dir().join(format!("alight-car-{kmh}-kmh-{}.toml", std::process::id()));
+    std::fs::write(
+        &path,
+        format!("{text}\n[car]\nspeed_profile = [{{ from_s = 0.0, speed_kmh = {kmh:.1} }}]\n"),
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn a_stock_precision_landing_lands_on_alights_landing_target() {
+    // PX4's AUTO.PRECLAND on a parked car; ArduPilot's LAND with a moving target at 5 km/h
+    // (stock PX4 does not land on a moving car: docs/results.md).
+    for (autopilot, kmh) in [("px4", 0.0), ("ardupilot", 5.0)] {
+        let path = scenario_at(kmh);
+        let file = path.to_str().unwrap();
+        let (fly, vehicle) = run_loopback(autopilot, 1, Some(file));
+        std::fs::remove_file(&path).ok();
+        assert_eq!(vehicle["outcome"], "landed", "{fly} {vehicle}");
+        assert_eq!(fly["output"], "landing-target", "{fly}");
+        assert_eq!(fly["ending"], "TelemetryEnded", "{fly} {vehicle}");
+        assert!(fly["landing_targets"].as_u64().unwrap() > 50, "{fly}");
+        assert!(
+            vehicle["landing_targets_taken"].as_u64().unwrap() > 50,
+            "{vehicle}"
+        );
+        assert!(
+            vehicle["precision_landing_from_s"].as_f64().is_some(),
+            "{vehicle}"
+        );
     }
 }
 
