@@ -28,7 +28,8 @@ use crate::report::Outcome;
 use crate::scenario::Scenario;
 use crate::trial::{TrialError, CONTROL_PERIOD};
 use alight_mavlink::mavlink::dialects::common::{
-    MavAutopilot, MavMessage, MavModeFlag, MavState, MavType, HEARTBEAT_DATA,
+    MavAutopilot, MavCmd, MavMessage, MavModeFlag, MavState, MavType, COMMAND_LONG_DATA,
+    HEARTBEAT_DATA,
 };
 use alight_mavlink::mavlink::MavHeader;
 use alight_mavlink::vehicle::VehicleRules;
@@ -61,6 +62,11 @@ pub struct LoopOptions {
     /// The vehicle is set up against the field guide (PX4 `COM_OF_LOSS_T` 5 s; ArduPilot
     /// `GUID_OPTIONS` without bit 3).
     pub misconfigured: bool,
+    /// The ground station (system 255) sends the companion an abort (`MAV_CMD_DO_GO_AROUND`)
+    /// at this time, s.
+    pub abort_command_at_s: Option<f64>,
+    /// The vehicle's clock restarts (a reboot) at this time, s.
+    pub reboot_at_s: Option<f64>,
     /// alight only sends `LANDING_TARGET`; the operator and the autopilot's precision landing do
     /// the rest (module docs).
     pub landing_target: bool,
@@ -79,6 +85,8 @@ impl LoopOptions {
             misconfigured: false,
             abort_at_s: None,
             landing_target: false,
+            abort_command_at_s: None,
+            reboot_at_s: None,
         }
     }
 }
@@ -120,6 +128,10 @@ pub struct LoopReport {
     pub landing_targets_taken: u64,
     /// When the operator switched to the precision landing, s.
     pub precision_landing_from_s: Option<f64>,
+    /// Reboots the companion saw.
+    pub reboots_seen: u64,
+    /// `MAV_CMD_SET_MESSAGE_INTERVAL` requests the vehicle got.
+    pub interval_requests: u64,
 }
 
 /// One direction of the link: bytes waiting for their delivery time.
@@ -188,6 +200,23 @@ fn foreign_heartbeat(seq: u8) -> Frame {
     )
 }
 
+/// The ground station's abort to the companion.
+fn operator_abort() -> Frame {
+    (
+        MavHeader {
+            system_id: crate::operator::GCS_IDS.0,
+            component_id: crate::operator::GCS_IDS.1,
+            sequence: 0,
+        },
+        MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            command: MavCmd::MAV_CMD_DO_GO_AROUND,
+            target_system: alight_mission::companion::COMPANION_IDS.0,
+            target_component: alight_mission::companion::COMPANION_IDS.1,
+            ..Default::default()
+        }),
+    )
+}
+
 /// Fly `scenario`'s mission for `seed` through the loopback (module docs).
 pub fn fly(
     scenario: &Scenario,
@@ -236,8 +265,13 @@ pub fn fly(
         (Vec::new(), Vec::new());
     let mut seq_foreign = 0u8;
     let mut stop_at: Option<Time> = None;
+    let (mut rebooted, mut abort_sent) = (false, false);
     loop {
         let t = vehicle.time();
+        if !rebooted && options.reboot_at_s.is_some_and(|r| t.as_secs_f64() >= r) {
+            rebooted = true;
+            vehicle.reboot_clock();
+        }
         up.receive(t, &mut inbound);
         if let Some(op) = &mut operator {
             // The ground station's radio: straight to the vehicle.
@@ -274,6 +308,14 @@ pub fn fly(
         }
         if options.abort_at_s.is_some_and(|a| now.as_secs_f64() >= a) {
             companion.abort();
+        }
+        if !abort_sent
+            && options
+                .abort_command_at_s
+                .is_some_and(|a| now.as_secs_f64() >= a)
+        {
+            abort_sent = true;
+            inbound.push(operator_abort());
         }
         companion.step(now, &inbound, &camera_now, &mut outbound);
         up.send(now, &mut outbound);
@@ -315,5 +357,7 @@ pub fn fly(
         landing_targets_sent: companion.stats().landing_targets,
         landing_targets_taken: vehicle.autopilot().precision_landing().targets(),
         precision_landing_from_s: operator.as_ref().and_then(|o| o.switched_at_s()),
+        reboots_seen: companion.stats().reboots,
+        interval_requests: vehicle.interval_requests(),
     })
 }

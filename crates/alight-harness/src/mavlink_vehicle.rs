@@ -72,6 +72,8 @@ pub struct SimVehicle {
     poses: [(f64, Vec3, Quat); POSE_HISTORY],
     pose_count: usize,
     last_odometry: Option<(FcOdometry, Vec3)>,
+    boot_offset_ns: i64,
+    interval_requests: u64,
 }
 
 impl SimVehicle {
@@ -127,6 +129,8 @@ impl SimVehicle {
             poses: [(f64::NEG_INFINITY, Vec3::zeros(), Quat::identity()); POSE_HISTORY],
             pose_count: 0,
             last_odometry: None,
+            boot_offset_ns: BOOT_OFFSET_NS,
+            interval_requests: 0,
         })
     }
 
@@ -177,6 +181,17 @@ impl SimVehicle {
     /// Where the UAV starts (world ENU).
     pub fn start(&self) -> Vec3 {
         self.world.uav_state().p_w
+    }
+
+    /// The flight controller reboots its clock (for the tests: on the ground, before arming;
+    /// its clock reads 0 from now on, the stream rates it was asked for forgotten).
+    pub fn reboot_clock(&mut self) {
+        self.boot_offset_ns = -self.world.time().as_nanos();
+    }
+
+    /// `MAV_CMD_SET_MESSAGE_INTERVAL` requests received.
+    pub fn interval_requests(&self) -> u64 {
+        self.interval_requests
     }
 
     /// The autopilot emulated.
@@ -303,7 +318,10 @@ impl SimVehicle {
                             && self.autopilot.on_takeoff(&p, f64::from(d.param7)).is_ok()
                     }
                     // Its streams run at the simulated sensors' rates: accepted as they are.
-                    MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => true,
+                    MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => {
+                        self.interval_requests += 1;
+                        true
+                    }
                     _ => false,
                 };
                 self.acknowledge(out, d.command, accepted);
@@ -338,7 +356,7 @@ impl SimVehicle {
         }
         let t = self.world.time();
         let now_s = t.as_secs_f64();
-        let vehicle_ns = t.as_nanos() + BOOT_OFFSET_NS;
+        let vehicle_ns = t.as_nanos() + self.boot_offset_ns;
         for (_, msg) in frames {
             self.handle(now_s, vehicle_ns, msg, out);
         }
@@ -378,7 +396,7 @@ impl SimVehicle {
                 camera.push((
                     a.available_at,
                     PixelDetection {
-                        t_capture_vehicle_ns: d.t_capture.as_nanos() + BOOT_OFFSET_NS,
+                        t_capture_vehicle_ns: d.t_capture.as_nanos() + self.boot_offset_ns,
                         pixel: d.pixel,
                         ring_diameter_px: d.ring_diameter_px,
                         sigma_m: d.sigma_m,
@@ -390,11 +408,11 @@ impl SimVehicle {
         while let Some(m) = self.world.poll_odometry() {
             let (p_then, _) = self.pose_at(m.t.as_secs_f64());
             self.last_odometry = Some((m, p_then));
-            let d = odometry_to_mavlink(&m, usec(m.t.as_nanos() + BOOT_OFFSET_NS));
+            let d = odometry_to_mavlink(&m, usec(m.t.as_nanos() + self.boot_offset_ns));
             self.send(out, MavMessage::ODOMETRY(d));
         }
         while let Some(f) = self.world.poll_rtk() {
-            let d = fix_to_mavlink(&f, &self.origin, usec(f.t.as_nanos() + BOOT_OFFSET_NS));
+            let d = fix_to_mavlink(&f, &self.origin, usec(f.t.as_nanos() + self.boot_offset_ns));
             self.send(out, MavMessage::GPS_RAW_INT(d));
         }
         let (lo, hi) = self.range_limits;

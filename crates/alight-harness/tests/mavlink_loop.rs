@@ -166,3 +166,44 @@ fn an_operator_abort_hands_over_to_the_hold() {
         assert!(r.armed && r.outcome != Outcome::Crashed, "{r:?}");
     }
 }
+
+#[test]
+fn an_abort_command_from_the_ground_station_hands_over_to_the_hold() {
+    let scenario = Scenario::load("mbzirc2017").unwrap();
+    for kind in [AutopilotKind::Px4, AutopilotKind::Ardupilot] {
+        let options = LoopOptions {
+            abort_command_at_s: Some(10.0),
+            ..LoopOptions::clean(kind)
+        };
+        let r = fly(&scenario, 1, &options).unwrap();
+        assert_eq!(
+            r.companion_ending.as_deref(),
+            Some("OperatorAbort"),
+            "{r:?}"
+        );
+        assert_eq!(r.final_mode, "hold", "{r:?}");
+        assert!(r.armed && r.outcome != Outcome::Crashed, "{r:?}");
+        assert_eq!(r.foreign_ignored, 0, "the abort is not counted as foreign");
+    }
+}
+
+#[test]
+fn after_an_autopilot_reboot_the_rates_are_asked_for_again_and_it_still_lands() {
+    let scenario = Scenario::load("mbzirc2017").unwrap();
+    for kind in [AutopilotKind::Px4, AutopilotKind::Ardupilot] {
+        let clean = fly(&scenario, 1, &LoopOptions::clean(kind)).unwrap();
+        let options = LoopOptions {
+            reboot_at_s: Some(0.5),
+            ..LoopOptions::clean(kind)
+        };
+        let r = fly(&scenario, 1, &options).unwrap();
+        eprintln!("reboot: {r:?}");
+        assert_eq!(r.reboots_seen, 1, "{r:?}");
+        assert_eq!(
+            r.interval_requests,
+            clean.interval_requests + 3,
+            "the three streams asked for again: {r:?}"
+        );
+        assert_eq!(r.outcome, Outcome::Landed, "{r:?}");
+    }
+}

@@ -8,7 +8,13 @@
 //! first telemetry, arm, request the companion mode after the warm-up (PX4 1.2 s: it needs a
 //! second of setpoints; ArduPilot 0.1 s), take the mode as granted on its COMMAND_ACK or the next
 //! heartbeat, then run the autopilot every period on the estimate; on touchdown a forced disarm.
-//! Telemetry from any system or component other than the vehicle's is ignored and counted.
+//! Telemetry from any system or component other than the vehicle's is ignored and counted, but
+//! for one thing: the operator's abort, a `COMMAND_LONG` from the ground station (system 255)
+//! addressed to the companion — `MAV_CMD_DO_GO_AROUND`, or `MAV_CMD_DO_PAUSE_CONTINUE` with
+//! param1 0 — acknowledged, and handled as Ctrl-C on `fly` (hand over to the hold).
+//!
+//! An autopilot that reboots (its ODOMETRY time falls back by more than a second) is re-synced
+//! (TIMESYNC starts over) and asked for its streams again: a reboot forgets the rates asked for.
 //!
 //! Before anything else it reads the parameters it depends on (`PARAM_REQUEST_READ`, repeated
 //! every second) and refuses to fly — [`Companion::refusal`] says which and why — when one is
@@ -34,8 +40,8 @@ use alight_estimation::car_estimator::CarTracker;
 use alight_mavlink::landing_target::LandingTarget;
 use alight_mavlink::mavlink::dialects::common::{
     AttitudeTargetTypemask, MavAutopilot, MavCmd, MavMessage, MavModeFlag, MavResult, MavState,
-    MavType, COMMAND_LONG_DATA, HEARTBEAT_DATA, PARAM_REQUEST_READ_DATA, SET_ATTITUDE_TARGET_DATA,
-    TIMESYNC_DATA,
+    MavType, COMMAND_ACK_DATA, COMMAND_LONG_DATA, HEARTBEAT_DATA, PARAM_REQUEST_READ_DATA,
+    SET_ATTITUDE_TARGET_DATA, TIMESYNC_DATA,
 };
 use alight_mavlink::mavlink::MavHeader;
 use alight_mavlink::profile::RequiredParameter;
@@ -66,6 +72,8 @@ pub enum CompanionOutput {
 pub const VEHICLE_IDS: (u8, u8) = (1, 1);
 /// The companion's own (`MAV_COMP_ID_ONBOARD_COMPUTER`).
 pub const COMPANION_IDS: (u8, u8) = (1, 191);
+/// The ground station's system id whose abort command the companion obeys (255, the usual).
+pub const OPERATOR_SYSTEM: u8 = 255;
 
 /// A camera detection before localisation: the pattern's pixel, seen at `t_capture` (the
 /// vehicle's clock, ns) — what a camera source hands the companion.
@@ -106,6 +114,8 @@ pub struct CompanionStats {
     pub detections: u64,
     /// `LANDING_TARGET`s sent.
     pub landing_targets: u64,
+    /// Autopilot reboots seen.
+    pub reboots: u64,
 }
 
 /// The companion (module docs).
@@ -145,6 +155,8 @@ pub struct Companion {
     tracker: CarTracker,
     pad_height_m: f64,
     last_odometry: Option<FcOdometry>,
+    last_remote_ns: Option<i64>,
+    streams_flowing: bool,
 }
 
 /// How long the parameters may go unanswered, s.
@@ -227,6 +239,8 @@ impl Companion {
             tracker: stack.car_tracker(),
             pad_height_m: stack.pad.height_m,
             last_odometry: None,
+            last_remote_ns: None,
+            streams_flowing: false,
         })
     }
 
@@ -364,6 +378,20 @@ impl Companion {
         self.fixes.clear();
         for (header, msg) in frames {
             if (header.system_id, header.component_id) != VEHICLE_IDS {
+                if header.system_id == OPERATOR_SYSTEM && is_abort_for_us(msg) {
+                    self.abort = true;
+                    if let MavMessage::COMMAND_LONG(d) = msg {
+                        let ack = MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+                            command: d.command,
+                            result: MavResult::MAV_RESULT_ACCEPTED,
+                            target_system: header.system_id,
+                            target_component: header.component_id,
+                            ..Default::default()
+                        });
+                        self.send(out, ack);
+                    }
+                    continue;
+                }
                 self.stats.foreign_ignored += 1;
                 continue;
             }
@@ -384,7 +412,7 @@ impl Companion {
                 }),
             );
         }
-        if self.last_telemetry.is_none() && now_s - self.last_interval_request_s >= 5.0 {
+        if !self.streams_flowing && now_s - self.last_interval_request_s >= 5.0 {
             self.last_interval_request_s = now_s;
             // ODOMETRY (331) 50 Hz, GPS_RAW_INT (24) 10 Hz, DISTANCE_SENSOR (132) 50 Hz.
             for (id, hz) in [(331.0, 50.0), (24.0, 10.0), (132.0, 50.0)] {
@@ -591,12 +619,26 @@ impl Companion {
                     .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
             }
             MavMessage::ODOMETRY(d) => {
+                let remote_ns = d.time_usec as i64 * 1000;
+                if self
+                    .last_remote_ns
+                    .is_some_and(|last| remote_ns < last - 1_000_000_000)
+                {
+                    // The autopilot rebooted: its clock and the rates it was asked for are gone.
+                    self.stats.reboots += 1;
+                    self.clock = ClockSync::new();
+                    self.streams_flowing = false;
+                    self.last_interval_request_s = f64::NEG_INFINITY;
+                    self.last_sync_s = f64::NEG_INFINITY;
+                }
+                self.last_remote_ns = Some(remote_ns);
                 let Some(local) = self.clock.to_local(d.time_usec as i64 * 1000) else {
                     self.stats.unsynced_dropped += 1;
                     return;
                 };
                 if let Some(m) = odometry_from_mavlink(d, Time::from_nanos(local)) {
                     self.last_odometry = Some(m);
+                    self.streams_flowing = true;
                     self.supervisor
                         .note_latency(now.as_secs_f64(), (now - m.t).as_secs_f64());
                     self.odometry.push(m);
@@ -636,6 +678,18 @@ impl Companion {
     fn send(&mut self, out: &mut Vec<(MavHeader, MavMessage)>, msg: MavMessage) {
         self.outbox.push(out, msg);
     }
+}
+
+/// The operator's abort addressed to the companion (module docs).
+fn is_abort_for_us(msg: &MavMessage) -> bool {
+    let MavMessage::COMMAND_LONG(d) = msg else {
+        return false;
+    };
+    let to_us = d.target_system == COMPANION_IDS.0
+        && (d.target_component == COMPANION_IDS.1 || d.target_component == 0);
+    let abort = d.command == MavCmd::MAV_CMD_DO_GO_AROUND
+        || (d.command == MavCmd::MAV_CMD_DO_PAUSE_CONTINUE && d.param1 == 0.0);
+    to_us && abort
 }
 
 fn command_long(command: MavCmd, p: [f32; 3]) -> MavMessage {
