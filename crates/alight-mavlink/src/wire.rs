@@ -6,7 +6,7 @@
 
 use mavlink::dialects::common::MavMessage;
 use mavlink::error::MessageReadError;
-use mavlink::{MavHeader, MavlinkReader};
+use mavlink::{MavHeader, MavlinkReader, SigningData};
 
 /// A decoded frame.
 pub type Frame = (MavHeader, MavMessage);
@@ -48,18 +48,38 @@ impl Outbox {
 
 /// Append the MAVLink 2 encoding of `msg` to `out`.
 pub fn encode(header: MavHeader, msg: &MavMessage, out: &mut Vec<u8>) {
+    encode_signed(header, msg, None, out);
+}
+
+/// … signed with `signing` (MAVLink 2 message signing) when given.
+pub fn encode_signed(
+    header: MavHeader,
+    msg: &MavMessage,
+    signing: Option<&SigningData>,
+    out: &mut Vec<u8>,
+) {
     // Writing to a Vec cannot fail.
-    let _ = mavlink::write_v2_msg(out, header, msg);
+    let _ = mavlink::write_v2_msg_signed(out, header, msg, signing);
 }
 
 /// Decode every frame in `bytes` into `out` (appended).
 pub fn decode(bytes: &[u8], out: &mut Vec<Frame>) -> DecodeStats {
+    decode_signed(bytes, None, out)
+}
+
+/// … keeping, with `signing`, only frames whose signature checks (unsigned ones and bad
+/// signatures are skipped like bad CRCs).
+pub fn decode_signed(
+    bytes: &[u8],
+    signing: Option<&SigningData>,
+    out: &mut Vec<Frame>,
+) -> DecodeStats {
     let mut stats = DecodeStats::default();
     let mut reader = MavlinkReader::new(bytes);
     // Each call consumes input; the loop ends at the end of the bytes. The bound guards
     // against a decoder that would not advance.
     for _ in 0..=bytes.len() {
-        match reader.read_any_message::<MavMessage>() {
+        match reader.read_any_message_signed::<MavMessage>(signing) {
             Ok(frame) => {
                 stats.frames += 1;
                 out.push(frame);
@@ -72,6 +92,33 @@ pub fn decode(bytes: &[u8], out: &mut Vec<Frame>) -> DecodeStats {
         stats.rejected += 1;
     }
     stats
+}
+
+/// The length of the complete MAVLink frames (and garbage) at the start of a byte stream: what
+/// [`decode`] can take now; the rest is a frame still arriving.
+pub fn complete_prefix(bytes: &[u8]) -> usize {
+    let (mut i, mut end) = (0, 0);
+    while i < bytes.len() {
+        let total = match bytes[i] {
+            0xfd if i + 3 <= bytes.len() => {
+                let signed = bytes[i + 2] & 0x01 != 0;
+                12 + usize::from(bytes[i + 1]) + if signed { 13 } else { 0 }
+            }
+            0xfe if i + 2 <= bytes.len() => 8 + usize::from(bytes[i + 1]),
+            0xfd | 0xfe => break,
+            _ => {
+                i += 1;
+                end = i;
+                continue;
+            }
+        };
+        if i + total > bytes.len() {
+            break;
+        }
+        i += total;
+        end = i;
+    }
+    end
 }
 
 #[cfg(test)]
@@ -148,6 +195,44 @@ mod tests {
                 rejected: 1
             }
         );
+    }
+
+    #[test]
+    fn a_stream_is_cut_after_its_last_complete_frame() {
+        let mut bytes = vec![0x13, 0x37];
+        encode(header(1), &heartbeat(), &mut bytes);
+        let one = bytes.len();
+        encode(header(2), &heartbeat(), &mut bytes);
+        assert_eq!(complete_prefix(&bytes), bytes.len());
+        for cut in one..bytes.len() {
+            assert_eq!(complete_prefix(&bytes[..cut]), one, "cut at {cut}");
+        }
+        let mut out = Vec::new();
+        decode(&bytes[..one], &mut out);
+        assert_eq!(out.len(), 1);
+    }
+
+    #[test]
+    fn signed_frames_pass_only_with_the_key() {
+        use mavlink::{SigningConfig, SigningData};
+        let key = SigningData::from_config(SigningConfig::new([7; 32], 0, true, false));
+        let other = SigningData::from_config(SigningConfig::new([8; 32], 0, true, false));
+        let mut bytes = Vec::new();
+        encode_signed(header(1), &heartbeat(), Some(&key), &mut bytes);
+        assert_eq!(
+            complete_prefix(&bytes),
+            bytes.len(),
+            "the signature is counted"
+        );
+        let mut out = Vec::new();
+        decode_signed(&bytes, Some(&other), &mut out);
+        assert!(out.is_empty(), "a wrong key");
+        let mut unsigned = Vec::new();
+        encode(header(2), &heartbeat(), &mut unsigned);
+        decode_signed(&unsigned, Some(&key), &mut out);
+        assert!(out.is_empty(), "unsigned, not allowed");
+        decode_signed(&bytes, Some(&key), &mut out);
+        assert_eq!(out.len(), 1);
     }
 
     #[test]

@@ -15,10 +15,9 @@
 //! after it flowed (`TelemetryEnded`: the vehicle was switched off, or the simulator ended), at
 //! Ctrl-C (`OperatorAbort`), or after `--timeout-s`; exit 0 for the first two.
 
-use crate::realtime::{check_speed, fail, link_json, CameraDatagram, ScaledClock};
+use crate::realtime::{check_speed, fail, link_json, open_link, CameraDatagram, ScaledClock};
 use alight_harness::mavlink_vehicle::ARENA_ORIGIN;
 use alight_harness::Scenario;
-use alight_mavlink::link::{Address, Link};
 use alight_mavlink::{AutopilotKind, Ending, Stage};
 use alight_mission::companion::{Companion, CompanionOutput, PixelDetection, COMPANION_IDS};
 use alight_msgs::{Time, Vec3};
@@ -39,6 +38,8 @@ pub struct FlyArgs<'a> {
     pub timeout_s: f64,
     /// What alight sends.
     pub output: CompanionOutput,
+    /// `--signing-key`.
+    pub signing_key: Option<&'a str>,
     /// Print JSON.
     pub json: bool,
 }
@@ -48,13 +49,9 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
     if let Err(code) = check_speed(a.speed) {
         return code;
     }
-    let address: Address = match a.connect.parse() {
-        Ok(x) => x,
-        Err(e) => return fail(format!("--connect {e}")),
-    };
-    let mut link = match Link::open(address, COMPANION_IDS.0, COMPANION_IDS.1) {
+    let mut link = match open_link("--connect", a.connect, COMPANION_IDS, a.signing_key) {
         Ok(l) => l,
-        Err(e) => return fail(format!("--connect {}: {e}", a.connect)),
+        Err(code) => return code,
     };
     let camera = match a.camera {
         None => None,

@@ -98,6 +98,10 @@ enum Command {
         /// precision landing (for `alight fly --output landing-target`).
         #[arg(long, value_name = "SCRIPT", value_parser = ["precision-landing"], requires = "serve_mavlink")]
         operator: Option<String>,
+        /// With `--serve-mavlink`: MAVLink 2 message signing with this key (32 bytes as 64
+        /// hexadecimal characters): frames sent are signed, only frames signed with it accepted.
+        #[arg(long, value_name = "HEX", requires = "serve_mavlink")]
+        signing_key: Option<String>,
     },
     /// Fly the stack against a flight controller over MAVLink (docs/mavlink.md).
     Fly {
@@ -123,6 +127,10 @@ enum Command {
         /// `landing-target` (LANDING_TARGET only, for the autopilot's own precision landing).
         #[arg(long, default_value = "attitude", value_parser = ["attitude", "landing-target"])]
         output: String,
+        /// MAVLink 2 message signing with this key (32 bytes as 64 hexadecimal characters):
+        /// frames sent are signed, only frames signed with it accepted.
+        #[arg(long, value_name = "HEX")]
+        signing_key: Option<String>,
         /// Print one JSON object instead of the summary.
         #[arg(long)]
         json: bool,
@@ -306,6 +314,7 @@ fn main() -> ExitCode {
             speed,
             wait_s,
             operator,
+            signing_key,
         } => {
             if let Some(address) = serve_mavlink.as_deref() {
                 let scenario = match load_scenario(&scenario) {
@@ -320,6 +329,7 @@ fn main() -> ExitCode {
                     json,
                     wait_s,
                     operator: operator.is_some(),
+                    signing_key: signing_key.as_deref(),
                 };
                 return serve::serve(&scenario, seed, &args);
             }
@@ -350,6 +360,7 @@ fn main() -> ExitCode {
             speed,
             timeout_s,
             output,
+            signing_key,
             json,
         } => {
             let scenario = match load_scenario(&scenario) {
@@ -367,6 +378,7 @@ fn main() -> ExitCode {
                 } else {
                     alight_mission::companion::CompanionOutput::AttitudeTargets
                 },
+                signing_key: signing_key.as_deref(),
                 json,
             };
             fly::fly(&scenario, &args)

@@ -22,9 +22,37 @@ pub fn check_speed(speed: f64) -> Result<(), ExitCode> {
     }
 }
 
+/// Open a `--connect` / `--serve-mavlink` address as `ids`, signed with `--signing-key` when
+/// given; the error names the flag.
+pub fn open_link(
+    flag: &str,
+    address: &str,
+    ids: (u8, u8),
+    signing_key: Option<&str>,
+) -> Result<alight_mavlink::link::Link, ExitCode> {
+    let key = match signing_key.map(alight_mavlink::link::parse_signing_key) {
+        None => None,
+        Some(Ok(k)) => Some(k),
+        Some(Err(e)) => return Err(fail(format!("--signing-key: {e}"))),
+    };
+    let parsed: alight_mavlink::link::Address =
+        address.parse().map_err(|e| fail(format!("{flag} {e}")))?;
+    let link = alight_mavlink::link::Link::open(parsed, ids.0, ids.1)
+        .map_err(|e| fail(format!("{flag} {address}: {e}")))?;
+    Ok(match key {
+        Some(k) => link.with_signing(k),
+        None => link,
+    })
+}
+
 /// A link's counters as the reports print them.
 pub fn link_json(s: &LinkStats) -> serde_json::Value {
-    serde_json::json!({ "frames_in": s.frames, "rejected": s.rejected, "sent": s.sent })
+    serde_json::json!({
+        "frames_in": s.frames,
+        "rejected": s.rejected,
+        "sent": s.sent,
+        "disconnects": s.disconnects,
+    })
 }
 
 /// A clock running `speed` times the wall clock from its start.

@@ -11,10 +11,10 @@
 //! given up 60 s after the switch. At the end it prints the outcome as `alight sim`
 //! does (`--json`: `outcome`, `landing_time_s`, …); exit 0 when landed.
 
-use crate::realtime::{check_speed, fail, link_json, CameraDatagram, ScaledClock};
+use crate::realtime::{check_speed, fail, link_json, open_link, CameraDatagram, ScaledClock};
 use alight_harness::mavlink_vehicle::SimVehicle;
 use alight_harness::{Outcome, Scenario};
-use alight_mavlink::link::{Address, Link};
+use alight_mavlink::link::Address;
 use alight_mavlink::AutopilotKind;
 use alight_mission::companion::VEHICLE_IDS;
 use alight_msgs::Time;
@@ -37,6 +37,8 @@ pub struct ServeArgs<'a> {
     pub wait_s: f64,
     /// Run the scripted precision-landing operator.
     pub operator: bool,
+    /// `--signing-key`.
+    pub signing_key: Option<&'a str>,
 }
 
 /// Run it (module docs).
@@ -44,13 +46,9 @@ pub fn serve(scenario: &Scenario, seed: u64, a: &ServeArgs) -> ExitCode {
     if let Err(code) = check_speed(a.speed) {
         return code;
     }
-    let address: Address = match a.address.parse() {
-        Ok(x) => x,
-        Err(e) => return fail(format!("--serve-mavlink {e}")),
-    };
-    let mut link = match Link::open(address, VEHICLE_IDS.0, VEHICLE_IDS.1) {
+    let mut link = match open_link("--serve-mavlink", a.address, VEHICLE_IDS, a.signing_key) {
         Ok(l) => l,
-        Err(e) => return fail(format!("--serve-mavlink {}: {e}", a.address)),
+        Err(code) => return code,
     };
     let camera = match a.camera.map(|c| c.parse::<Address>()) {
         None => None,

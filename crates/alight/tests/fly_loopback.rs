@@ -147,7 +147,7 @@ fn bad_addresses_are_named() {
         .args([
             "fly",
             "--connect",
-            "serial:/dev/ttyACM0:921600",
+            "serial:/dev/alight-no-such-port:921600",
             "--autopilot",
             "px4",
         ])
@@ -162,4 +162,94 @@ fn bad_addresses_are_named() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("expected udpin"));
+}
+
+/// `fly` over TCP with message signing (keys `fly_key` and `vehicle_key`), PX4 at 4×.
+fn signed_tcp(fly_key: &str, vehicle_key: &str) -> (std::process::Output, std::process::Output) {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let camera = free_port();
+    let vehicle = Command::new(env!("CARGO_BIN_EXE_alight"))
+        .args([
+            "sim",
+            "--serve-mavlink",
+            &format!("tcpin:127.0.0.1:{port}"),
+            "--as",
+            "px4",
+            "--serve-camera",
+            &format!("udpin:127.0.0.1:{camera}"),
+            "--speed",
+            "4",
+            "--seed",
+            "3",
+            "--wait-s",
+            "8",
+            "--signing-key",
+            vehicle_key,
+            "--json",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let fly = Command::new(env!("CARGO_BIN_EXE_alight"))
+        .args([
+            "fly",
+            "--connect",
+            &format!("tcpout:127.0.0.1:{port}"),
+            "--autopilot",
+            "px4",
+            "--camera",
+            &format!("sim:127.0.0.1:{camera}"),
+            "--speed",
+            "4",
+            "--timeout-s",
+            "200",
+            "--signing-key",
+            fly_key,
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    (fly, vehicle.wait_with_output().unwrap())
+}
+
+#[test]
+fn a_signed_tcp_link_lands_and_a_wrong_key_is_refused() {
+    let key = "00112233445566778899aabbccddeeff00112233445566778899aabbccddeeff";
+    let (fly, vehicle) = signed_tcp(key, key);
+    let parse = |o: &std::process::Output| -> serde_json::Value {
+        serde_json::from_str(String::from_utf8_lossy(&o.stdout).trim())
+            .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&o.stderr)))
+    };
+    let (f, v) = (parse(&fly), parse(&vehicle));
+    assert_eq!(f["ending"], "Landed", "{f} {v}");
+    assert_eq!(v["outcome"], "landed", "{f} {v}");
+    assert_eq!(f["link"]["rejected"], 0, "{f}");
+    // The other side signs with another key: nothing it sends is taken, so the parameters the
+    // companion reads never answer and it refuses to fly.
+    let other = "ff".repeat(32);
+    let (fly, _) = signed_tcp(key, &other);
+    assert_eq!(fly.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&fly.stderr);
+    assert!(err.contains("PARAM_REQUEST_READ"), "{err}");
+    // A malformed key is named.
+    let out = Command::new(env!("CARGO_BIN_EXE_alight"))
+        .args([
+            "fly",
+            "--connect",
+            "udpout:127.0.0.1:9",
+            "--autopilot",
+            "px4",
+            "--signing-key",
+            "beef",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("64 hexadecimal"));
 }
