@@ -29,7 +29,7 @@ use alight_mavlink::telemetry::{fix_to_mavlink, odometry_to_mavlink, range_to_ma
 use alight_mavlink::vehicle::{EmulatedAutopilot, VehicleRules};
 use alight_mavlink::wire::Outbox;
 use alight_mavlink::{AttitudeTarget, AutopilotKind, ClockSync, ThrustModel, ThrustModelConfig};
-use alight_mission::companion::{PixelDetection, VEHICLE_IDS};
+use alight_mission::companion::{Exposure, PixelDetection, VEHICLE_IDS};
 use alight_msgs::{AttitudeCommand, FcOdometry, Quat, Time, Vec3};
 use alight_sim::contact::Contact;
 use alight_sim::sensors::DetectionFaults;
@@ -396,7 +396,9 @@ impl SimVehicle {
                 camera.push((
                     a.available_at,
                     PixelDetection {
-                        t_capture_vehicle_ns: d.t_capture.as_nanos() + self.boot_offset_ns,
+                        exposure: Exposure::VehicleClockNs(
+                            d.t_capture.as_nanos() + self.boot_offset_ns,
+                        ),
                         pixel: d.pixel,
                         ring_diameter_px: d.ring_diameter_px,
                         sigma_m: d.sigma_m,

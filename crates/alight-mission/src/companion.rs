@@ -75,12 +75,21 @@ pub const COMPANION_IDS: (u8, u8) = (1, 191);
 /// The ground station's system id whose abort command the companion obeys (255, the usual).
 pub const OPERATOR_SYSTEM: u8 = 255;
 
-/// A camera detection before localisation: the pattern's pixel, seen at `t_capture` (the
-/// vehicle's clock, ns) — what a camera source hands the companion.
+/// When a frame was exposed, on the clock its camera knows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Exposure {
+    /// The vehicle's clock, ns (a camera the autopilot timestamps: the simulator's channel).
+    VehicleClockNs(i64),
+    /// The companion's own clock (a camera on the companion: V4L2, a directory of frames).
+    CompanionClock(Time),
+}
+
+/// A camera detection before localisation: the pattern's pixel, seen at the exposure — what a
+/// camera source hands the companion.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PixelDetection {
-    /// Exposure time on the vehicle's clock, ns.
-    pub t_capture_vehicle_ns: i64,
+    /// The exposure time.
+    pub exposure: Exposure,
     /// The pattern's centre, pixels.
     pub pixel: [f64; 2],
     /// The ring's apparent diameter, pixels.
@@ -263,6 +272,14 @@ impl Companion {
     /// Whether the vehicle's last heartbeat (or accepted request) said armed.
     pub fn reported_armed(&self) -> bool {
         self.reported_armed
+    }
+
+    /// The stack's height above the pad now (`None` before the first estimate), m: the
+    /// detector's hint for its threshold box.
+    pub fn height_above_pad_m(&self) -> Option<f64> {
+        self.source
+            .last_estimate()
+            .map(|e| e.state.p_w.z - self.pad_height_m)
     }
 
     /// The age of the vehicle's telemetry at `now` (`None`: none yet), s.
@@ -451,10 +468,13 @@ impl Companion {
         self.perception.record_state(now, &state);
         self.detections.clear();
         for d in camera {
-            let Some(local) = self.clock.to_local(d.t_capture_vehicle_ns) else {
-                continue;
+            let t = match d.exposure {
+                Exposure::CompanionClock(t) => t,
+                Exposure::VehicleClockNs(ns) => match self.clock.to_local(ns) {
+                    Some(local) => Time::from_nanos(local),
+                    None => continue,
+                },
             };
-            let t = Time::from_nanos(local);
             let located = self.perception.believed_state(t).and_then(|pose| {
                 self.perception
                     .localize_pixel(t, &pose, d.pixel, Some(d.ring_diameter_px))

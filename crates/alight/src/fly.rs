@@ -15,13 +15,13 @@
 //! after it flowed (`TelemetryEnded`: the vehicle was switched off, or the simulator ended), at
 //! Ctrl-C (`OperatorAbort`), or after `--timeout-s`; exit 0 for the first two.
 
-use crate::realtime::{check_speed, fail, link_json, open_link, CameraDatagram, ScaledClock};
+use crate::camera::CameraFeed;
+use crate::realtime::{check_speed, fail, link_json, open_link, ScaledClock};
 use alight_harness::mavlink_vehicle::ARENA_ORIGIN;
 use alight_harness::Scenario;
 use alight_mavlink::{AutopilotKind, Ending, Stage};
 use alight_mission::companion::{Companion, CompanionOutput, PixelDetection, COMPANION_IDS};
 use alight_msgs::{Time, Vec3};
-use std::net::UdpSocket;
 use std::process::ExitCode;
 
 /// What `fly` needs.
@@ -53,25 +53,6 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
         Ok(l) => l,
         Err(code) => return code,
     };
-    let camera = match a.camera {
-        None => None,
-        Some(c) => {
-            let Some(rest) = c.strip_prefix("sim:") else {
-                return fail(format!(
-                    "--camera {c}: this build reads `sim:HOST:PORT` (the simulator's camera channel)"
-                ));
-            };
-            let socket = UdpSocket::bind("0.0.0.0:0").and_then(|s| {
-                s.connect(rest)?;
-                s.set_nonblocking(true)?;
-                Ok(s)
-            });
-            match socket {
-                Ok(s) => Some(s),
-                Err(e) => return fail(format!("--camera {c}: {e}")),
-            }
-        }
-    };
     let stack = scenario.stack();
     let mut start = Vec3::from(scenario.arena.start_m);
     start.z += scenario.world().contact.leg_length_m;
@@ -82,21 +63,24 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
     };
     let reporting_only = a.output == CompanionOutput::LandingTarget;
     let mut was_armed = false;
+    let clock = ScaledClock::new(a.speed);
+    let mut camera = match a.camera.map(|spec| CameraFeed::open(spec, &stack, &clock)) {
+        None => None,
+        Some(Ok(feed)) => Some(feed),
+        Some(Err(e)) => return fail(format!("--camera {e}")),
+    };
     let abort = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     {
         let abort = abort.clone();
         // A second handler cannot be set (tests run one `fly` per process): then no Ctrl-C abort.
         let _ = ctrlc::set_handler(move || abort.store(true, std::sync::atomic::Ordering::SeqCst));
     }
-    let clock = ScaledClock::new(a.speed);
     let mut ended_at: Option<Time> = None;
     let (mut inbound, mut outbound) = (Vec::new(), Vec::new());
     let mut pixels: Vec<PixelDetection> = Vec::new();
-    let mut buffer = [0u8; 1024];
     let mut rate_checked = false;
     let mut last_step: Option<Time> = None;
     let mut latencies_us: Vec<f64> = Vec::with_capacity(100_000);
-    let mut subscribed_at: Option<Time> = None;
     let mut now: Time;
     let ending = loop {
         let arrived_at = std::time::Instant::now();
@@ -116,22 +100,9 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
         }
         last_step = Some(now);
         pixels.clear();
-        if let Some(cam) = &camera {
-            // Subscribe (and stay subscribed) by speaking to the channel.
-            if subscribed_at.is_none_or(|s| (now - s).as_secs_f64() >= 0.5) {
-                subscribed_at = Some(now);
-                let _ = cam.send(b"subscribe");
-            }
-            while let Ok(n) = cam.recv(&mut buffer) {
-                if let Ok(d) = serde_json::from_slice::<CameraDatagram>(&buffer[..n]) {
-                    pixels.push(PixelDetection {
-                        t_capture_vehicle_ns: d.t_ns,
-                        pixel: d.pixel,
-                        ring_diameter_px: d.ring_diameter_px,
-                        sigma_m: d.sigma_m,
-                    });
-                }
-            }
+        if let Some(cam) = &mut camera {
+            cam.set_height_hint(companion.height_above_pad_m());
+            cam.drain(&mut pixels);
         }
         if abort.load(std::sync::atomic::Ordering::SeqCst) {
             companion.abort();
@@ -215,6 +186,12 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
         "foreign_ignored": stats.foreign_ignored,
         "detections": stats.detections,
         "landing_targets": stats.landing_targets,
+        "camera": camera.as_ref().map(|c| serde_json::json!({
+            "frames_without_pattern": c.misses,
+            "frames_skipped": c.skipped.0,
+            "last_skip": c.skipped.1,
+            "ended": c.ended.clone().map(|why| why.unwrap_or_else(|| "end of frames".into())),
+        })),
     });
     if a.json {
         println!("{report}");

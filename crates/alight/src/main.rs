@@ -14,6 +14,7 @@
 //!
 //! Exit codes: 0 success, 2 bad input (a malformed scenario, an unknown key, a value out of range).
 
+mod camera;
 mod camera_file;
 mod campaign;
 mod config;
@@ -111,7 +112,8 @@ enum Command {
         /// Its stack.
         #[arg(long, value_parser = ["px4", "ardupilot"])]
         autopilot: String,
-        /// Camera source: `sim:HOST:PORT` (the simulator's `--serve-camera`).
+        /// Camera source: `sim:HOST:PORT` (the simulator's `--serve-camera`), `dir:PATH` (frames
+        /// with timestamps), `v4l2:/dev/videoN` (with the `v4l2` feature).
         #[arg(long, value_name = "SOURCE")]
         camera: Option<String>,
         /// The stack's configuration: a scenario (its stack tables and arena start).

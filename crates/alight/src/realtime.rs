@@ -56,6 +56,7 @@ pub fn link_json(s: &LinkStats) -> serde_json::Value {
 }
 
 /// A clock running `speed` times the wall clock from its start.
+#[derive(Debug, Clone)]
 pub struct ScaledClock {
     start: Instant,
     speed: f64,

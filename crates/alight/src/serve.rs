@@ -16,7 +16,7 @@ use alight_harness::mavlink_vehicle::SimVehicle;
 use alight_harness::{Outcome, Scenario};
 use alight_mavlink::link::Address;
 use alight_mavlink::AutopilotKind;
-use alight_mission::companion::VEHICLE_IDS;
+use alight_mission::companion::{Exposure, VEHICLE_IDS};
 use alight_msgs::Time;
 use std::net::UdpSocket;
 use std::process::ExitCode;
@@ -116,16 +116,19 @@ pub fn serve(scenario: &Scenario, seed: u64, a: &ServeArgs) -> ExitCode {
             while let Ok((_, from)) = cam.recv_from(&mut buffer) {
                 camera_peer = Some(from);
             }
-            pending.extend(detections.drain(..).map(|(at, d)| {
-                (
+            pending.extend(detections.drain(..).filter_map(|(at, d)| {
+                let Exposure::VehicleClockNs(t_ns) = d.exposure else {
+                    return None;
+                };
+                Some((
                     at,
                     CameraDatagram {
-                        t_ns: d.t_capture_vehicle_ns,
+                        t_ns,
                         pixel: d.pixel,
                         ring_diameter_px: d.ring_diameter_px,
                         sigma_m: d.sigma_m,
                     },
-                )
+                ))
             }));
             let now = vehicle.time();
             let (due, later): (Vec<_>, Vec<_>) = pending.drain(..).partition(|(at, _)| *at <= now);
