@@ -17,6 +17,8 @@ from mcap.reader import make_reader
 REQUIRED_METADATA = ["format", "log_format_version", "alight_version", "commit", "seed",
                      "task", "camera", "scenario", "stack"]
 REQUIRED_TOPICS = ["/alight/input", "/alight/output", "/world/truth", "/tf", "/scene", "/log"]
+# A flight through MAVLink (`alight fly --log`) has no world, and the autopilot's clock.
+REQUIRED_TOPICS_MAVLINK = ["/alight/input", "/alight/output", "/mavlink/clock"]
 
 
 def check(path):
@@ -40,7 +42,9 @@ def check(path):
             Draft202012Validator.check_schema(doc)
             validators[schema_id] = Draft202012Validator(doc)
         topics = {c.topic for c in summary.channels.values()}
-        absent = [t for t in REQUIRED_TOPICS if t not in topics]
+        field = metadata.get("source") == "mavlink"
+        required = REQUIRED_TOPICS_MAVLINK if field else REQUIRED_TOPICS
+        absent = [t for t in required if t not in topics]
         if absent:
             return f"channels missing: {absent}"
         counts = {}
@@ -61,7 +65,8 @@ def check(path):
         if stats is not None and stats.message_count != sum(counts.values()):
             return f"statistics say {stats.message_count} messages, read {sum(counts.values())}"
         inputs, outputs = counts.get("/alight/input", 0), counts.get("/alight/output", 0)
-        if inputs == 0 or inputs != outputs:
+        # A MAVLink flight has an output only where the pilot ran (while commanding).
+        if inputs == 0 or (inputs != outputs if not field else not 0 < outputs <= inputs):
             return f"{inputs} inputs and {outputs} outputs"
         print(f"{path}: {sum(counts.values())} messages on {len(counts)} channels valid "
               f"({len(validators)} schemas)")

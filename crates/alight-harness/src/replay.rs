@@ -11,6 +11,9 @@
 //! (`uav.*`), and the pilot flies on the replayed state, so a changed estimator's effect shows.
 //! Perception is not replayed (the log holds its detections, not always its images).
 //!
+//! A flight through MAVLink (`alight fly --log`, metadata `source = mavlink`) replays the same
+//! way: its periods without an output (before the companion commands) run the state source only.
+//!
 //! Bit-exact holds for the same binary on the same target; across machines or builds the report
 //! says where and by how much the outputs differ.
 
@@ -293,10 +296,14 @@ pub fn replay(log: &FlightLog, stack: Option<&StackConfig>) -> Result<ReplayRepo
     let mut diffs = Diffs::default();
     let mut detections: Vec<PadDetection> = Vec::with_capacity(64);
     let (mut ticks, mut predictions_compared, mut horizons_compared) = (0u64, 0u64, 0u64);
+    // A flight through MAVLink records an output only where the pilot ran (while commanding):
+    // its other periods run the state source alone.
+    let field = log.meta("source").is_ok_and(|s| s == "mavlink");
     for input in &inputs {
-        let Some(logged) = outputs.get(&input.tick) else {
+        let logged = outputs.get(&input.tick);
+        if logged.is_none() && !field {
             break;
-        };
+        }
         std::mem::swap(&mut previous_detections, &mut detections);
         detections.clear();
         detections.extend(input.detections.iter().map(|d| d.detection()));
@@ -329,6 +336,10 @@ pub fn replay(log: &FlightLog, stack: Option<&StackConfig>) -> Result<ReplayRepo
             state
         } else {
             logged_state
+        };
+        let Some(logged) = logged else {
+            ticks += 1;
+            continue;
         };
         let out = pilot.update(&PilotInputs {
             t,

@@ -476,6 +476,22 @@ pub struct ContactMsg {
     pub cause: Option<String>,
 }
 
+/// `/mavlink/clock`: the autopilot's clock against the stack's (written at 1 Hz and whenever
+/// the TIMESYNC offset moves by more than 1 ms).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ClockMsg {
+    /// The stack's time, ns.
+    pub t_ns: i64,
+    /// The autopilot's clock less the stack's, ns (`null` before TIMESYNC answered).
+    pub offset_ns: Option<i64>,
+    /// The round trip the offset came from, ns.
+    pub round_trip_ns: Option<i64>,
+    /// When the autopilot booted, on the stack's clock (its clock read 0 then), ns.
+    pub autopilot_boot_ns: Option<i64>,
+    /// Autopilot reboots seen so far.
+    pub reboots: u64,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -248,6 +248,29 @@ pub fn contact() -> Value {
     )
 }
 
+/// `alight.AutopilotClock`.
+pub fn autopilot_clock() -> Value {
+    let maybe_ns = json!({"anyOf": [{"type": "integer"}, {"type": "null"}]});
+    alight_schema(
+        "alight.AutopilotClock",
+        "The autopilot's clock against the stack's, from TIMESYNC",
+        &[
+            "t_ns",
+            "offset_ns",
+            "round_trip_ns",
+            "autopilot_boot_ns",
+            "reboots",
+        ],
+        json!({
+            "t_ns": {"$ref": "#/$defs/ns"},
+            "offset_ns": maybe_ns,
+            "round_trip_ns": maybe_ns,
+            "autopilot_boot_ns": maybe_ns,
+            "reboots": {"type": "integer", "minimum": 0}
+        }),
+    )
+}
+
 fn fox_defs() -> Value {
     let num = json!({"type": "number"});
     json!({

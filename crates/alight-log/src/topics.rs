@@ -28,11 +28,14 @@ pub enum Topic {
     Image,
     /// `/log`: phase transitions and events as log lines.
     Log,
+    /// `/mavlink/clock`: the autopilot's clock against the stack's (TIMESYNC), in a flight
+    /// through MAVLink (`alight fly --log`): to align the log with the autopilot's own.
+    Clock,
 }
 
 impl Topic {
     /// Every topic.
-    pub const ALL: [Topic; 11] = [
+    pub const ALL: [Topic; 12] = [
         Topic::Input,
         Topic::Output,
         Topic::Prediction,
@@ -44,6 +47,7 @@ impl Topic {
         Topic::Scene,
         Topic::Image,
         Topic::Log,
+        Topic::Clock,
     ];
 
     /// Index into [`Topic::ALL`].
@@ -65,6 +69,7 @@ impl Topic {
             Topic::Scene => "/scene",
             Topic::Image => "/camera/image",
             Topic::Log => "/log",
+            Topic::Clock => "/mavlink/clock",
         }
     }
 
@@ -87,6 +92,7 @@ impl Topic {
             Topic::Scene => "foxglove.SceneUpdate",
             Topic::Image => "foxglove.CompressedImage",
             Topic::Log => "foxglove.Log",
+            Topic::Clock => "alight.AutopilotClock",
         }
     }
 
@@ -104,6 +110,7 @@ impl Topic {
             Topic::Scene => schemas::scene_update(),
             Topic::Image => schemas::compressed_image(),
             Topic::Log => schemas::log(),
+            Topic::Clock => schemas::autopilot_clock(),
         }
     }
 }

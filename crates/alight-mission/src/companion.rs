@@ -166,6 +166,29 @@ pub struct Companion {
     last_odometry: Option<FcOdometry>,
     last_remote_ns: Option<i64>,
     streams_flowing: bool,
+    last_state: UavState,
+    last_state_t: Time,
+    stepped: Option<PilotOutput>,
+}
+
+/// What went into the stack and came out of it in the companion's last period (for the flight
+/// log: the same channels a simulated trial records, so a field flight replays the same way).
+pub struct CompanionIo<'a> {
+    /// The period's time (the companion's clock).
+    pub t: Time,
+    /// The state the state source gave.
+    pub state: &'a UavState,
+    /// The period's sensor messages (ODOMETRY, GPS_RAW_INT, the range).
+    pub odometry: &'a [FcOdometry],
+    /// … the fixes.
+    pub fixes: &'a [GnssFix],
+    /// … the range, m.
+    pub range_m: Option<f64>,
+    /// The detections localised this period (the pilot's input; the state source takes them
+    /// next period).
+    pub detections: &'a [PadDetection],
+    /// The pilot's output, when it ran this period (only while commanding).
+    pub output: Option<&'a PilotOutput>,
 }
 
 /// How long the parameters may go unanswered, s.
@@ -250,6 +273,9 @@ impl Companion {
             last_odometry: None,
             last_remote_ns: None,
             streams_flowing: false,
+            last_state: UavState::at_rest(start),
+            stepped: None,
+            last_state_t: Time::ZERO,
         })
     }
 
@@ -272,6 +298,19 @@ impl Companion {
     /// Whether the vehicle's last heartbeat (or accepted request) said armed.
     pub fn reported_armed(&self) -> bool {
         self.reported_armed
+    }
+
+    /// The last period's inputs and output ([`CompanionIo`]).
+    pub fn io(&self) -> CompanionIo<'_> {
+        CompanionIo {
+            t: self.last_state_t,
+            state: &self.last_state,
+            odometry: &self.odometry,
+            fixes: &self.fixes,
+            range_m: self.range,
+            detections: &self.detections,
+            output: self.stepped.as_ref(),
+        }
     }
 
     /// The stack's height above the pad now (`None` before the first estimate), m: the
@@ -466,6 +505,9 @@ impl Companion {
             &UavState::at_rest(self.start),
         );
         self.perception.record_state(now, &state);
+        self.last_state = state;
+        self.last_state_t = now;
+        self.stepped = None;
         self.detections.clear();
         for d in camera {
             let t = match d.exposure {
@@ -512,6 +554,7 @@ impl Companion {
         if output.is_some() {
             self.last_out = output;
         }
+        self.stepped = output;
         if actions.stream {
             let yaw_offset = self
                 .source

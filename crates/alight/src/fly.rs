@@ -17,6 +17,7 @@
 
 use crate::camera::CameraFeed;
 use crate::realtime::{check_speed, fail, link_json, open_link, ScaledClock};
+use alight_harness::field_record::FieldRecorder;
 use alight_harness::mavlink_vehicle::ARENA_ORIGIN;
 use alight_harness::Scenario;
 use alight_mavlink::{AutopilotKind, Ending, Stage};
@@ -40,6 +41,8 @@ pub struct FlyArgs<'a> {
     pub output: CompanionOutput,
     /// `--signing-key`.
     pub signing_key: Option<&'a str>,
+    /// `--log`.
+    pub log: Option<&'a std::path::Path>,
     /// Print JSON.
     pub json: bool,
 }
@@ -62,6 +65,22 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
         Err(e) => return fail(format!("{e}")),
     };
     let reporting_only = a.output == CompanionOutput::LandingTarget;
+    let output_name = if reporting_only {
+        "landing-target"
+    } else {
+        "attitude"
+    };
+    let started_unix_ns = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as i128);
+    let mut recorder = match a.log.map(|path| {
+        FieldRecorder::create(path, scenario, a.kind, output_name, started_unix_ns)
+            .map_err(|e| format!("--log {}: {e}", path.display()))
+    }) {
+        None => None,
+        Some(Ok(r)) => Some(r),
+        Some(Err(e)) => return fail(e),
+    };
     let mut was_armed = false;
     let clock = ScaledClock::new(a.speed);
     let mut camera = match a.camera.map(|spec| CameraFeed::open(spec, &stack, &clock)) {
@@ -112,6 +131,13 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
         for (_, msg) in outbound.drain(..) {
             link.send(&msg);
         }
+        if let Some(r) = &mut recorder {
+            r.period(
+                &companion.io(),
+                companion.clock(),
+                companion.stats().reboots,
+            );
+        }
         if odometry && latencies_us.len() < latencies_us.capacity() {
             latencies_us.push(arrived_at.elapsed().as_secs_f64() * 1e6);
         }
@@ -153,6 +179,10 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
             break None;
         }
     };
+    let log_error = recorder
+        .take()
+        .and_then(|r| r.finish().err())
+        .map(|e| e.to_string());
     if let Some(why) = companion.refusal() {
         for line in why {
             eprintln!("error: refusing to fly: {line}");
@@ -167,10 +197,10 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
     };
     let report = serde_json::json!({
         "autopilot": a.kind.name(),
-        "output": match a.output {
-            CompanionOutput::AttitudeTargets => "attitude",
-            CompanionOutput::LandingTarget => "landing-target",
-        },
+        "output": output_name,
+        "log": a.log.map(|p| p.display().to_string()),
+        "log_error": log_error,
+        "autopilot_reboots": stats.reboots,
         "ending": ending,
         "final_mode": companion.reported_mode().map(|m| m.name()),
         "phase": companion.last_output().and_then(|o| o.phase).map(|p| p.name()),

@@ -133,6 +133,10 @@ enum Command {
         /// frames sent are signed, only frames signed with it accepted.
         #[arg(long, value_name = "HEX")]
         signing_key: Option<String>,
+        /// Record the flight log (MCAP: the stack's inputs and outputs every period, the
+        /// autopilot's clock) into this file; `alight replay` re-runs it.
+        #[arg(long, value_name = "FILE.mcap")]
+        log: Option<std::path::PathBuf>,
         /// Print one JSON object instead of the summary.
         #[arg(long)]
         json: bool,
@@ -363,6 +367,7 @@ fn main() -> ExitCode {
             timeout_s,
             output,
             signing_key,
+            log,
             json,
         } => {
             let scenario = match load_scenario(&scenario) {
@@ -381,6 +386,7 @@ fn main() -> ExitCode {
                     alight_mission::companion::CompanionOutput::AttitudeTargets
                 },
                 signing_key: signing_key.as_deref(),
+                log: log.as_deref(),
                 json,
             };
             fly::fly(&scenario, &args)

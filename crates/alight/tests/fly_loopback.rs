@@ -15,7 +15,7 @@ fn free_port() -> u16 {
 }
 
 fn loopback(autopilot: &str, seed: u64) -> (serde_json::Value, serde_json::Value) {
-    run_loopback(autopilot, seed, None)
+    run_loopback(autopilot, seed, None, &[])
 }
 
 /// With `landing_target`: that scenario file on both sides, the operator on the vehicle's,
@@ -24,6 +24,7 @@ fn run_loopback(
     autopilot: &str,
     seed: u64,
     landing_target: Option<&str>,
+    fly_more: &[&str],
 ) -> (serde_json::Value, serde_json::Value) {
     let (link, camera) = (free_port(), free_port());
     let (vehicle_extra, fly_extra): (Vec<&str>, Vec<&str>) = match landing_target {
@@ -72,6 +73,7 @@ fn run_loopback(
             "--json",
         ])
         .args(&fly_extra)
+        .args(fly_more)
         .output()
         .unwrap();
     let served = vehicle.wait_with_output().unwrap();
@@ -124,7 +126,7 @@ fn a_stock_precision_landing_lands_on_alights_landing_target() {
     for (autopilot, kmh) in [("px4", 0.0), ("ardupilot", 5.0)] {
         let path = scenario_at(kmh);
         let file = path.to_str().unwrap();
-        let (fly, vehicle) = run_loopback(autopilot, 1, Some(file));
+        let (fly, vehicle) = run_loopback(autopilot, 1, Some(file), &[]);
         std::fs::remove_file(&path).ok();
         assert_eq!(vehicle["outcome"], "landed", "{fly} {vehicle}");
         assert_eq!(fly["output"], "landing-target", "{fly}");
@@ -139,6 +141,46 @@ fn a_stock_precision_landing_lands_on_alights_landing_target() {
             "{vehicle}"
         );
     }
+}
+
+#[test]
+fn the_flight_log_of_fly_replays_bit_for_bit_and_reads_from_python() {
+    let log = std::env::temp_dir().join(format!("alight-fly-{}.mcap", std::process::id()));
+    let file = log.to_str().unwrap();
+    let (fly, vehicle) = run_loopback("ardupilot", 2, None, &["--log", file]);
+    assert_eq!(fly["ending"], "Landed", "{fly} {vehicle}");
+    assert_eq!(fly["log_error"], serde_json::Value::Null, "{fly}");
+    let replay = Command::new(env!("CARGO_BIN_EXE_alight"))
+        .args(["replay", file, "--json"])
+        .output()
+        .unwrap();
+    let report: serde_json::Value =
+        serde_json::from_str(String::from_utf8_lossy(&replay.stdout).trim()).unwrap();
+    assert_eq!(replay.status.code(), Some(0), "{report}");
+    assert_eq!(report["identical"], true, "{report}");
+    assert!(report["ticks"].as_u64().unwrap() > 1000, "{report}");
+    let info = Command::new(env!("CARGO_BIN_EXE_alight"))
+        .args(["log", "info", file])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&info.stdout);
+    assert!(
+        text.contains("/mavlink/clock") && text.contains("mavlink"),
+        "{text}"
+    );
+    if let Ok(python) = std::env::var("ALIGHT_PYTHON") {
+        let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scripts/check_log.py");
+        let out = Command::new(python).arg(script).arg(file).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    } else {
+        eprintln!("note: ALIGHT_PYTHON is not set; the Python reader's check is skipped here");
+    }
+    std::fs::remove_file(&log).ok();
 }
 
 #[test]
