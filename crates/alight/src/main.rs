@@ -20,6 +20,7 @@ mod campaign;
 mod config;
 mod detect;
 mod eval;
+mod eval_link;
 mod fly;
 mod json;
 mod log_cmd;
@@ -284,6 +285,25 @@ enum EvalCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The loop's latency over a real link: `sim --serve-mavlink` and `fly` as two processes
+    /// over UDP on this machine (ODOMETRY found → attitude target sent), one flight per seed.
+    MavlinkLatency {
+        /// The autopilot emulated.
+        #[arg(long, default_value = "px4", value_parser = ["px4", "ardupilot"])]
+        autopilot: String,
+        /// Flights (each in real time, or --speed times it).
+        #[arg(long, default_value_t = 3)]
+        seeds: u64,
+        /// First seed.
+        #[arg(long, default_value_t = 1)]
+        seed0: u64,
+        /// Clock speed of both sides.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// The cost of the stack's tick (`Autopilot::update`: estimator, predictor, state machine,
     /// MPC, SO(3)), call by call over whole missions: median, p99, maximum.
     TickCost {
@@ -518,6 +538,16 @@ fn main() -> ExitCode {
                     json,
                 },
         } => eval::precision_landing(&scenario, &speeds, seeds, seed0, json),
+        Command::Eval {
+            what:
+                EvalCommand::MavlinkLatency {
+                    autopilot,
+                    seeds,
+                    seed0,
+                    speed,
+                    json,
+                },
+        } => eval_link::mavlink_latency(&autopilot, seeds, seed0, speed, json),
     }
 }
 
