@@ -60,7 +60,7 @@ pub struct LoopOptions {
     /// The operator aborts at this time, s.
     pub abort_at_s: Option<f64>,
     /// The vehicle is set up against the field guide (PX4 `COM_OF_LOSS_T` 5 s; ArduPilot
-    /// `GUID_OPTIONS` without bit 3).
+    /// `GUID_OPTIONS` without bit 3, and `GUID_TIMEOUT` 10 s, a warning).
     pub misconfigured: bool,
     /// The ground station (system 255) sends the companion an abort (`MAV_CMD_DO_GO_AROUND`)
     /// at this time, s.
@@ -130,6 +130,8 @@ pub struct LoopReport {
     pub precision_landing_from_s: Option<f64>,
     /// Reboots the companion saw.
     pub reboots_seen: u64,
+    /// The recommended parameters that were not as recommended.
+    pub parameter_warnings: Vec<String>,
     /// `MAV_CMD_SET_MESSAGE_INTERVAL` requests the vehicle got.
     pub interval_requests: u64,
 }
@@ -228,6 +230,7 @@ pub fn fly(
     if options.misconfigured {
         rules.offboard_loss_timeout_s = 5.0;
         rules.thrust_is_thrust = false;
+        rules.guided_timeout_s = 10.0;
     }
     let mut vehicle = SimVehicle::with_rules(scenario, seed, rules)?;
     let stack = scenario.stack();
@@ -358,6 +361,7 @@ pub fn fly(
         landing_targets_taken: vehicle.autopilot().precision_landing().targets(),
         precision_landing_from_s: operator.as_ref().and_then(|o| o.switched_at_s()),
         reboots_seen: companion.stats().reboots,
+        parameter_warnings: companion.parameter_warnings(),
         interval_requests: vehicle.interval_requests(),
     })
 }

@@ -17,6 +17,7 @@ fn the_mission_lands_through_mavlink_with_either_autopilot() {
             assert!(!r.armed, "disarmed on the roof: {r:?}");
             assert_eq!(r.companion_ending.as_deref(), Some("Landed"));
             assert_eq!(r.rejected, 0);
+            assert!(r.parameter_warnings.is_empty(), "{r:?}");
         }
     }
 }
@@ -145,6 +146,16 @@ fn a_misconfigured_autopilot_is_refused_saying_which_parameter_and_why() {
             "{kind:?}: {:?}",
             r.refusal
         );
+        if kind == AutopilotKind::Ardupilot {
+            // A recommended (not required) parameter off: a warning with its reason.
+            assert!(
+                r.parameter_warnings
+                    .iter()
+                    .any(|w| w.contains("GUID_TIMEOUT") && w.contains("drifts")),
+                "{:?}",
+                r.parameter_warnings
+            );
+        }
     }
 }
 

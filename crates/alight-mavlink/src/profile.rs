@@ -160,6 +160,15 @@ impl AutopilotKind {
         }
     }
 
+    /// The parameters the field guide recommends but the bridge does not depend on: a mismatch
+    /// is a warning (`alight fly --json`: `parameter_warnings`), not a refusal.
+    pub fn advised_parameters(self) -> &'static [RequiredParameter] {
+        match self {
+            AutopilotKind::Px4 => &PX4_ADVISED,
+            AutopilotKind::Ardupilot => &ARDUPILOT_ADVISED,
+        }
+    }
+
     /// The parameters a precision landing on alight's `LANDING_TARGET` depends on
     /// (`alight fly --output landing-target`).
     pub fn landing_target_parameters(self) -> &'static [RequiredParameter] {
@@ -196,6 +205,8 @@ pub enum ParameterRule {
     AtMost(f32),
     /// This bit set (an integer parameter).
     BitSet(u32),
+    /// Anything but this value.
+    Not(f32),
 }
 
 impl RequiredParameter {
@@ -207,12 +218,14 @@ impl RequiredParameter {
             ParameterRule::BitSet(bit) => {
                 value.is_finite() && value >= 0.0 && (value as u32) & (1 << bit) != 0
             }
+            ParameterRule::Not(v) => value != v,
         };
         (!ok).then(|| {
             let want = match self.rule {
                 ParameterRule::Equals(v) => format!("= {v}"),
                 ParameterRule::AtMost(v) => format!("≤ {v}"),
                 ParameterRule::BitSet(bit) => format!("with bit {bit} set"),
+                ParameterRule::Not(v) => format!("other than {v}"),
             };
             format!("{} is {value}, must be {want}: {}", self.name, self.why)
         })
@@ -235,6 +248,25 @@ const ARDUPILOT_PARAMETERS: [RequiredParameter; 2] = [
         name: "ATC_ANGLE_BOOST",
         rule: ParameterRule::Equals(0.0),
         why: "the stack's thrust already holds the height in a tilt; a boost would add to it",
+    },
+];
+
+const PX4_ADVISED: [RequiredParameter; 1] = [RequiredParameter {
+    name: "COM_OBL_RC_ACT",
+    rule: ParameterRule::Equals(5.0),
+    why: "after the offboard loss the vehicle should hold (5) where it is, not return or land on the road",
+}];
+
+const ARDUPILOT_ADVISED: [RequiredParameter; 2] = [
+    RequiredParameter {
+        name: "GUID_TIMEOUT",
+        rule: ParameterRule::AtMost(3.0),
+        why: "after it the copter levels and holds its height but drifts with the wind: keep it short",
+    },
+    RequiredParameter {
+        name: "SYSID_MYGCS",
+        rule: ParameterRule::Not(1.0),
+        why: "the GCS failsafe watches only this system: it must be the ground station, not the companion (system 1)",
     },
 ];
 

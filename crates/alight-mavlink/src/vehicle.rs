@@ -83,6 +83,8 @@ impl VehicleRules {
             (AutopilotKind::Ardupilot, "PLND_LAG") => Some(pl.lag_s as f32),
             (AutopilotKind::Ardupilot, "PLND_XY_DIST_MAX") => Some(pl.max_xy_distance_m as f32),
             (AutopilotKind::Ardupilot, "LAND_SPEED") => Some((pl.land_speed_mps * 100.0) as f32),
+            (AutopilotKind::Px4, "COM_OBL_RC_ACT") => Some(5.0),
+            (AutopilotKind::Ardupilot, "SYSID_MYGCS") => Some(255.0),
             (AutopilotKind::Px4, "PLD_HACC_RAD") => Some(pl.acceptance_radius_m as f32),
             (AutopilotKind::Px4, "PLD_BTOUT") => Some(pl.target_timeout_s as f32),
             (AutopilotKind::Px4, "MPC_LAND_SPEED") => Some(pl.land_speed_mps as f32),

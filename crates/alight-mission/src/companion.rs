@@ -156,6 +156,7 @@ pub struct Companion {
     outbox: Outbox,
     stats: CompanionStats,
     parameters: Vec<(RequiredParameter, Option<f32>)>,
+    advised: Vec<(RequiredParameter, Option<f32>)>,
     parameters_asked_s: Option<(f64, f64)>,
     parameters_ok: bool,
     refusal: Option<Vec<String>>,
@@ -263,6 +264,11 @@ impl Companion {
                 .iter()
                 .map(|p| (*p, None))
                 .collect(),
+            advised: kind
+                .advised_parameters()
+                .iter()
+                .map(|p| (*p, None))
+                .collect(),
             parameters_asked_s: None,
             parameters_ok: false,
             refusal: None,
@@ -346,6 +352,18 @@ impl Companion {
         self.refusal.as_deref()
     }
 
+    /// The recommended parameters that are not as the field guide says (or have not answered),
+    /// each with the reason: warnings, not a refusal.
+    pub fn parameter_warnings(&self) -> Vec<String> {
+        self.advised
+            .iter()
+            .filter_map(|(p, v)| match v {
+                Some(v) => p.mismatch(*v),
+                None => Some(format!("{}: no answer to PARAM_REQUEST_READ", p.name)),
+            })
+            .collect()
+    }
+
     /// Read the parameters (module docs); true once they are all known and right.
     fn check_parameters(&mut self, now_s: f64, out: &mut Vec<(MavHeader, MavMessage)>) -> bool {
         if self.parameters_ok {
@@ -390,7 +408,13 @@ impl Companion {
         }
         if now_s - last >= 1.0 {
             self.parameters_asked_s = Some((first, now_s));
-            for name in missing {
+            let advised: Vec<&'static str> = self
+                .advised
+                .iter()
+                .filter(|(_, v)| v.is_none())
+                .map(|(p, _)| p.name)
+                .collect();
+            for name in missing.into_iter().chain(advised) {
                 self.send(
                     out,
                     MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
@@ -718,7 +742,7 @@ impl Companion {
             MavMessage::DISTANCE_SENSOR(d) => self.range = range_from_mavlink(d),
             MavMessage::PARAM_VALUE(d) => {
                 let name = alight_mavlink::profile::parameter_name(&d.param_id);
-                for (p, v) in &mut self.parameters {
+                for (p, v) in self.parameters.iter_mut().chain(self.advised.iter_mut()) {
                     if p.name == name {
                         *v = Some(d.param_value);
                     }

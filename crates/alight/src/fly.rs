@@ -183,6 +183,9 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
         .take()
         .and_then(|r| r.finish().err())
         .map(|e| e.to_string());
+    for w in companion.parameter_warnings() {
+        eprintln!("warning: parameter {w}");
+    }
     if let Some(why) = companion.refusal() {
         for line in why {
             eprintln!("error: refusing to fly: {line}");
@@ -201,6 +204,7 @@ pub fn fly(scenario: &Scenario, a: &FlyArgs) -> ExitCode {
         "log": a.log.map(|p| p.display().to_string()),
         "log_error": log_error,
         "autopilot_reboots": stats.reboots,
+        "parameter_warnings": companion.parameter_warnings(),
         "ending": ending,
         "final_mode": companion.reported_mode().map(|m| m.name()),
         "phase": companion.last_output().and_then(|o| o.phase).map(|p| p.name()),
