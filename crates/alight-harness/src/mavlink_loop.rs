@@ -132,6 +132,8 @@ pub struct LoopReport {
     pub reboots_seen: u64,
     /// The recommended parameters that were not as recommended.
     pub parameter_warnings: Vec<String>,
+    /// The vehicle's own TIMESYNC requests the companion answered.
+    pub timesync_answers: u64,
     /// `MAV_CMD_SET_MESSAGE_INTERVAL` requests the vehicle got.
     pub interval_requests: u64,
 }
@@ -362,6 +364,7 @@ pub fn fly(
         precision_landing_from_s: operator.as_ref().and_then(|o| o.switched_at_s()),
         reboots_seen: companion.stats().reboots,
         parameter_warnings: companion.parameter_warnings(),
+        timesync_answers: vehicle.timesync_answers(),
         interval_requests: vehicle.interval_requests(),
     })
 }

@@ -74,6 +74,8 @@ pub struct SimVehicle {
     last_odometry: Option<(FcOdometry, Vec3)>,
     boot_offset_ns: i64,
     interval_requests: u64,
+    timesync_asked: std::collections::BTreeSet<i64>,
+    timesync_answers: u64,
 }
 
 impl SimVehicle {
@@ -131,6 +133,8 @@ impl SimVehicle {
             last_odometry: None,
             boot_offset_ns: BOOT_OFFSET_NS,
             interval_requests: 0,
+            timesync_asked: std::collections::BTreeSet::new(),
+            timesync_answers: 0,
         })
     }
 
@@ -187,6 +191,11 @@ impl SimVehicle {
     /// its clock reads 0 from now on, the stream rates it was asked for forgotten).
     pub fn reboot_clock(&mut self) {
         self.boot_offset_ns = -self.world.time().as_nanos();
+    }
+
+    /// Answers to the vehicle's own TIMESYNC requests.
+    pub fn timesync_answers(&self) -> u64 {
+        self.timesync_answers
     }
 
     /// `MAV_CMD_SET_MESSAGE_INTERVAL` requests received.
@@ -251,6 +260,12 @@ impl SimVehicle {
                     type_mask: d.type_mask.bits(),
                 },
             ),
+            MavMessage::TIMESYNC(d) if d.tc1 != 0 => {
+                // An answer to the vehicle's own request (it asks every second, as PX4 does).
+                if self.timesync_asked.remove(&d.ts1) {
+                    self.timesync_answers += 1;
+                }
+            }
             MavMessage::TIMESYNC(d) if d.tc1 == 0 => {
                 let (tc1, ts1) = ClockSync::answer(d.ts1, vehicle_ns);
                 self.send(
@@ -442,6 +457,20 @@ impl SimVehicle {
                 mavlink_version: 3,
             });
             self.send(out, hb);
+            // Its own TIMESYNC request (the last few kept to match answers).
+            let ts1 = vehicle_ns;
+            if self.timesync_asked.len() >= 8 {
+                self.timesync_asked.pop_first();
+            }
+            self.timesync_asked.insert(ts1);
+            self.send(
+                out,
+                MavMessage::TIMESYNC(TIMESYNC_DATA {
+                    tc1: 0,
+                    ts1,
+                    ..Default::default()
+                }),
+            );
         }
         let t_after = self.world.time();
         if let Some((at, _)) = self.landed {

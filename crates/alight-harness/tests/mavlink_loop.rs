@@ -18,6 +18,10 @@ fn the_mission_lands_through_mavlink_with_either_autopilot() {
             assert_eq!(r.companion_ending.as_deref(), Some("Landed"));
             assert_eq!(r.rejected, 0);
             assert!(r.parameter_warnings.is_empty(), "{r:?}");
+            assert!(
+                r.timesync_answers as f64 >= 0.9 * r.sim_time_s,
+                "the vehicle's TIMESYNC (1 Hz) answered: {r:?}"
+            );
         }
     }
 }

@@ -27,7 +27,8 @@
 //! the time of sending in PX4's local frame (from the latest ODOMETRY's local position and the
 //! stack's own estimate at its time, with the estimated compass offset).
 //!
-//! It speaks as `MAV_TYPE_ONBOARD_CONTROLLER` / `MAV_AUTOPILOT_INVALID` (a HEARTBEAT every
+//! It answers the autopilot's own TIMESYNC requests (PX4 and ArduPilot estimate the link's
+//! latency with them). It speaks as `MAV_TYPE_ONBOARD_CONTROLLER` / `MAV_AUTOPILOT_INVALID` (a HEARTBEAT every
 //! second) and, at its first period and again every 5 s until the vehicle's telemetry flows,
 //! asks for its streams with `MAV_CMD_SET_MESSAGE_INTERVAL`: ODOMETRY at 50 Hz, GPS_RAW_INT at
 //! 10 Hz, DISTANCE_SENSOR at 50 Hz.
@@ -170,6 +171,7 @@ pub struct Companion {
     last_state: UavState,
     last_state_t: Time,
     stepped: Option<PilotOutput>,
+    timesync_asked: Option<i64>,
 }
 
 /// What went into the stack and came out of it in the companion's last period (for the flight
@@ -282,6 +284,7 @@ impl Companion {
             last_state: UavState::at_rest(start),
             stepped: None,
             last_state_t: Time::ZERO,
+            timesync_asked: None,
         })
     }
 
@@ -500,6 +503,17 @@ impl Companion {
                 self.send(out, command_long(MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, p));
             }
         }
+        if let Some(ts1) = self.timesync_asked.take() {
+            let (tc1, ts1) = ClockSync::answer(ts1, now.as_nanos());
+            self.send(
+                out,
+                MavMessage::TIMESYNC(TIMESYNC_DATA {
+                    tc1,
+                    ts1,
+                    ..Default::default()
+                }),
+            );
+        }
         if now_s - self.last_sync_s >= 0.5 {
             self.last_sync_s = now_s;
             let (tc1, ts1) = ClockSync::request(now.as_nanos());
@@ -696,6 +710,8 @@ impl Companion {
 
     fn take(&mut self, now: Time, kind: AutopilotKind, msg: &MavMessage) {
         match msg {
+            // The autopilot's own request (tc1 = 0) is answered in this period's step.
+            MavMessage::TIMESYNC(d) if d.tc1 == 0 => self.timesync_asked = Some(d.ts1),
             MavMessage::TIMESYNC(d) => {
                 self.clock.observe(d.tc1, d.ts1, now.as_nanos());
             }
