@@ -260,12 +260,11 @@ impl SimVehicle {
                     type_mask: d.type_mask.bits(),
                 },
             ),
-            MavMessage::TIMESYNC(d) if d.tc1 != 0 => {
-                // An answer to the vehicle's own request (it asks every second, as PX4 does).
-                if self.timesync_asked.remove(&d.ts1) {
-                    self.timesync_answers += 1;
-                }
+            // An answer to the vehicle's own request (it asks every second, as PX4 does).
+            MavMessage::TIMESYNC(d) if d.tc1 != 0 && self.timesync_asked.remove(&d.ts1) => {
+                self.timesync_answers += 1;
             }
+            MavMessage::TIMESYNC(d) if d.tc1 != 0 => {}
             MavMessage::TIMESYNC(d) if d.tc1 == 0 => {
                 let (tc1, ts1) = ClockSync::answer(d.ts1, vehicle_ns);
                 self.send(
