@@ -22,6 +22,7 @@
 //!   flies ahead of the car by sight and switches to the autopilot's precision landing; the
 //!   flight is given up 60 s after the switch.
 
+use crate::mavlink_vehicle::CameraOutput;
 use crate::mavlink_vehicle::{SimVehicle, ARENA_ORIGIN};
 use crate::operator::PrecisionLandingOperator;
 use crate::report::Outcome;
@@ -35,8 +36,12 @@ use alight_mavlink::mavlink::MavHeader;
 use alight_mavlink::vehicle::VehicleRules;
 use alight_mavlink::wire::{decode, encode, Frame};
 use alight_mavlink::{AutopilotKind, Stage};
-use alight_mission::companion::{Companion, CompanionError, CompanionOutput, PixelDetection};
+use alight_mission::companion::{
+    Companion, CompanionError, CompanionOutput, Exposure, PixelDetection,
+};
 use alight_msgs::Time;
+use alight_vision::detector::{Detector, DetectorConfig};
+use alight_vision::FisheyeCamera;
 use serde::Serialize;
 use std::collections::VecDeque;
 
@@ -204,6 +209,45 @@ fn foreign_heartbeat(seq: u8) -> Frame {
     )
 }
 
+/// The §4 detector on the companion's side of the loopback, for the rendered camera's frames.
+struct FrameDetector {
+    detector: Detector,
+    camera: FisheyeCamera,
+}
+
+impl FrameDetector {
+    fn new(stack: &alight_mission::StackConfig) -> Result<Self, TrialError> {
+        let camera = stack
+            .camera
+            .intrinsics
+            .to_camera()
+            .map_err(|e| TrialError::Camera(e.to_string()))?;
+        let config = DetectorConfig {
+            pattern: stack.pad.pattern(),
+            ..stack.vision.detector
+        };
+        let mut detector = Detector::new(&config, camera.width(), camera.height())
+            .map_err(TrialError::Perception)?;
+        detector.prepare(&camera).map_err(TrialError::Perception)?;
+        Ok(FrameDetector { detector, camera })
+    }
+
+    fn detect(
+        &mut self,
+        exposure: Exposure,
+        image: &[u8],
+        height: Option<f64>,
+    ) -> Option<PixelDetection> {
+        let d = self.detector.detect(image, height, &self.camera)?;
+        Some(PixelDetection {
+            exposure,
+            pixel: d.centre_px,
+            ring_diameter_px: 2.0 * d.ellipse.semi_axes[0],
+            sigma_m: 0.0,
+        })
+    }
+}
+
 /// The ground station's abort to the companion.
 fn operator_abort() -> Frame {
     (
@@ -265,9 +309,14 @@ pub fn fly(
     }
     garbage.extend_from_slice(&broken);
     let (mut inbound, mut outbound): (Vec<Frame>, Vec<Frame>) = (Vec::new(), Vec::new());
-    let mut camera_wire: VecDeque<(Time, PixelDetection)> = VecDeque::new();
-    let (mut camera_new, mut camera_now): (Vec<(Time, PixelDetection)>, Vec<PixelDetection>) =
+    let mut camera_wire: VecDeque<(Time, CameraOutput)> = VecDeque::new();
+    let (mut camera_new, mut camera_now): (Vec<(Time, CameraOutput)>, Vec<PixelDetection>) =
         (Vec::new(), Vec::new());
+    // The rendered camera's frames are detected on the companion's side, as `fly` does.
+    let mut detector = match scenario.world().camera_source {
+        alight_sim::sensors::CameraSource::Rendered => Some(FrameDetector::new(&stack)?),
+        alight_sim::sensors::CameraSource::StandIn => None,
+    };
     let mut seq_foreign = 0u8;
     let mut stop_at: Option<Time> = None;
     let (mut rebooted, mut abort_sent) = (false, false);
@@ -307,8 +356,22 @@ pub fn fly(
         down.receive(now, &mut inbound);
         camera_now.clear();
         while camera_wire.front().is_some_and(|(at, _)| *at <= now) {
-            if let Some((_, d)) = camera_wire.pop_front() {
-                camera_now.push(d);
+            match camera_wire.pop_front() {
+                Some((_, CameraOutput::Detection(d))) => camera_now.push(d),
+                Some((
+                    _,
+                    CameraOutput::Frame {
+                        exposure_vehicle_ns,
+                        image,
+                    },
+                )) => {
+                    if let Some(det) = &mut detector {
+                        let exposure = Exposure::VehicleClockNs(exposure_vehicle_ns);
+                        let height = companion.height_above_pad_m();
+                        camera_now.extend(det.detect(exposure, &image, height));
+                    }
+                }
+                None => {}
             }
         }
         if options.abort_at_s.is_some_and(|a| now.as_secs_f64() >= a) {

@@ -45,6 +45,21 @@ pub const ARENA_ORIGIN: GeoOrigin = GeoOrigin {
     alt_m: 5.0,
 };
 
+/// What the vehicle's camera hands on: the stand-in's detections, or the rendered camera's
+/// frames (exposure on the vehicle's clock, 8-bit gray in the calibration's size).
+#[derive(Debug, Clone, PartialEq)]
+pub enum CameraOutput {
+    /// A detection (the stand-in).
+    Detection(PixelDetection),
+    /// A frame (the rendered camera).
+    Frame {
+        /// Exposure on the vehicle's clock, ns.
+        exposure_vehicle_ns: i64,
+        /// The pixels, row by row.
+        image: Vec<u8>,
+    },
+}
+
 /// The true poses kept for `PLND_LAG` look-ups: 1.28 s at the control period.
 const POSE_HISTORY: usize = 128;
 
@@ -76,6 +91,7 @@ pub struct SimVehicle {
     interval_requests: u64,
     timesync_asked: std::collections::BTreeSet<i64>,
     timesync_answers: u64,
+    frame_latency: Time,
 }
 
 impl SimVehicle {
@@ -135,6 +151,9 @@ impl SimVehicle {
             interval_requests: 0,
             timesync_asked: std::collections::BTreeSet::new(),
             timesync_answers: 0,
+            frame_latency: Time::from_secs_f64(
+                0.5 * (world_config.camera.latency_min_s + world_config.camera.latency_max_s),
+            ),
         })
     }
 
@@ -357,13 +376,14 @@ impl SimVehicle {
         self.send(out, ack);
     }
 
-    /// One control period: take `frames`, fly, append what the vehicle says to `out` and the
-    /// camera's detections to `camera` (with their arrival times on the world's clock).
+    /// One control period: take `frames`, fly, append what the vehicle says to `out` and what
+    /// its camera gives to `camera` (with their arrival times on the world's clock: a
+    /// detection's own latency; a frame the camera's mean latency after its exposure).
     pub fn step(
         &mut self,
         frames: &[(MavHeader, MavMessage)],
         out: &mut Vec<(MavHeader, MavMessage)>,
-        camera: &mut Vec<(Time, PixelDetection)>,
+        camera: &mut Vec<(Time, CameraOutput)>,
     ) {
         if self.ending.is_some() {
             return;
@@ -404,20 +424,34 @@ impl SimVehicle {
                 None => {}
             }
         }
-        if let WorldCamera::StandIn(c) = self.world.camera_mut() {
-            while let Some(a) = self.faults.poll(c.as_mut(), t) {
-                let d = a.detection;
-                camera.push((
-                    a.available_at,
-                    PixelDetection {
-                        exposure: Exposure::VehicleClockNs(
-                            d.t_capture.as_nanos() + self.boot_offset_ns,
-                        ),
-                        pixel: d.pixel,
-                        ring_diameter_px: d.ring_diameter_px,
-                        sigma_m: d.sigma_m,
-                    },
-                ));
+        let boot = self.boot_offset_ns;
+        let frame_latency = self.frame_latency;
+        match self.world.camera_mut() {
+            WorldCamera::StandIn(c) => {
+                while let Some(a) = self.faults.poll(c.as_mut(), t) {
+                    let d = a.detection;
+                    camera.push((
+                        a.available_at,
+                        CameraOutput::Detection(PixelDetection {
+                            exposure: Exposure::VehicleClockNs(d.t_capture.as_nanos() + boot),
+                            pixel: d.pixel,
+                            ring_diameter_px: d.ring_diameter_px,
+                            sigma_m: d.sigma_m,
+                        }),
+                    ));
+                }
+            }
+            WorldCamera::Rendered(c) => {
+                while let Some((exposed, image)) = c.front(t) {
+                    camera.push((
+                        exposed + frame_latency,
+                        CameraOutput::Frame {
+                            exposure_vehicle_ns: exposed.as_nanos() + boot,
+                            image: image.to_vec(),
+                        },
+                    ));
+                    c.pop_front();
+                }
             }
         }
         let usec = |ns: i64| (ns.max(0) / 1000) as u64;

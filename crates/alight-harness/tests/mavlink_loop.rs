@@ -222,3 +222,15 @@ fn after_an_autopilot_reboot_the_rates_are_asked_for_again_and_it_still_lands() 
         assert_eq!(r.outcome, Outcome::Landed, "{r:?}");
     }
 }
+
+#[test]
+fn with_the_rendered_camera_the_frames_cross_and_are_detected_on_the_companions_side() {
+    let mut scenario = Scenario::load("mbzirc2017").unwrap();
+    scenario.vision.source = alight_sim::sensors::CameraSource::Rendered;
+    for kind in [AutopilotKind::Px4, AutopilotKind::Ardupilot] {
+        let r = fly(&scenario, 1, &LoopOptions::clean(kind)).unwrap();
+        eprintln!("rendered: {r:?}");
+        assert_eq!(r.outcome, Outcome::Landed, "{kind:?}: {r:?}");
+        assert_eq!(r.companion_ending.as_deref(), Some("Landed"), "{r:?}");
+    }
+}

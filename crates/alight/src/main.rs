@@ -343,10 +343,11 @@ fn main() -> ExitCode {
             signing_key,
         } => {
             if let Some(address) = serve_mavlink.as_deref() {
-                let scenario = match load_scenario(&scenario) {
+                let mut scenario = match load_scenario(&scenario) {
                     Ok(s) => s,
                     Err(code) => return code,
                 };
+                set_camera(&mut scenario, camera.as_deref());
                 let args = serve::ServeArgs {
                     address,
                     kind: autopilot_kind(autopilot_as.as_deref()),

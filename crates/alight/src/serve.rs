@@ -2,7 +2,8 @@
 //! simulator as a MAVLink vehicle (docs/mavlink.md). The world waits, UAV on the ground, for the
 //! companion's first message, then runs in real time (or `--speed` times it); every control
 //! period it takes what arrived, flies the emulated autopilot's command and sends its
-//! telemetry. With `--serve-camera` the stand-in's detections go, one JSON datagram each, to
+//! telemetry. With `--serve-camera` the stand-in's detections (one JSON datagram each) or, with
+//! `--camera rendered`, the rendered frames (in chunks, `camera::frame_wire`) go to
 //! whoever sent a datagram to ADDR2 last. It ends at a landing, a crash or a fall, the mission's
 //! time limit, or when the companion has been silent for `--wait-s`. With `--operator
 //! precision-landing` a scripted ground station (`alight_harness::operator`) arms, takes off,
@@ -11,8 +12,9 @@
 //! given up 60 s after the switch. At the end it prints the outcome as `alight sim`
 //! does (`--json`: `outcome`, `landing_time_s`, …); exit 0 when landed.
 
+use crate::camera::frame_wire::chunks;
 use crate::realtime::{check_speed, fail, link_json, open_link, CameraDatagram, ScaledClock};
-use alight_harness::mavlink_vehicle::SimVehicle;
+use alight_harness::mavlink_vehicle::{CameraOutput, SimVehicle};
 use alight_harness::{Outcome, Scenario};
 use alight_mavlink::link::Address;
 use alight_mavlink::AutopilotKind;
@@ -39,6 +41,23 @@ pub struct ServeArgs<'a> {
     pub operator: bool,
     /// `--signing-key`.
     pub signing_key: Option<&'a str>,
+}
+
+/// Send one datagram, waiting (up to 20 ms: this is the simulator's side, not the stack's loop)
+/// while the socket's buffer is full — a frame's chunks come in a burst of 360 kB.
+fn send_paced(socket: &UdpSocket, datagram: &[u8], peer: std::net::SocketAddr) {
+    let start = std::time::Instant::now();
+    loop {
+        match socket.send_to(datagram, peer) {
+            Err(e)
+                if e.kind() == std::io::ErrorKind::WouldBlock
+                    && start.elapsed() < std::time::Duration::from_millis(20) =>
+            {
+                std::thread::sleep(std::time::Duration::from_micros(100));
+            }
+            _ => return,
+        }
+    }
 }
 
 /// Run it (module docs).
@@ -68,7 +87,12 @@ pub fn serve(scenario: &Scenario, seed: u64, a: &ServeArgs) -> ExitCode {
     };
     let (mut inbound, mut outbound, mut detections) = (Vec::new(), Vec::new(), Vec::new());
     let mut camera_peer = None;
-    let mut pending: Vec<(Time, CameraDatagram)> = Vec::new();
+    let mut pending: Vec<(Time, Vec<Vec<u8>>)> = Vec::new();
+    let mut frame_id = 0u32;
+    let frame_size = match scenario.stack().camera.intrinsics.to_camera() {
+        Ok(c) => (c.width(), c.height()),
+        Err(e) => return fail(format!("camera.intrinsics: {e}")),
+    };
     let mut buffer = [0u8; 512];
     // Wait for the companion.
     let waited = std::time::Instant::now();
@@ -116,27 +140,40 @@ pub fn serve(scenario: &Scenario, seed: u64, a: &ServeArgs) -> ExitCode {
             while let Ok((_, from)) = cam.recv_from(&mut buffer) {
                 camera_peer = Some(from);
             }
-            pending.extend(detections.drain(..).filter_map(|(at, d)| {
-                let Exposure::VehicleClockNs(t_ns) = d.exposure else {
-                    return None;
-                };
-                Some((
-                    at,
-                    CameraDatagram {
+            pending.extend(detections.drain(..).filter_map(|(at, out)| match out {
+                CameraOutput::Detection(d) => {
+                    let Exposure::VehicleClockNs(t_ns) = d.exposure else {
+                        return None;
+                    };
+                    let datagram = CameraDatagram {
                         t_ns,
                         pixel: d.pixel,
                         ring_diameter_px: d.ring_diameter_px,
                         sigma_m: d.sigma_m,
-                    },
-                ))
+                    };
+                    serde_json::to_vec(&datagram)
+                        .ok()
+                        .map(|text| (at, vec![text]))
+                }
+                CameraOutput::Frame {
+                    exposure_vehicle_ns,
+                    image,
+                } => {
+                    frame_id = frame_id.wrapping_add(1);
+                    let (w, h) = frame_size;
+                    Some((at, chunks(frame_id, exposure_vehicle_ns, w, h, &image)))
+                }
             }));
             let now = vehicle.time();
             let (due, later): (Vec<_>, Vec<_>) = pending.drain(..).partition(|(at, _)| *at <= now);
             pending = later;
             if let Some(peer) = camera_peer {
-                for (_, d) in due {
-                    if let Ok(text) = serde_json::to_vec(&d) {
-                        let _ = cam.send_to(&text, peer);
+                for datagram in due.iter().flat_map(|(_, d)| d) {
+                    send_paced(cam, datagram, peer);
+                    if datagram.len() > 1024 {
+                        // A frame's chunks spaced out so the receiver's socket buffer (often
+                        // 208 kB) is not flooded by one frame.
+                        std::thread::sleep(std::time::Duration::from_micros(300));
                     }
                 }
             }

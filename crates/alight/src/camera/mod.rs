@@ -1,8 +1,9 @@
 //! `alight fly --camera SOURCE`: where the frames (or the detections) come from, behind one
 //! trait, each source on its own thread so the control loop never waits on a camera.
 //!
-//! - `sim:HOST:PORT` — the simulator's camera channel (`sim --serve-camera`): detections with
-//!   their exposure on the vehicle's clock ([`sim_channel`]);
+//! - `sim:HOST:PORT` — the simulator's camera channel (`sim --serve-camera`): the stand-in's
+//!   detections, or the rendered camera's frames, exposures on the vehicle's clock
+//!   ([`sim_channel`], [`frame_wire`]);
 //! - `dir:PATH` — a directory of frames with timestamps, played back in real time from the
 //!   start of the flight ([`directory`]);
 //! - `v4l2:/dev/videoN` — a V4L2 camera, with the `v4l2` cargo feature (the `v4l` crate needs
@@ -14,6 +15,7 @@
 //! localises it with the state it believed then.
 
 pub mod directory;
+pub mod frame_wire;
 pub mod sim_channel;
 #[cfg(feature = "v4l2")]
 pub mod v4l2;
@@ -110,18 +112,15 @@ impl CameraFeed {
                 ))
             }
         };
-        let detector = if scheme == "sim" {
-            None
-        } else {
-            let config = DetectorConfig {
-                pattern: stack.pad.pattern(),
-                ..stack.vision.detector
-            };
-            let mut d = Detector::new(&config, camera.width(), camera.height())
-                .map_err(|e| format!("detector: {e}"))?;
-            d.prepare(&camera).map_err(|e| format!("detector: {e}"))?;
-            Some((d, camera))
+        // Every source may bring frames (the simulator's channel does with its rendered camera).
+        let config = DetectorConfig {
+            pattern: stack.pad.pattern(),
+            ..stack.vision.detector
         };
+        let mut d = Detector::new(&config, camera.width(), camera.height())
+            .map_err(|e| format!("detector: {e}"))?;
+        d.prepare(&camera).map_err(|e| format!("detector: {e}"))?;
+        let detector = Some((d, camera));
         Ok(Self::spawn(source, detector, clock.clone()))
     }
 
