@@ -16,6 +16,7 @@
 //! A trial is a pure function of scenario and seed ([`trial::run_trial`]).
 
 pub mod eval_estimation;
+pub mod eval_images;
 pub mod eval_precland;
 pub mod eval_tick;
 pub mod eval_uav_estimation;

@@ -291,6 +291,112 @@ pub fn tick_cost(scenario: &str, seeds: u64, seed0: u64, json: bool) -> ExitCode
     ExitCode::SUCCESS
 }
 
+/// `alight eval images`.
+pub fn images(
+    dirs: &[std::path::PathBuf],
+    camera: Option<&std::path::Path>,
+    focal_px: f64,
+    json: bool,
+) -> ExitCode {
+    use alight_harness::eval_images::{evaluate_images, load_datasets, pinhole_stand_in};
+    let frames = match load_datasets(dirs) {
+        Ok(f) if !f.is_empty() => f,
+        Ok(_) => {
+            eprintln!("error: no frames in the ground truth");
+            return ExitCode::from(2);
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let camera = match camera {
+        Some(_) => match crate::camera_file::load_camera(camera) {
+            Ok(c) => c,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        },
+        None => {
+            // The first frame that reads gives the size.
+            let size = frames
+                .iter()
+                .find_map(|f| image::image_dimensions(&f.path).ok());
+            let Some((w, h)) = size else {
+                eprintln!("error: none of the frames can be read");
+                return ExitCode::from(2);
+            };
+            if !(focal_px.is_finite() && focal_px > 0.0) {
+                eprintln!("error: --focal-px must be positive");
+                return ExitCode::from(2);
+            }
+            match pinhole_stand_in(w, h, focal_px) {
+                Ok(c) => c,
+                Err(e) => {
+                    eprintln!("error: the pinhole of --focal-px {focal_px}: {e}");
+                    return ExitCode::from(2);
+                }
+            }
+        }
+    };
+    let config = alight_vision::detector::DetectorConfig::default();
+    let r = match evaluate_images(&frames, &camera, &config) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: detector: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if json {
+        return if crate::json::print_versioned(&r) {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::FAILURE
+        };
+    }
+    let pct = |x: Option<f64>| x.map_or("—".to_string(), |v| format!("{:.1} %", 100.0 * v));
+    let num = |x: Option<f64>| x.map_or("—".to_string(), |v| format!("{v:.2}"));
+    println!(
+        "alight eval images — {} frames ({} with the pattern, {} without, {} unreadable), no height given",
+        r.frames, r.positives, r.negatives, r.unreadable
+    );
+    println!(
+        "  recall {} (dataset rule), {} (centre rule); pattern centre in view {} / {}",
+        pct(r.recall),
+        pct(r.recall_centre_rule),
+        pct(r.recall_centre_in_view),
+        pct(r.recall_centre_in_view_centre_rule)
+    );
+    println!(
+        "  false positives {} ({} on frames without the pattern); centre error median {} px, p95 {} px",
+        r.false_positives,
+        r.false_positives_on_negatives,
+        num(r.centre_error_px.median),
+        num(r.centre_error_px.p95)
+    );
+    println!(
+        "  detector {} ms median, {} ms p99 per frame",
+        num(r.detect_time_ms.median),
+        num(r.detect_time_ms.p99)
+    );
+    for (title, classes) in [("minor axis px", &r.by_minor_axis_px), ("view", &r.by_view)] {
+        for c in classes {
+            println!(
+                "  {title:<14} {:<15} {:>5} frames  recall {:>7}  centre rule {:>5}",
+                c.class,
+                c.frames,
+                pct(c.recall),
+                c.found_centre_rule
+            );
+        }
+    }
+    for e in &r.errors {
+        eprintln!("warning: {e}");
+    }
+    ExitCode::SUCCESS
+}
+
 /// `alight eval precision-landing`.
 pub fn precision_landing(
     scenario: &str,

@@ -266,6 +266,23 @@ enum EvalCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The detector on image datasets with ground truth (a `ground_truth.txt` per sequence, the
+    /// public MBZIRC 2017 set's layout), scored by the dataset's rule and a centre rule.
+    Images {
+        /// Sequence directories, or directories holding them.
+        #[arg(required = true)]
+        dirs: Vec<std::path::PathBuf>,
+        /// Camera calibration (TOML, OpenCV YAML, `mbzirc`) of the images' size; without it a
+        /// pinhole of `--focal-px` at the image centre.
+        #[arg(long)]
+        camera: Option<std::path::PathBuf>,
+        /// Focal length of the pinhole used without `--camera`, px.
+        #[arg(long, default_value_t = 370.0)]
+        focal_px: f64,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// A stock precision landing (emulated PX4 AUTO.PRECLAND and ArduCopter LAND with
     /// PLND_ENABLED) fed alight's LANDING_TARGET, in the MAVLink loopback, at each car speed.
     PrecisionLanding {
@@ -539,6 +556,15 @@ fn main() -> ExitCode {
                     json,
                 },
         } => eval::precision_landing(&scenario, &speeds, seeds, seed0, json),
+        Command::Eval {
+            what:
+                EvalCommand::Images {
+                    dirs,
+                    camera,
+                    focal_px,
+                    json,
+                },
+        } => eval::images(&dirs, camera.as_deref(), focal_px, json),
         Command::Eval {
             what:
                 EvalCommand::MavlinkLatency {
