@@ -211,6 +211,49 @@ impl Detector {
                     | 1
             }
         };
+        let first = self.detect_with_box(image, box_px, height, camera)?;
+        if height.is_some() {
+            return Ok(first);
+        }
+        // No height: the default box leaves the X's bars hollow on a large ring. A second pass
+        // with the box the ring's apparent size asks for (the found ring's, or on a miss the
+        // largest ring candidate tried), kept when it finds the pattern.
+        let g = &self.cfg.pattern;
+        let square_per_ring = g.square_side_m / g.ring_outer_diameter_m;
+        let ring_px = first.as_ref().map(|d| 2.0 * d.ellipse.semi_axes[0]).or_else(|| {
+            self.attempts
+                .iter()
+                .filter(|a| a.has_hole)
+                .map(|a| 2.0 * a.ellipse.semi_axes[0])
+                .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
+        });
+        let Some(ring_px) = ring_px else {
+            return Ok(first);
+        };
+        let wanted = box_size_px(
+            ring_px * square_per_ring,
+            self.cfg.min_box_px,
+            self.cfg.max_box_px,
+        );
+        if wanted <= box_px + 2 {
+            return Ok(first);
+        }
+        // (A miss then leaves the second pass's attempts and box for diagnosis.)
+        match self.detect_with_box(image, wanted, None, camera)? {
+            Some(second) => Ok(Some(second)),
+            None => Ok(first),
+        }
+    }
+
+    /// One pass of the detector with the threshold box `box_px`.
+    fn detect_with_box(
+        &mut self,
+        image: &[u8],
+        box_px: usize,
+        height: Option<f64>,
+        camera: &FisheyeCamera,
+    ) -> Result<Option<Detection>, DetectorError> {
+        let (w, h) = (self.width, self.height);
         self.last_box_px = box_px;
         integral_image(image, w, h, &mut self.integral);
         adaptive_threshold(
