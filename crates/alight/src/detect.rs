@@ -1,6 +1,10 @@
-//! `alight detect IMAGE… [--height H] [--camera FILE] [--json] [--annotate DIR]`: the landing-
-//! pattern detector (§4) on image files (PNG, JPEG, PGM). An unreadable or odd-sized image is an
-//! error for that file; the others are still processed.
+//! `alight detect IMAGE… [--height H] [--camera FILE | --focal-px F] [--json] [--annotate DIR]`:
+//! the landing-pattern detector (§4) on image files (PNG, JPEG, PGM) of any size. With a
+//! calibration the images must be its size, and with `--height` the pad's 3-D position in the
+//! camera frame is reported; without one a 752 × 480 image gets the default fisheye and any other
+//! size a pinhole stand-in (pixel space). An unreadable image is an error for that file; the
+//! others are still processed. `--json` adds the per-frame time and, for a miss, the last stage a
+//! candidate reached.
 
 use crate::camera_file::load_camera;
 use alight_vision::detector::{Detection, Detector, DetectorConfig, Regime};
@@ -20,9 +24,15 @@ pub struct DetectArgs {
     #[arg(long)]
     pub height: Option<f64>,
     /// Camera calibration: TOML (`K`, `D`, `image_width`, `image_height`), OpenCV YAML, or `mbzirc`
-    /// for the built-in MBZIRC 2017 calibration.
+    /// for the built-in MBZIRC 2017 calibration. Without it: the default fisheye for 752 × 480
+    /// images, and for any other size a pinhole of `--focal-px` at the image centre (pixel
+    /// space: no 3-D position then).
     #[arg(long)]
     pub camera: Option<PathBuf>,
+    /// Without `--camera`, the pinhole's focal length, px (default: 0.58 × the image width, an
+    /// 80° horizontal field of view).
+    #[arg(long)]
+    pub focal_px: Option<f64>,
     /// One JSON object per image instead of text.
     #[arg(long)]
     pub json: bool,
@@ -50,6 +60,17 @@ struct FileJson<'a> {
     file: &'a str,
     detection: Option<DetectionJson>,
     error: Option<String>,
+    /// The detector's time on this frame, ms.
+    time_ms: Option<f64>,
+    /// The pad's centre in the camera frame (x right, y down, z along the optical axis), m: with
+    /// `--height` and a camera model that is not the pinhole stand-in (the pad plane `height`
+    /// ahead along the axis).
+    pad_in_camera_m: Option<[f64; 3]>,
+    /// For a miss: how far the best candidate got (`no_ring_candidate`, `ring_without_hole`,
+    /// `cross_not_confirmed`).
+    last_stage: Option<&'static str>,
+    /// The camera model used (`calibration`, `default_fisheye`, `pinhole_stand_in`).
+    camera_model: &'static str,
 }
 
 fn regime_name(r: Regime) -> &'static str {
@@ -60,10 +81,13 @@ fn regime_name(r: Regime) -> &'static str {
     }
 }
 
-fn load_gray(path: &Path, camera: &FisheyeCamera) -> Result<GrayImage, String> {
-    let img = image::open(path)
+fn load_gray(path: &Path) -> Result<GrayImage, String> {
+    Ok(image::open(path)
         .map_err(|e| format!("cannot read image: {e}"))?
-        .into_luma8();
+        .into_luma8())
+}
+
+fn check_size(img: &GrayImage, camera: &FisheyeCamera) -> Result<(), String> {
     if img.width() != camera.width() || img.height() != camera.height() {
         return Err(format!(
             "image is {}×{}, the camera is {}×{}",
@@ -73,7 +97,67 @@ fn load_gray(path: &Path, camera: &FisheyeCamera) -> Result<GrayImage, String> {
             camera.height()
         ));
     }
-    Ok(img)
+    Ok(())
+}
+
+/// How far the last frame's best candidate got, for a miss.
+fn last_stage(attempts: &[alight_vision::detector::Attempt]) -> &'static str {
+    if attempts.is_empty() {
+        "no_ring_candidate"
+    } else if attempts.iter().any(|a| a.has_hole) {
+        "cross_not_confirmed"
+    } else {
+        "ring_without_hole"
+    }
+}
+
+/// A detector and its camera for each image size met (a calibration: its size only).
+struct Detectors {
+    calibrated: Option<FisheyeCamera>,
+    focal_px: Option<f64>,
+    by_size: Vec<((u32, u32), Detector, FisheyeCamera, &'static str)>,
+}
+
+impl Detectors {
+    fn for_image(
+        &mut self,
+        img: &GrayImage,
+    ) -> Result<(&mut Detector, FisheyeCamera, &'static str), String> {
+        let size = (img.width(), img.height());
+        let k = match self.by_size.iter().position(|(s, ..)| *s == size) {
+            Some(k) => k,
+            None => {
+                let (camera, model) = match self.calibrated {
+                    Some(c) => {
+                        check_size(img, &c)?;
+                        (c, "calibration")
+                    }
+                    None if size
+                        == (
+                            FisheyeCamera::default().width(),
+                            FisheyeCamera::default().height(),
+                        )
+                        && self.focal_px.is_none() =>
+                    {
+                        (FisheyeCamera::default(), "default_fisheye")
+                    }
+                    None => {
+                        let f = self.focal_px.unwrap_or(0.58 * f64::from(size.0));
+                        let c = alight_harness::eval_images::pinhole_stand_in(size.0, size.1, f)
+                            .map_err(|e| format!("a pinhole of focal {f} px: {e}"))?;
+                        (c, "pinhole_stand_in")
+                    }
+                };
+                let mut d = Detector::new(&DetectorConfig::default(), size.0, size.1)
+                    .map_err(|e| format!("detector: {e}"))?;
+                d.prepare(&camera).map_err(|e| format!("detector: {e}"))?;
+                self.by_size.push((size, d, camera, model));
+                self.by_size.len() - 1
+            }
+        };
+        let (_, d, c, m) = &mut self.by_size[k];
+        Ok((d, *c, m))
+    }
 }
 
 fn annotate(gray: &GrayImage, d: Option<&Detection>, out: &Path) -> Result<(), String> {
@@ -110,21 +194,25 @@ fn annotate(gray: &GrayImage, d: Option<&Detection>, out: &Path) -> Result<(), S
 
 /// Run `alight detect`.
 pub fn run(args: &DetectArgs) -> ExitCode {
-    let camera = match load_camera(args.camera.as_deref()) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let mut detector =
-        match Detector::new(&DetectorConfig::default(), camera.width(), camera.height()) {
-            Ok(d) => d,
+    let calibrated = match args.camera.as_deref() {
+        None => None,
+        Some(p) => match load_camera(Some(p)) {
+            Ok(c) => Some(c),
             Err(e) => {
-                eprintln!("error: detector: {e}");
+                eprintln!("error: {e}");
                 return ExitCode::from(2);
             }
-        };
+        },
+    };
+    if args.focal_px.is_some_and(|f| !(f.is_finite() && f > 0.0)) {
+        eprintln!("error: --focal-px must be positive");
+        return ExitCode::from(2);
+    }
+    let mut detectors = Detectors {
+        calibrated,
+        focal_px: args.focal_px,
+        by_size: Vec::new(),
+    };
     if let Some(dir) = &args.annotate {
         if let Err(e) = std::fs::create_dir_all(dir) {
             eprintln!("error: cannot create {}: {e}", dir.display());
@@ -134,10 +222,29 @@ pub fn run(args: &DetectArgs) -> ExitCode {
     let mut failures = 0;
     for path in &args.images {
         let name = path.display().to_string();
-        let result = load_gray(path, &camera).and_then(|gray| {
+        let mut timing = None;
+        let mut stage = None;
+        let mut model = "calibration";
+        let mut pad = None;
+        let result = load_gray(path).and_then(|gray| {
+            let (detector, camera, m) = detectors.for_image(&gray)?;
+            model = m;
+            let start = std::time::Instant::now();
             let found = detector
                 .try_detect(gray.as_raw(), args.height, &camera)
                 .map_err(|e| e.to_string())?;
+            timing = Some(start.elapsed().as_secs_f64() * 1e3);
+            if found.is_none() {
+                stage = Some(last_stage(detector.last_attempts()));
+            }
+            if let (Some(d), Some(h), false) = (&found, args.height, m == "pinhole_stand_in") {
+                pad = camera.unproject(d.centre_px).and_then(|ray| {
+                    (ray.z > 1e-6).then(|| {
+                        let s = h / ray.z;
+                        [ray.x * s, ray.y * s, h]
+                    })
+                });
+            }
             if let Some(dir) = &args.annotate {
                 let stem = path
                     .file_stem()
@@ -177,11 +284,19 @@ pub fn run(args: &DetectArgs) -> ExitCode {
                         confidence: d.confidence,
                     }),
                     error: None,
+                    time_ms: timing,
+                    pad_in_camera_m: pad,
+                    last_stage: stage,
+                    camera_model: model,
                 },
                 Err(e) => FileJson {
                     file: &name,
                     detection: None,
                     error: Some(e.clone()),
+                    time_ms: None,
+                    pad_in_camera_m: None,
+                    last_stage: None,
+                    camera_model: model,
                 },
             };
             if !crate::json::print_versioned(&line) {
@@ -190,15 +305,22 @@ pub fn run(args: &DetectArgs) -> ExitCode {
         } else {
             match &result {
                 Ok(Some(d)) => println!(
-                    "{name}: pattern at ({:.1}, {:.1}) px, ring {:.1} × {:.1} px, regime {}, confidence {:.2}",
+                    "{name}: pattern at ({:.1}, {:.1}) px, ring {:.1} × {:.1} px, regime {}, confidence {:.2}{}",
                     d.centre_px[0],
                     d.centre_px[1],
                     2.0 * d.ellipse.semi_axes[0],
                     2.0 * d.ellipse.semi_axes[1],
                     regime_name(d.regime),
-                    d.confidence
+                    d.confidence,
+                    pad.map_or(String::new(), |p| format!(
+                        "; pad at ({:.2}, {:.2}, {:.2}) m in the camera frame",
+                        p[0], p[1], p[2]
+                    ))
                 ),
-                Ok(None) => println!("{name}: no pattern"),
+                Ok(None) => println!(
+                    "{name}: no pattern ({})",
+                    stage.unwrap_or("no_ring_candidate").replace('_', " ")
+                ),
                 Err(e) => eprintln!("error: {name}: {e}"),
             }
         }

@@ -77,7 +77,31 @@ fn detect_processes_every_file_and_reports_bad_ones() {
         .unwrap()
         .contains("cannot read image"));
     assert!(lines[2]["detection"].is_null() && lines[2]["error"].is_null());
-    assert!(lines[3]["error"].as_str().unwrap().contains("64×48"));
+    assert!(
+        lines[2]["last_stage"].is_string(),
+        "a miss says how far it got: {}",
+        lines[2]
+    );
+    // Another size without a calibration: processed in pixel space (a pinhole stand-in).
+    assert!(lines[3]["error"].is_null(), "{}", lines[3]);
+    assert_eq!(lines[3]["camera_model"], "pinhole_stand_in");
+    assert!(lines[0]["time_ms"].as_f64().unwrap() > 0.0);
+    // The default fisheye and a height: the pad 4 m ahead, straight below.
+    let p = &lines[0]["pad_in_camera_m"];
+    assert!(
+        p[0].as_f64().unwrap().abs() < 0.1 && (p[2].as_f64().unwrap() - 4.0).abs() < 1e-9,
+        "{p}"
+    );
     assert!(annotate.join("with.annotated.png").exists());
     assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+    // With a calibration, an image of another size is an error naming both sizes.
+    let out = Command::new(env!("CARGO_BIN_EXE_alight"))
+        .args(["detect", "--json", "--camera", "mbzirc"])
+        .arg(&small)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let line: serde_json::Value =
+        serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap();
+    assert!(line["error"].as_str().unwrap().contains("64×48"), "{line}");
 }

@@ -220,13 +220,16 @@ impl Detector {
         // largest ring candidate tried), kept when it finds the pattern.
         let g = &self.cfg.pattern;
         let square_per_ring = g.square_side_m / g.ring_outer_diameter_m;
-        let ring_px = first.as_ref().map(|d| 2.0 * d.ellipse.semi_axes[0]).or_else(|| {
-            self.attempts
-                .iter()
-                .filter(|a| a.has_hole)
-                .map(|a| 2.0 * a.ellipse.semi_axes[0])
-                .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
-        });
+        let ring_px = first
+            .as_ref()
+            .map(|d| 2.0 * d.ellipse.semi_axes[0])
+            .or_else(|| {
+                self.attempts
+                    .iter()
+                    .filter(|a| a.has_hole)
+                    .map(|a| 2.0 * a.ellipse.semi_axes[0])
+                    .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
+            });
         let Some(ring_px) = ring_px else {
             return Ok(first);
         };
