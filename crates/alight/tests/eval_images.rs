@@ -25,7 +25,7 @@ fn the_real_sample_scores_as_measured() {
     assert_eq!(r["frames"], 45, "{r}");
     assert_eq!(r["positives"], 36, "{r}");
     assert_eq!(r["unreadable"], 0, "{r}");
-    // Measured 0.935 (dataset rule) and 0.968 (centre rule) over the frames whose centre is in
+    // Measured 0.968 (dataset rule) and 1.0 (centre rule) over the frames whose centre is in
     // view; 1 detection on the 9 frames without the pattern.
     let in_view = r["recall_centre_in_view"].as_f64().unwrap();
     assert!(in_view >= 0.85, "{r}");
