@@ -61,10 +61,48 @@ pub struct VisionReport {
     /// Error of the detected centre in pixels (correct detections, whole pattern in view): what the
     /// camera stand-in's pixel noise models.
     pub centre_error_px: CentreError,
+    /// Recall by the ring's minor axis (px; bins 0–8, 8–15, 15–30, 30–60, ≥ 60), whole pattern in
+    /// view at any range: the classes `alight eval images` reports for outside sets.
+    pub by_minor_axis_px: Vec<ViewClass>,
+    /// Recall by view class at any height: `full`, `cut_centre_in` (part of the square cut off,
+    /// the pattern's centre in the image), `cut_centre_out`.
+    pub by_view: Vec<ViewClass>,
     /// Detector time per frame on this machine, ms (wall clock, one thread).
     pub detect_time_ms: TimeQuantiles,
     /// Renderer time per frame, ms.
     pub render_time_ms: TimeQuantiles,
+}
+
+/// Recall over one class of frames.
+#[derive(Debug, Clone, Serialize)]
+pub struct ViewClass {
+    /// The class.
+    pub class: String,
+    /// Frames in it.
+    pub frames: u64,
+    /// Correct detections.
+    pub found: u64,
+    /// `found / frames`.
+    pub recall: Option<f64>,
+}
+
+fn classes(names: &[&str]) -> Vec<ViewClass> {
+    names
+        .iter()
+        .map(|n| ViewClass {
+            class: (*n).to_string(),
+            frames: 0,
+            found: 0,
+            recall: None,
+        })
+        .collect()
+}
+
+fn count(classes: &mut [ViewClass], name: &str, correct: bool) {
+    if let Some(c) = classes.iter_mut().find(|c| c.class == name) {
+        c.frames += 1;
+        c.found += u64::from(correct);
+    }
 }
 
 /// Median and 95th percentile.
@@ -440,6 +478,8 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
     let (mut loc_errors, mut detect_ms, mut render_ms) = (Vec::new(), Vec::new(), Vec::new());
     // (ring diameter, centre error) of correct full-view detections.
     let mut centre_errors: Vec<(f64, f64)> = Vec::new();
+    let mut by_minor = classes(&["0-8", "8-15", "15-30", "30-60", "60+"]);
+    let mut by_view = classes(&["full", "cut_centre_in", "cut_centre_out"]);
     for k in 0..frames {
         let h: f64 = rng.random_range(1.0..12.0);
         let off: f64 = rng.random_range(0.0_f64..70.0).to_radians();
@@ -538,6 +578,26 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
             render_ms: render_ms.last().copied().unwrap_or(f64::NAN),
         };
         on_frame(&record, &image);
+        if let Some(t) = &truth {
+            if in_view >= 1.0 - 1e-9 {
+                count(&mut by_view, "full", correct);
+                let bin = match t.ring_minor_px {
+                    m if m < 8.0 => "0-8",
+                    m if m < 15.0 => "8-15",
+                    m if m < 30.0 => "15-30",
+                    m if m < 60.0 => "30-60",
+                    _ => "60+",
+                };
+                count(&mut by_minor, bin, correct);
+            } else if in_view > 0.0 {
+                let class = if camera.in_image(t.centre_px) {
+                    "cut_centre_in"
+                } else {
+                    "cut_centre_out"
+                };
+                count(&mut by_view, class, correct);
+            }
+        }
         if in_view >= 1.0 - 1e-9 {
             let range = (car.p_w - uav_p).norm();
             let band = bands.iter().position(|(a, b)| h >= *a && h < *b);
@@ -593,7 +653,12 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
     let det = sorted(detect_ms);
     let ren = sorted(render_ms);
     let centre_error_px = centre_error(&centre_errors);
+    for c in by_minor.iter_mut().chain(by_view.iter_mut()) {
+        c.recall = ratio(c.found, c.frames);
+    }
     Ok(VisionReport {
+        by_minor_axis_px: by_minor,
+        by_view,
         frames,
         centre_error_px,
         recall_full_view: ratio(full_hit, full),

@@ -116,6 +116,12 @@ fn eval_vision_detects_and_localizes_rendered_patterns() {
     assert!(r.false_positives_per_1000_frames <= 4.0, "{r:?}");
     assert!(r.localization_error_rel.median.unwrap() < 0.004, "{r:?}");
     assert_eq!(r.by_height.len(), 7);
+    // The outside sets' classes: every full-view frame in one ring-size bin, rings ≥ 30 px found.
+    let full = r.by_view.iter().find(|c| c.class == "full").unwrap();
+    let binned: u64 = r.by_minor_axis_px.iter().map(|c| c.frames).sum();
+    assert_eq!(binned, full.frames);
+    let big = r.by_minor_axis_px.iter().find(|c| c.class == "30-60").unwrap();
+    assert!(big.recall.unwrap() >= 0.95, "{r:?}");
 }
 
 #[test]

@@ -153,6 +153,9 @@ pub struct PatternTruth {
     pub centre_px: [f64; 2],
     /// Apparent diameter of the ring's outer circle: the mean of 8 projected diameters, pixels.
     pub ring_diameter_px: f64,
+    /// The smallest of those 8 diameters (the ring's minor axis, to within the 22.5° sampling),
+    /// pixels.
+    pub ring_minor_px: f64,
     /// Fraction of the white square inside the image ([`Renderer::pattern_in_view_fraction`]).
     pub in_view_fraction: f64,
 }
@@ -688,15 +691,18 @@ impl Renderer {
                 .project(&self.mount.world_to_camera(uav, &p))
                 .unwrap_or(centre)
         };
-        let mut diameter = 0.0;
+        let (mut diameter, mut minor) = (0.0, f64::INFINITY);
         for k in 0..8 {
             let a = std::f64::consts::PI * k as f64 / 8.0;
             let (p, q) = (project(a), project(a + std::f64::consts::PI));
-            diameter += (p[0] - q[0]).hypot(p[1] - q[1]) / 8.0;
+            let d = (p[0] - q[0]).hypot(p[1] - q[1]);
+            diameter += d / 8.0;
+            minor = minor.min(d);
         }
         Some(PatternTruth {
             centre_px: centre,
             ring_diameter_px: diameter,
+            ring_minor_px: minor,
             in_view_fraction,
         })
     }

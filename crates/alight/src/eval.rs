@@ -239,6 +239,23 @@ pub fn vision(
             );
         }
     }
+    for (title, classes) in [
+        (
+            "by the ring's minor axis, px (whole pattern in view, any range)",
+            &report.by_minor_axis_px,
+        ),
+        ("by view (any height)", &report.by_view),
+    ] {
+        println!("  {title}:");
+        for c in classes {
+            println!(
+                "    {:<15} frames {:>5}  recall {:>8}",
+                c.class,
+                c.frames,
+                pct(c.recall)
+            );
+        }
+    }
     ExitCode::SUCCESS
 }
 

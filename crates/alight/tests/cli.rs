@@ -140,6 +140,8 @@ fn eval_vision_json_and_misses_directory() {
         "localization_error_rel",
         "by_height",
         "by_range",
+        "by_minor_axis_px",
+        "by_view",
         "detect_time_ms",
     ] {
         assert!(v.get(key).is_some(), "missing {key}: {v}");
