@@ -120,7 +120,11 @@ fn eval_vision_detects_and_localizes_rendered_patterns() {
     let full = r.by_view.iter().find(|c| c.class == "full").unwrap();
     let binned: u64 = r.by_minor_axis_px.iter().map(|c| c.frames).sum();
     assert_eq!(binned, full.frames);
-    let big = r.by_minor_axis_px.iter().find(|c| c.class == "30-60").unwrap();
+    let big = r
+        .by_minor_axis_px
+        .iter()
+        .find(|c| c.class == "30-60")
+        .unwrap();
     assert!(big.recall.unwrap() >= 0.95, "{r:?}");
 }
 
