@@ -185,7 +185,9 @@ fn view_class(centre: [f64; 2], axes: [f64; 2], angle_deg: f64, w: f64, h: f64) 
     }
 }
 
-fn minor_bin(minor: f64) -> &'static str {
+/// The class of a ring whose minor axis (full length) is `minor` px: `0-8`, `8-15`, `15-30`,
+/// `30-60`, `60+` (the classes of [`BINS`]).
+pub fn minor_bin(minor: f64) -> &'static str {
     match minor {
         m if m < 8.0 => "0-8",
         m if m < 15.0 => "8-15",
@@ -195,8 +197,10 @@ fn minor_bin(minor: f64) -> &'static str {
     }
 }
 
-const BINS: [&str; 5] = ["0-8", "8-15", "15-30", "30-60", "60+"];
-const VIEWS: [&str; 3] = ["full", "cut_centre_in", "cut_centre_out"];
+/// The ring-size classes, smallest first.
+pub const BINS: [&str; 5] = ["0-8", "8-15", "15-30", "30-60", "60+"];
+/// The view classes.
+pub const VIEWS: [&str; 3] = ["full", "cut_centre_in", "cut_centre_out"];
 
 /// Median and 95th percentile.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
@@ -233,6 +237,22 @@ pub struct ClassRecall {
     pub recall: Option<f64>,
     /// Found by the centre rule.
     pub found_centre_rule: u64,
+}
+
+impl ClassRecall {
+    /// One empty class per name.
+    fn all(names: &[&str]) -> Vec<Self> {
+        names
+            .iter()
+            .map(|n| ClassRecall {
+                class: (*n).to_string(),
+                frames: 0,
+                found: 0,
+                recall: None,
+                found_centre_rule: 0,
+            })
+            .collect()
+    }
 }
 
 /// The figures. Field names are an interface.
@@ -304,26 +324,8 @@ pub fn evaluate_images(
             median: None,
             p95: None,
         },
-        by_minor_axis_px: BINS
-            .iter()
-            .map(|b| ClassRecall {
-                class: (*b).to_string(),
-                frames: 0,
-                found: 0,
-                recall: None,
-                found_centre_rule: 0,
-            })
-            .collect(),
-        by_view: VIEWS
-            .iter()
-            .map(|b| ClassRecall {
-                class: (*b).to_string(),
-                frames: 0,
-                found: 0,
-                recall: None,
-                found_centre_rule: 0,
-            })
-            .collect(),
+        by_minor_axis_px: ClassRecall::all(&BINS),
+        by_view: ClassRecall::all(&VIEWS),
         detect_time_ms: Timing {
             median: None,
             p99: None,
@@ -442,28 +444,6 @@ pub fn evaluate_images(
     Ok(r)
 }
 
-/// A pinhole camera of focal `f_px` at the centre of a `w × h` image, as the fisheye model's
-/// Kannala–Brandt series (θ_d = tan θ to ninth order: exact to 0.1 % below 45°), for datasets
-/// from an ordinary camera without a calibration. The field of view is capped at 50°.
-pub fn pinhole_stand_in(
-    w: u32,
-    h: u32,
-    f_px: f64,
-) -> Result<FisheyeCamera, alight_vision::CameraError> {
-    FisheyeCamera::new(
-        alight_vision::Intrinsics {
-            fx: f_px,
-            fy: f_px,
-            cx: 0.5 * f64::from(w) - 0.5,
-            cy: 0.5 * f64::from(h) - 0.5,
-        },
-        [1.0 / 3.0, 2.0 / 15.0, 17.0 / 315.0, 62.0 / 2835.0],
-        w,
-        h,
-        50f64.to_radians(),
-    )
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -507,13 +487,5 @@ mod tests {
         );
         assert_eq!(minor_bin(7.9), "0-8");
         assert_eq!(minor_bin(60.0), "60+");
-    }
-
-    #[test]
-    fn the_pinhole_stand_in_projects_as_a_pinhole() {
-        let c = pinhole_stand_in(640, 360, 370.0).unwrap();
-        let p = c.project(&nalgebra::Vector3::new(0.5, 0.3, 1.0)).unwrap();
-        assert!((p[0] - (319.5 + 185.0)).abs() < 0.2, "{p:?}");
-        assert!((p[1] - (179.5 + 111.0)).abs() < 0.2, "{p:?}");
     }
 }

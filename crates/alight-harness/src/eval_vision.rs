@@ -17,6 +17,7 @@
 //! ("1.5 m to 10 m") is read as the camera's range to the pad; the recall over heights 1.5–10 m
 //! at any range is reported beside it.
 
+use crate::eval_images::{minor_bin, BINS, VIEWS};
 use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
 use alight_render::{ArenaStructure, GroundKind, RenderConfig, RenderError, Renderer};
 use alight_sim::rng::{stream, Stream};
@@ -478,8 +479,8 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
     let (mut loc_errors, mut detect_ms, mut render_ms) = (Vec::new(), Vec::new(), Vec::new());
     // (ring diameter, centre error) of correct full-view detections.
     let mut centre_errors: Vec<(f64, f64)> = Vec::new();
-    let mut by_minor = classes(&["0-8", "8-15", "15-30", "30-60", "60+"]);
-    let mut by_view = classes(&["full", "cut_centre_in", "cut_centre_out"]);
+    let mut by_minor = classes(&BINS);
+    let mut by_view = classes(&VIEWS);
     for k in 0..frames {
         let h: f64 = rng.random_range(1.0..12.0);
         let off: f64 = rng.random_range(0.0_f64..70.0).to_radians();
@@ -581,14 +582,7 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
         if let Some(t) = &truth {
             if in_view >= 1.0 - 1e-9 {
                 count(&mut by_view, "full", correct);
-                let bin = match t.ring_minor_px {
-                    m if m < 8.0 => "0-8",
-                    m if m < 15.0 => "8-15",
-                    m if m < 30.0 => "15-30",
-                    m if m < 60.0 => "30-60",
-                    _ => "60+",
-                };
-                count(&mut by_minor, bin, correct);
+                count(&mut by_minor, minor_bin(t.ring_minor_px), correct);
             } else if in_view > 0.0 {
                 let class = if camera.in_image(t.centre_px) {
                     "cut_centre_in"

@@ -9,18 +9,14 @@
 //! No world here: no truth, no scene. Writing allocates inside the MCAP writer: the recorder is
 //! an `Option` the loop skips when no log is asked for.
 
-use crate::record::{trial_metadata, RecordOptions};
+use crate::record::{empty_input, fill_input, output_msg, trial_metadata, RecordOptions};
 use crate::scenario::Scenario;
-use alight_log::messages::{
-    CarStateMsg, ClockMsg, CommandMsg, DetectionMsg, FixMsg, InputMsg, OdometryMsg, OutputMsg,
-    ReferenceMsg, UavStateMsg,
-};
-use alight_log::num::F;
+use alight_log::messages::{ClockMsg, InputMsg};
 use alight_log::{LogError, LogWriter, Topic};
 use alight_mavlink::{AutopilotKind, ClockSync};
 use alight_mission::companion::CompanionIo;
-use alight_mission::Phase;
-use alight_msgs::{Time, UavState, Vec3};
+use alight_mission::UavSensors;
+use alight_msgs::Time;
 use std::path::Path;
 
 /// The recorder of a MAVLink flight.
@@ -51,15 +47,7 @@ impl FieldRecorder {
         Ok(FieldRecorder {
             log,
             error: None,
-            input: InputMsg {
-                tick: 0,
-                t_ns: 0,
-                uav: UavStateMsg::of(&UavState::at_rest(Vec3::zeros())),
-                detections: Vec::with_capacity(32),
-                range_m: None,
-                odometry: Vec::with_capacity(8),
-                fixes: Vec::with_capacity(8),
-            },
+            input: empty_input(),
             tick: 0,
             last_clock: None,
         })
@@ -78,38 +66,29 @@ impl FieldRecorder {
         let (t, tick) = (io.t, self.tick);
         self.tick += 1;
         let t_ns = t.as_nanos();
-        let input = &mut self.input;
-        input.tick = tick;
-        input.t_ns = t_ns;
-        input.uav = UavStateMsg::of(io.state);
-        input.detections.clear();
-        input
-            .detections
-            .extend(io.detections.iter().map(DetectionMsg::of));
-        input.range_m = io.range_m.map(F);
-        input.odometry.clear();
-        input
-            .odometry
-            .extend(io.odometry.iter().map(OdometryMsg::of));
-        input.fixes.clear();
-        input.fixes.extend(io.fixes.iter().map(FixMsg::of));
+        let sensors = UavSensors {
+            odometry: io.odometry,
+            fixes: io.fixes,
+            range_m: io.range_m,
+            // The state source's detections are not part of the input (they are the previous
+            // period's, which replay takes from the previous input).
+            detections: &[],
+        };
+        fill_input(
+            &mut self.input,
+            tick,
+            t_ns,
+            io.state,
+            io.detections,
+            &sensors,
+        );
         if self.error.is_none() {
             if let Err(e) = self.log.write(Topic::Input, t_ns, &self.input) {
                 self.error = Some(e);
             }
         }
         if let Some(out) = io.output {
-            let output = OutputMsg {
-                tick,
-                t_ns,
-                command: CommandMsg::of(&out.command),
-                motors_on: out.motors_on,
-                phase: out.phase.map(Phase::name),
-                reference: ReferenceMsg::of(&out.reference),
-                car_estimate: out.car_estimate.as_ref().map(CarStateMsg::of),
-                accepted: out.accepted,
-            };
-            self.put(Topic::Output, t, &output);
+            self.put(Topic::Output, t, &output_msg(tick, t_ns, out));
         }
         let offset = clock.offset_ns();
         let due = self.last_clock.is_none_or(|(at, last)| {

@@ -37,11 +37,9 @@ use alight_mavlink::vehicle::VehicleRules;
 use alight_mavlink::wire::{decode, encode, Frame};
 use alight_mavlink::{AutopilotKind, Stage};
 use alight_mission::companion::{
-    Companion, CompanionError, CompanionOutput, Exposure, PixelDetection,
+    Companion, CompanionError, CompanionOutput, Exposure, PixelDetection, PixelDetector,
 };
 use alight_msgs::Time;
-use alight_vision::detector::{Detector, DetectorConfig};
-use alight_vision::FisheyeCamera;
 use serde::Serialize;
 use std::collections::VecDeque;
 
@@ -209,42 +207,11 @@ fn foreign_heartbeat(seq: u8) -> Frame {
     )
 }
 
-/// The §4 detector on the companion's side of the loopback, for the rendered camera's frames.
-struct FrameDetector {
-    detector: Detector,
-    camera: FisheyeCamera,
-}
-
-impl FrameDetector {
-    fn new(stack: &alight_mission::StackConfig) -> Result<Self, TrialError> {
-        let camera = stack
-            .camera
-            .intrinsics
-            .to_camera()
-            .map_err(|e| TrialError::Camera(e.to_string()))?;
-        let config = DetectorConfig {
-            pattern: stack.pad.pattern(),
-            ..stack.vision.detector
-        };
-        let mut detector = Detector::new(&config, camera.width(), camera.height())
-            .map_err(TrialError::Perception)?;
-        detector.prepare(&camera).map_err(TrialError::Perception)?;
-        Ok(FrameDetector { detector, camera })
-    }
-
-    fn detect(
-        &mut self,
-        exposure: Exposure,
-        image: &[u8],
-        height: Option<f64>,
-    ) -> Option<PixelDetection> {
-        let d = self.detector.detect(image, height, &self.camera)?;
-        Some(PixelDetection {
-            exposure,
-            pixel: d.centre_px,
-            ring_diameter_px: 2.0 * d.ellipse.semi_axes[0],
-            sigma_m: 0.0,
-        })
+fn companion_error(e: CompanionError) -> TrialError {
+    match e {
+        CompanionError::Autopilot(e) => TrialError::Pilot(e),
+        CompanionError::Perception(e) => TrialError::Perception(e),
+        CompanionError::Camera(e) => TrialError::Camera(e),
     }
 }
 
@@ -281,11 +248,7 @@ pub fn fly(
     let mut vehicle = SimVehicle::with_rules(scenario, seed, rules)?;
     let stack = scenario.stack();
     let mut companion = Companion::new(&stack, kind, vehicle.start(), ARENA_ORIGIN, CONTROL_PERIOD)
-        .map_err(|e| match e {
-            CompanionError::Autopilot(e) => TrialError::Pilot(e),
-            CompanionError::Perception(e) => TrialError::Perception(e),
-            CompanionError::Camera(e) => TrialError::Camera(e),
-        })?;
+        .map_err(companion_error)?;
     let mut operator = options
         .landing_target
         .then(|| PrecisionLandingOperator::new(4.0));
@@ -314,7 +277,9 @@ pub fn fly(
         (Vec::new(), Vec::new());
     // The rendered camera's frames are detected on the companion's side, as `fly` does.
     let mut detector = match scenario.world().camera_source {
-        alight_sim::sensors::CameraSource::Rendered => Some(FrameDetector::new(&stack)?),
+        alight_sim::sensors::CameraSource::Rendered => {
+            Some(PixelDetector::new(&stack).map_err(companion_error)?)
+        }
         alight_sim::sensors::CameraSource::StandIn => None,
     };
     let mut seq_foreign = 0u8;

@@ -20,7 +20,7 @@ use crate::trial::{setup, Setup, TrialError};
 use alight_mavlink::landing_target::LandingTarget;
 use alight_mavlink::mavlink::dialects::common::{
     MavAutopilot, MavCmd, MavMessage, MavModeFlag, MavParamType, MavResult, MavState, MavType,
-    COMMAND_ACK_DATA, HEARTBEAT_DATA, PARAM_VALUE_DATA, TIMESYNC_DATA,
+    COMMAND_ACK_DATA, HEARTBEAT_DATA, PARAM_VALUE_DATA,
 };
 use alight_mavlink::mavlink::MavHeader;
 use alight_mavlink::precland::PrecisionLandingRules;
@@ -285,15 +285,8 @@ impl SimVehicle {
             }
             MavMessage::TIMESYNC(d) if d.tc1 != 0 => {}
             MavMessage::TIMESYNC(d) if d.tc1 == 0 => {
-                let (tc1, ts1) = ClockSync::answer(d.ts1, vehicle_ns);
-                self.send(
-                    out,
-                    MavMessage::TIMESYNC(TIMESYNC_DATA {
-                        tc1,
-                        ts1,
-                        ..Default::default()
-                    }),
-                );
+                let answer = ClockSync::answer(d.ts1, vehicle_ns);
+                self.send(out, ClockSync::message(answer));
             }
             MavMessage::LANDING_TARGET(d) => {
                 let seen = LandingTarget::from_mavlink(d)
@@ -496,14 +489,7 @@ impl SimVehicle {
                 self.timesync_asked.pop_first();
             }
             self.timesync_asked.insert(ts1);
-            self.send(
-                out,
-                MavMessage::TIMESYNC(TIMESYNC_DATA {
-                    tc1: 0,
-                    ts1,
-                    ..Default::default()
-                }),
-            );
+            self.send(out, ClockSync::message(ClockSync::request(ts1)));
         }
         let t_after = self.world.time();
         if let Some((at, _)) = self.landed {

@@ -117,6 +117,59 @@ impl Sink {
     }
 }
 
+/// `/alight/input` with its buffers reserved (filled by [`fill_input`] every period).
+pub(crate) fn empty_input() -> InputMsg {
+    InputMsg {
+        tick: 0,
+        t_ns: 0,
+        uav: UavStateMsg::of(&UavState::at_rest(alight_msgs::Vec3::zeros())),
+        detections: Vec::with_capacity(32),
+        range_m: None,
+        odometry: Vec::with_capacity(8),
+        fixes: Vec::with_capacity(8),
+    }
+}
+
+/// `input` for one period: the state the pilot was given, its detections, the §7 sensor
+/// messages (the simulated trial and a MAVLink flight record the same).
+pub(crate) fn fill_input(
+    input: &mut InputMsg,
+    tick: u64,
+    t_ns: i64,
+    state: &UavState,
+    detections: &[PadDetection],
+    sensors: &UavSensors,
+) {
+    input.tick = tick;
+    input.t_ns = t_ns;
+    input.uav = UavStateMsg::of(state);
+    input.detections.clear();
+    input
+        .detections
+        .extend(detections.iter().map(DetectionMsg::of));
+    input.range_m = sensors.range_m.map(F);
+    input.odometry.clear();
+    input
+        .odometry
+        .extend(sensors.odometry.iter().map(OdometryMsg::of));
+    input.fixes.clear();
+    input.fixes.extend(sensors.fixes.iter().map(FixMsg::of));
+}
+
+/// `/alight/output` of one period.
+pub(crate) fn output_msg(tick: u64, t_ns: i64, out: &PilotOutput) -> OutputMsg {
+    OutputMsg {
+        tick,
+        t_ns,
+        command: CommandMsg::of(&out.command),
+        motors_on: out.motors_on,
+        phase: out.phase.map(Phase::name),
+        reference: ReferenceMsg::of(&out.reference),
+        car_estimate: out.car_estimate.as_ref().map(CarStateMsg::of),
+        accepted: out.accepted,
+    }
+}
+
 /// A trial's recorder.
 pub struct TrialRecorder {
     out: Sink,
@@ -228,15 +281,7 @@ impl TrialRecorder {
                 pad_size_m: world.contact.pad_size_m,
                 pad_height_m: world.car.pad_height_m,
             },
-            input: InputMsg {
-                tick: 0,
-                t_ns: 0,
-                uav: UavStateMsg::of(&UavState::at_rest(alight_msgs::Vec3::zeros())),
-                detections: Vec::with_capacity(32),
-                range_m: None,
-                odometry: Vec::with_capacity(8),
-                fixes: Vec::with_capacity(8),
-            },
+            input: empty_input(),
             prediction: PredictionMsg {
                 tick: 0,
                 t_ns: 0,
@@ -277,40 +322,14 @@ impl TrialRecorder {
         pilot: &dyn Pilot,
         world: &World,
     ) {
-        let range_m = sensors.range_m;
         if tick == 0 {
             self.static_scene(t);
         }
         self.images();
         let t_ns = t.as_nanos();
-        self.input.tick = tick;
-        self.input.t_ns = t_ns;
-        self.input.uav = UavStateMsg::of(state);
-        self.input.detections.clear();
-        self.input
-            .detections
-            .extend(detections.iter().map(DetectionMsg::of));
-        self.input.range_m = range_m.map(F);
-        self.input.odometry.clear();
-        self.input
-            .odometry
-            .extend(sensors.odometry.iter().map(OdometryMsg::of));
-        self.input.fixes.clear();
-        self.input
-            .fixes
-            .extend(sensors.fixes.iter().map(FixMsg::of));
+        fill_input(&mut self.input, tick, t_ns, state, detections, sensors);
         self.out.put(Topic::Input, t, &self.input);
-        let output = OutputMsg {
-            tick,
-            t_ns,
-            command: CommandMsg::of(&out.command),
-            motors_on: out.motors_on,
-            phase: out.phase.map(Phase::name),
-            reference: ReferenceMsg::of(&out.reference),
-            car_estimate: out.car_estimate.as_ref().map(CarStateMsg::of),
-            accepted: out.accepted,
-        };
-        self.out.put(Topic::Output, t, &output);
+        self.out.put(Topic::Output, t, &output_msg(tick, t_ns, out));
 
         let truth_uav = *world.uav_state();
         let car = world.car_state(t);

@@ -9,6 +9,8 @@
 //! another speed is noticed. Requests from the autopilot (`tc1 = 0`) are answered with
 //! [`ClockSync::answer`].
 
+use mavlink::dialects::common::{MavMessage, TIMESYNC_DATA};
+
 /// The clock estimate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClockSync {
@@ -54,6 +56,16 @@ impl ClockSync {
     /// The answer to the autopilot's request `ts1` at local time `now_ns`: (tc1, ts1).
     pub fn answer(ts1: i64, now_ns: i64) -> (i64, i64) {
         (now_ns, ts1)
+    }
+
+    /// The TIMESYNC message carrying (tc1, ts1) — a [`ClockSync::request`] or an
+    /// [`ClockSync::answer`].
+    pub fn message((tc1, ts1): (i64, i64)) -> MavMessage {
+        MavMessage::TIMESYNC(TIMESYNC_DATA {
+            tc1,
+            ts1,
+            ..Default::default()
+        })
     }
 
     /// Take the autopilot's answer (tc1, ts1) arriving at `now_ns`; false if it is not an

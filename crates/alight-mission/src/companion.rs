@@ -42,7 +42,7 @@ use alight_mavlink::landing_target::LandingTarget;
 use alight_mavlink::mavlink::dialects::common::{
     AttitudeTargetTypemask, MavAutopilot, MavCmd, MavMessage, MavModeFlag, MavResult, MavState,
     MavType, COMMAND_ACK_DATA, COMMAND_LONG_DATA, HEARTBEAT_DATA, PARAM_REQUEST_READ_DATA,
-    SET_ATTITUDE_TARGET_DATA, TIMESYNC_DATA,
+    SET_ATTITUDE_TARGET_DATA,
 };
 use alight_mavlink::mavlink::MavHeader;
 use alight_mavlink::profile::RequiredParameter;
@@ -97,6 +97,52 @@ pub struct PixelDetection {
     pub ring_diameter_px: f64,
     /// The detector's claimed 1-σ, m.
     pub sigma_m: f64,
+}
+
+/// The §4 detector for a camera source's frames on the companion's side: a frame in, the
+/// pattern's pixel with its exposure out (the companion's perception localises it). One per
+/// camera thread (`alight fly`) or loopback.
+pub struct PixelDetector {
+    detector: alight_vision::detector::Detector,
+    camera: alight_vision::FisheyeCamera,
+}
+
+impl PixelDetector {
+    /// For `stack`'s camera and pattern, its tables built (start-up).
+    pub fn new(stack: &StackConfig) -> Result<Self, CompanionError> {
+        let camera = stack
+            .camera
+            .intrinsics
+            .to_camera()
+            .map_err(|e| CompanionError::Camera(e.to_string()))?;
+        let config = alight_vision::detector::DetectorConfig {
+            pattern: stack.pad.pattern(),
+            ..stack.vision.detector
+        };
+        let mut detector =
+            alight_vision::detector::Detector::new(&config, camera.width(), camera.height())?;
+        detector.prepare(&camera)?;
+        Ok(PixelDetector { detector, camera })
+    }
+
+    /// The pattern in `image` (the camera's size, 8-bit gray) exposed at `exposure`, with the
+    /// stack's height above the pad as the threshold box's hint.
+    pub fn detect(
+        &mut self,
+        exposure: Exposure,
+        image: &[u8],
+        height_above_pad_m: Option<f64>,
+    ) -> Option<PixelDetection> {
+        let d = self
+            .detector
+            .detect(image, height_above_pad_m, &self.camera)?;
+        Some(PixelDetection {
+            exposure,
+            pixel: d.centre_px,
+            ring_diameter_px: 2.0 * d.ellipse.semi_axes[0],
+            sigma_m: 0.0,
+        })
+    }
 }
 
 /// Why the companion could not be built.
@@ -504,27 +550,12 @@ impl Companion {
             }
         }
         if let Some(ts1) = self.timesync_asked.take() {
-            let (tc1, ts1) = ClockSync::answer(ts1, now.as_nanos());
-            self.send(
-                out,
-                MavMessage::TIMESYNC(TIMESYNC_DATA {
-                    tc1,
-                    ts1,
-                    ..Default::default()
-                }),
-            );
+            let answer = ClockSync::answer(ts1, now.as_nanos());
+            self.send(out, ClockSync::message(answer));
         }
         if now_s - self.last_sync_s >= 0.5 {
             self.last_sync_s = now_s;
-            let (tc1, ts1) = ClockSync::request(now.as_nanos());
-            self.send(
-                out,
-                MavMessage::TIMESYNC(TIMESYNC_DATA {
-                    tc1,
-                    ts1,
-                    ..Default::default()
-                }),
-            );
+            self.send(out, ClockSync::message(ClockSync::request(now.as_nanos())));
         }
         // The stack.
         let phase = self.last_out.and_then(|o| o.phase);

@@ -209,6 +209,24 @@ impl FisheyeCamera {
         FisheyeCamera::new(intrinsics, [0.0; 4], width, height, theta_max_rad)
     }
 
+    /// A pinhole camera of focal `f_px` at the centre of a `w × h` image, as this model's
+    /// Kannala–Brandt series (θ_d = tan θ to ninth order: within 0.1 % below 45°), for images from
+    /// an ordinary camera without a calibration (pixel space). The field of view is capped at 50°.
+    pub fn pinhole_stand_in(w: u32, h: u32, f_px: f64) -> Result<Self, CameraError> {
+        FisheyeCamera::new(
+            Intrinsics {
+                fx: f_px,
+                fy: f_px,
+                cx: 0.5 * f64::from(w) - 0.5,
+                cy: 0.5 * f64::from(h) - 0.5,
+            },
+            [1.0 / 3.0, 2.0 / 15.0, 17.0 / 315.0, 62.0 / 2835.0],
+            w,
+            h,
+            50f64.to_radians(),
+        )
+    }
+
     /// The MBZIRC 2017 calibration [`MBZIRC_DISTORTION`] with the default intrinsics and image
     /// size, valid up to θ_d = [`MBZIRC_MAX_THETA_D_RAD`] (θ_max ≈ 83.2°, image-circle radius
     /// 233 · 1.55 ≈ 361 px).
@@ -371,6 +389,14 @@ impl FisheyeCamera {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_pinhole_stand_in_projects_as_a_pinhole() {
+        let c = FisheyeCamera::pinhole_stand_in(640, 360, 370.0).unwrap();
+        let p = c.project(&Vector3::new(0.5, 0.3, 1.0)).unwrap();
+        assert!((p[0] - (319.5 + 185.0)).abs() < 0.2, "{p:?}");
+        assert!((p[1] - (179.5 + 111.0)).abs() < 0.2, "{p:?}");
+    }
 
     #[test]
     fn presets_pass_validation() {

@@ -143,7 +143,7 @@ impl Detectors {
                     }
                     None => {
                         let f = self.focal_px.unwrap_or(0.58 * f64::from(size.0));
-                        let c = alight_harness::eval_images::pinhole_stand_in(size.0, size.1, f)
+                        let c = FisheyeCamera::pinhole_stand_in(size.0, size.1, f)
                             .map_err(|e| format!("a pinhole of focal {f} px: {e}"))?;
                         (c, "pinhole_stand_in")
                     }

@@ -152,11 +152,7 @@ pub fn vision(
         }
     };
     if json {
-        return if crate::json::print_versioned(&report) {
-            ExitCode::SUCCESS
-        } else {
-            ExitCode::FAILURE
-        };
+        return crate::json::exit_versioned(&report);
     }
     let pct = |v: Option<f64>| v.map_or_else(|| "—".to_string(), |x| format!("{:.1} %", 100.0 * x));
     let num = |v: Option<f64>| v.map_or_else(|| "—".to_string(), |x| format!("{x:.3}"));
@@ -277,11 +273,7 @@ pub fn tick_cost(scenario: &str, seeds: u64, seed0: u64, json: bool) -> ExitCode
         }
     };
     if json {
-        return if crate::json::print_versioned(&report) {
-            ExitCode::SUCCESS
-        } else {
-            ExitCode::FAILURE
-        };
+        return crate::json::exit_versioned(&report);
     }
     println!(
         "alight eval tick-cost — scenario `{}`, {} missions, one thread",
@@ -315,7 +307,7 @@ pub fn images(
     focal_px: f64,
     json: bool,
 ) -> ExitCode {
-    use alight_harness::eval_images::{evaluate_images, load_datasets, pinhole_stand_in};
+    use alight_harness::eval_images::{evaluate_images, load_datasets};
     let frames = match load_datasets(dirs) {
         Ok(f) if !f.is_empty() => f,
         Ok(_) => {
@@ -348,7 +340,7 @@ pub fn images(
                 eprintln!("error: --focal-px must be positive");
                 return ExitCode::from(2);
             }
-            match pinhole_stand_in(w, h, focal_px) {
+            match alight_vision::FisheyeCamera::pinhole_stand_in(w, h, focal_px) {
                 Ok(c) => c,
                 Err(e) => {
                     eprintln!("error: the pinhole of --focal-px {focal_px}: {e}");
@@ -366,11 +358,7 @@ pub fn images(
         }
     };
     if json {
-        return if crate::json::print_versioned(&r) {
-            ExitCode::SUCCESS
-        } else {
-            ExitCode::FAILURE
-        };
+        return crate::json::exit_versioned(&r);
     }
     let pct = |x: Option<f64>| x.map_or("—".to_string(), |v| format!("{:.1} %", 100.0 * v));
     let num = |x: Option<f64>| x.map_or("—".to_string(), |v| format!("{v:.2}"));
@@ -448,11 +436,7 @@ pub fn precision_landing(
         }
     };
     if json {
-        return if crate::json::print_versioned(&report) {
-            ExitCode::SUCCESS
-        } else {
-            ExitCode::FAILURE
-        };
+        return crate::json::exit_versioned(&report);
     }
     println!(
         "alight eval precision-landing — scenario `{}`, seeds {}..{}, alight sends LANDING_TARGET only",

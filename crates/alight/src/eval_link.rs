@@ -176,11 +176,7 @@ pub fn mavlink_latency(
         flights,
     };
     if json {
-        return if crate::json::print_versioned(&report) {
-            ExitCode::SUCCESS
-        } else {
-            ExitCode::FAILURE
-        };
+        return crate::json::exit_versioned(&report);
     }
     let show = |x: Option<f64>| x.map_or("—".into(), |v| format!("{v:.1} µs"));
     println!(

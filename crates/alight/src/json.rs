@@ -32,3 +32,12 @@ pub fn print_versioned(value: &impl Serialize) -> bool {
         value,
     })
 }
+
+/// [`print_versioned`] as a command's exit: success, or failure when it cannot be encoded.
+pub fn exit_versioned(value: &impl Serialize) -> std::process::ExitCode {
+    if print_versioned(value) {
+        std::process::ExitCode::SUCCESS
+    } else {
+        std::process::ExitCode::FAILURE
+    }
+}

@@ -21,10 +21,8 @@ pub mod sim_channel;
 pub mod v4l2;
 
 use crate::realtime::ScaledClock;
-use alight_mission::companion::{Exposure, PixelDetection};
+use alight_mission::companion::{Exposure, PixelDetection, PixelDetector};
 use alight_mission::stack::StackConfig;
-use alight_vision::detector::{Detector, DetectorConfig};
-use alight_vision::FisheyeCamera;
 use image::GrayImage;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TrySendError};
@@ -113,20 +111,13 @@ impl CameraFeed {
             }
         };
         // Every source may bring frames (the simulator's channel does with its rendered camera).
-        let config = DetectorConfig {
-            pattern: stack.pad.pattern(),
-            ..stack.vision.detector
-        };
-        let mut d = Detector::new(&config, camera.width(), camera.height())
-            .map_err(|e| format!("detector: {e}"))?;
-        d.prepare(&camera).map_err(|e| format!("detector: {e}"))?;
-        let detector = Some((d, camera));
+        let detector = PixelDetector::new(stack).map_err(|e| format!("detector: {e}"))?;
         Ok(Self::spawn(source, detector, clock.clone()))
     }
 
     fn spawn(
         mut source: Box<dyn CameraSource>,
-        mut detector: Option<(Detector, FisheyeCamera)>,
+        mut detector: PixelDetector,
         clock: ScaledClock,
     ) -> Self {
         let (tx, rx) = sync_channel(QUEUE);
@@ -146,18 +137,10 @@ impl CameraFeed {
                     Ok(Some(Capture::Idle)) => continue,
                     Ok(Some(Capture::Skipped(why))) => CameraEvent::Skipped(why),
                     Ok(Some(Capture::Image { exposure, image })) => {
-                        let Some((det, camera)) = detector.as_mut() else {
-                            continue;
-                        };
                         let h = f64::from_bits(hint.load(Ordering::Relaxed));
                         let height = h.is_finite().then_some(h);
-                        match det.detect(image.as_raw(), height, camera) {
-                            Some(found) => CameraEvent::Detection(PixelDetection {
-                                exposure,
-                                pixel: found.centre_px,
-                                ring_diameter_px: 2.0 * found.ellipse.semi_axes[0],
-                                sigma_m: 0.0,
-                            }),
+                        match detector.detect(exposure, image.as_raw(), height) {
+                            Some(found) => CameraEvent::Detection(found),
                             None => CameraEvent::Miss,
                         }
                     }
@@ -212,7 +195,7 @@ mod tests {
     use super::*;
     use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
     use alight_render::{RenderConfig, Renderer};
-    use alight_vision::CameraMount;
+    use alight_vision::{CameraMount, FisheyeCamera};
 
     fn frame(camera: &FisheyeCamera, car_x: f64) -> GrayImage {
         let mut renderer = Renderer::new(
