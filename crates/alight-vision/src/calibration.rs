@@ -1,28 +1,42 @@
-//! OpenCV-style fisheye calibrations: a serde struct (TOML, JSON, …) and a reader for the YAML
-//! that OpenCV's `FileStorage` writes.
+//! Camera calibrations: a serde struct (TOML, JSON, …) and a reader for the YAML that OpenCV's
+//! `FileStorage` and ROS's `camera_calibration_parsers` write.
 //!
-//! Serde layout (keys as OpenCV names them):
+//! Serde layout (keys as OpenCV and ROS name them):
 //! ```toml
 //! K = [[233.0, 0.0, 376.0], [0.0, 233.0, 240.0], [0.0, 0.0, 1.0]]   # or 9 numbers, row-major
-//! D = [-0.0448, 0.0686053, -0.072277, 0.027011955]                  # k1..k4
+//! distortion_model = "equidistant"  # or "plumb_bob", "rational_polynomial"; default equidistant
+//! D = [-0.0448, 0.0686053, -0.072277, 0.027011955]   # equidistant: k1..k4
 //! image_width = 752
 //! image_height = 480
 //! max_half_angle_deg = 92.5     # optional: largest angle from the optical axis
-//! max_theta_d_rad = 1.55        # optional: largest distorted angle the calibration is valid for
+//! max_theta_d_rad = 1.55        # optional, equidistant only: largest valid distorted angle
 //! ```
+//! `D` holds OpenCV's coefficient vector: k1..k4 for `equidistant` (Kannala–Brandt, OpenCV's
+//! `fisheye` module); k1, k2, p1, p2, k3 for `plumb_bob` (4 numbers: k3 = 0); k1, k2, p1, p2, k3,
+//! k4, k5, k6 for `rational_polynomial`. OpenCV's 12- and 14-coefficient vectors (thin-prism and
+//! tilted sensor) are refused with a message. Without `max_half_angle_deg` a fisheye sees 92.5°
+//! off its axis and a pinhole as far as its image corners (module `camera`).
 //!
-//! YAML subset (OpenCV `FileStorage`, also ROS `camera_info` files with `distortion_model:
-//! equidistant`): top-level `key: value` lines; `camera_matrix` and `distortion_coefficients` are
+//! YAML subset: top-level `key: value` lines; `camera_matrix` and `distortion_coefficients` are
 //! maps (optionally tagged `!!opencv-matrix`) with `rows`, `cols`, `dt` and a flow list `data:
-//! [...]` that may span lines; `image_width`, `image_height` are integers; other keys are
-//! ignored; `#` starts a comment.
+//! [...]` that may span lines; `image_width`, `image_height` are integers; `distortion_model` names
+//! the model (without it the number of coefficients decides: 4 → equidistant, which is what
+//! OpenCV's `fisheye` calibration writes, 5 → `plumb_bob`, 8 → `rational_polynomial`; a pinhole
+//! calibration with 4 coefficients must say `distortion_model: plumb_bob`); other keys (ROS's
+//! `rectification_matrix`, `projection_matrix`, …) are ignored; `#` starts a comment.
 
 use crate::fisheye::{
     dtheta_d_of, theta_d_of, theta_where_theta_d_reaches, DEFAULT_MAX_HALF_ANGLE_DEG,
 };
-use crate::{CameraError, FisheyeCamera, Intrinsics, MBZIRC_DISTORTION, MBZIRC_MAX_THETA_D_RAD};
+use crate::{
+    Camera, CameraError, Distortion, Intrinsics, RadialTangential, MBZIRC_DISTORTION,
+    MBZIRC_MAX_THETA_D_RAD,
+};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
+
+/// Largest number of distortion coefficients read (OpenCV's longest vector has 14).
+const MAX_COEFFICIENTS: usize = 14;
 
 /// A 3 × 3 camera matrix, as 3 rows or as 9 numbers in row-major order.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -46,58 +60,128 @@ impl CameraMatrix {
     }
 }
 
-/// An OpenCV-style fisheye calibration. [`FisheyeCalibration::to_camera`] validates it.
+/// The lens model of a calibration, by its ROS `distortion_model` name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DistortionModel {
+    /// Kannala–Brandt fisheye, k1..k4 (OpenCV `fisheye`; also accepted as `fisheye`,
+    /// `kannala_brandt`).
+    #[default]
+    #[serde(alias = "fisheye", alias = "kannala_brandt", alias = "kannala-brandt")]
+    Equidistant,
+    /// Pinhole, k1, k2, p1, p2[, k3].
+    PlumbBob,
+    /// Pinhole, k1, k2, p1, p2, k3, k4, k5, k6.
+    RationalPolynomial,
+}
+
+impl DistortionModel {
+    /// From a `distortion_model` value; refuses OpenCV's thin-prism and tilted models by name.
+    fn from_name(name: &str) -> Result<Self, CameraError> {
+        match name {
+            "equidistant" | "fisheye" | "kannala_brandt" | "kannala-brandt" => {
+                Ok(DistortionModel::Equidistant)
+            }
+            "plumb_bob" | "radtan" | "radial_tangential" => Ok(DistortionModel::PlumbBob),
+            "rational_polynomial" => Ok(DistortionModel::RationalPolynomial),
+            other => Err(CameraError::invalid(
+                "distortion_model",
+                format!(
+                    "`{other}` is not supported; use equidistant (fisheye), plumb_bob or \
+                     rational_polynomial (OpenCV's thin-prism and tilted models are not)"
+                ),
+            )),
+        }
+    }
+
+    /// The model a coefficient vector of OpenCV's of this length belongs to.
+    fn from_count(n: usize) -> Result<Self, CameraError> {
+        match n {
+            4 => Ok(DistortionModel::Equidistant),
+            5 => Ok(DistortionModel::PlumbBob),
+            8 => Ok(DistortionModel::RationalPolynomial),
+            n => Err(refused_count(n)),
+        }
+    }
+}
+
+/// Why a coefficient vector of this length is not read.
+fn refused_count(n: usize) -> CameraError {
+    let what = match n {
+        12 => "OpenCV's thin-prism model (k1..k6, s1..s4) is not supported".to_string(),
+        14 => "OpenCV's tilted-sensor model (τx, τy) is not supported".to_string(),
+        n => format!("{n} coefficients fit none of the supported models"),
+    };
+    CameraError::invalid(
+        "D",
+        format!(
+            "{what}; use 4 (equidistant k1..k4, or plumb_bob k1 k2 p1 p2), 5 (plumb_bob) or 8 \
+             (rational_polynomial)"
+        ),
+    )
+}
+
+/// A camera calibration in OpenCV's terms. [`CameraCalibration::to_camera`] validates it.
 ///
 /// Default: the equidistant camera (f = 233 px, c = (376, 240), 752 × 480, θ_max = 92.5°).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct FisheyeCalibration {
+pub struct CameraCalibration {
     /// Camera matrix [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], pixels (zero skew).
     #[serde(rename = "K")]
     pub camera_matrix: CameraMatrix,
-    /// Distortion coefficients k1..k4 of θ_d = θ (1 + k1 θ² + k2 θ⁴ + k3 θ⁶ + k4 θ⁸).
+    /// The lens model.
+    pub distortion_model: DistortionModel,
+    /// Distortion coefficients in OpenCV's order for the model (module docs).
     #[serde(rename = "D")]
-    pub distortion: [f64; 4],
+    pub distortion: Vec<f64>,
     /// Image width, pixels.
     pub image_width: u32,
     /// Image height, pixels.
     pub image_height: u32,
-    /// Largest angle from the optical axis the camera sees, degrees.
-    pub max_half_angle_deg: f64,
-    /// Optional: the largest distorted angle θ_d (rad) the calibration is valid for; θ_max is then
-    /// lowered to where θ_d reaches it.
+    /// Largest angle from the optical axis the camera sees, degrees (default: 92.5 for a fisheye,
+    /// the image corners for a pinhole).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_half_angle_deg: Option<f64>,
+    /// Optional, equidistant only: the largest distorted angle θ_d (rad) the calibration is valid
+    /// for; θ_max is then lowered to where θ_d reaches it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_theta_d_rad: Option<f64>,
 }
 
-impl Default for FisheyeCalibration {
+/// The former name of [`CameraCalibration`], from when it held only fisheye calibrations.
+pub type FisheyeCalibration = CameraCalibration;
+
+impl Default for CameraCalibration {
     fn default() -> Self {
         let c = crate::fisheye::DEFAULT_PRINCIPAL_POINT_PX;
         let f = crate::fisheye::DEFAULT_FOCAL_PX;
-        FisheyeCalibration {
+        CameraCalibration {
             camera_matrix: CameraMatrix::Rows([[f, 0.0, c[0]], [0.0, f, c[1]], [0.0, 0.0, 1.0]]),
-            distortion: [0.0; 4],
+            distortion_model: DistortionModel::Equidistant,
+            distortion: vec![0.0; 4],
             image_width: crate::fisheye::DEFAULT_WIDTH_PX,
             image_height: crate::fisheye::DEFAULT_HEIGHT_PX,
-            max_half_angle_deg: DEFAULT_MAX_HALF_ANGLE_DEG,
+            max_half_angle_deg: None,
             max_theta_d_rad: None,
         }
     }
 }
 
-impl FisheyeCalibration {
+impl CameraCalibration {
     /// The MBZIRC 2017 calibration: default intrinsics, k = [`MBZIRC_DISTORTION`], valid up to
     /// θ_d = 1.55 rad.
     pub fn mbzirc() -> Self {
-        FisheyeCalibration {
-            distortion: MBZIRC_DISTORTION,
+        CameraCalibration {
+            distortion: MBZIRC_DISTORTION.to_vec(),
             max_theta_d_rad: Some(MBZIRC_MAX_THETA_D_RAD),
-            ..FisheyeCalibration::default()
+            ..CameraCalibration::default()
         }
     }
 
-    /// Validate and build the camera model. Errors name the key (`K`, `D`, `image_width`, …).
-    pub fn to_camera(&self) -> Result<FisheyeCamera, CameraError> {
+    /// The intrinsics of `K`, checked to be finite with positive focal lengths, zero skew and a
+    /// last row (0, 0, 1).
+    fn intrinsics(&self) -> Result<Intrinsics, CameraError> {
         let k = self.camera_matrix.entries();
         if let Some(i) = k.iter().position(|v| !v.is_finite()) {
             return Err(CameraError::invalid(
@@ -128,14 +212,91 @@ impl FisheyeCalibration {
                 ),
             ));
         }
-        let deg = self.max_half_angle_deg;
-        if !(deg > 0.0 && deg < 180.0) {
+        Ok(Intrinsics {
+            fx,
+            fy,
+            cx: k[2],
+            cy: k[5],
+        })
+    }
+
+    /// Validate and build the camera model. Errors name the key (`K`, `D`, `image_width`, …).
+    pub fn to_camera(&self) -> Result<Camera, CameraError> {
+        let intrinsics = self.intrinsics()?;
+        let d = &self.distortion;
+        if let Some(i) = d.iter().position(|c| !c.is_finite()) {
             return Err(CameraError::invalid(
-                "max_half_angle_deg",
-                format!("must be in (0, 180), got {deg}"),
+                "D",
+                format!("coefficient {} must be finite, got {}", i + 1, d[i]),
             ));
         }
-        let mut theta_max = deg.to_radians();
+        if let Some(deg) = self.max_half_angle_deg {
+            if !(deg > 0.0 && deg < 180.0) {
+                return Err(CameraError::invalid(
+                    "max_half_angle_deg",
+                    format!("must be in (0, 180), got {deg}"),
+                ));
+            }
+        }
+        match self.distortion_model {
+            DistortionModel::Equidistant => self.to_fisheye(intrinsics),
+            model => {
+                if self.max_theta_d_rad.is_some() {
+                    return Err(CameraError::invalid(
+                        "max_theta_d_rad",
+                        "applies to the equidistant model only; use max_half_angle_deg",
+                    ));
+                }
+                let expected: &[usize] = match model {
+                    DistortionModel::PlumbBob => &[4, 5],
+                    _ => &[8],
+                };
+                if !expected.contains(&d.len()) {
+                    return Err(if [12, 14].contains(&d.len()) {
+                        refused_count(d.len())
+                    } else {
+                        CameraError::invalid(
+                            "D",
+                            format!(
+                                "{:?} takes {expected:?} coefficients, got {}",
+                                model,
+                                d.len()
+                            ),
+                        )
+                    });
+                }
+                let lens =
+                    RadialTangential::from_opencv(d).ok_or_else(|| refused_count(d.len()))?;
+                Camera::pinhole(
+                    intrinsics,
+                    lens,
+                    self.image_width,
+                    self.image_height,
+                    self.max_half_angle_deg.map(f64::to_radians),
+                )
+            }
+        }
+    }
+
+    /// The Kannala–Brandt camera of an `equidistant` calibration.
+    fn to_fisheye(&self, intrinsics: Intrinsics) -> Result<Camera, CameraError> {
+        let d: [f64; 4] = self.distortion.as_slice().try_into().map_err(|_| {
+            if [12, 14].contains(&self.distortion.len()) {
+                refused_count(self.distortion.len())
+            } else {
+                CameraError::invalid(
+                    "D",
+                    format!(
+                        "the equidistant model takes 4 coefficients (k1..k4), got {}",
+                        self.distortion.len()
+                    ),
+                )
+            }
+        })?;
+        let mut theta_max = self
+            .max_half_angle_deg
+            .unwrap_or(DEFAULT_MAX_HALF_ANGLE_DEG)
+            .to_radians();
         if let Some(td) = self.max_theta_d_rad {
             if !(td > 0.0 && td.is_finite()) {
                 return Err(CameraError::invalid(
@@ -143,37 +304,25 @@ impl FisheyeCalibration {
                     format!("must be > 0, got {td}"),
                 ));
             }
-            if let Some(i) = self.distortion.iter().position(|c| !c.is_finite()) {
-                return Err(CameraError::invalid(
-                    "D",
-                    format!("k{} must be finite, got {}", i + 1, self.distortion[i]),
-                ));
-            }
             // March up from 0 while θ_d increases; stop where it reaches the limit (bisect the
             // last step) or where it stops increasing (keep the last increasing sample).
-            let d = &self.distortion;
             let steps = 4096;
             for i in 1..=steps {
                 let t = theta_max * i as f64 / steps as f64;
                 let prev = theta_max * (i - 1) as f64 / steps as f64;
-                if dtheta_d_of(d, t) <= 0.0 {
+                if dtheta_d_of(&d, t) <= 0.0 {
                     theta_max = prev;
                     break;
                 }
-                if theta_d_of(d, t) >= td {
-                    theta_max = theta_where_theta_d_reaches(d, t, td);
+                if theta_d_of(&d, t) >= td {
+                    theta_max = theta_where_theta_d_reaches(&d, t, td);
                     break;
                 }
             }
         }
-        FisheyeCamera::new(
-            Intrinsics {
-                fx,
-                fy,
-                cx: k[2],
-                cy: k[5],
-            },
-            self.distortion,
+        Camera::new(
+            intrinsics,
+            d,
             self.image_width,
             self.image_height,
             theta_max,
@@ -181,51 +330,53 @@ impl FisheyeCalibration {
     }
 
     /// The calibration of a camera (θ_max as `max_half_angle_deg`).
-    pub fn from_camera(camera: &FisheyeCamera) -> Self {
+    pub fn from_camera(camera: &Camera) -> Self {
         let i = camera.intrinsics();
-        FisheyeCalibration {
+        let distortion = camera.distortion();
+        CameraCalibration {
             camera_matrix: CameraMatrix::Rows([
                 [i.fx, 0.0, i.cx],
                 [0.0, i.fy, i.cy],
                 [0.0, 0.0, 1.0],
             ]),
-            distortion: camera.distortion(),
+            distortion_model: match distortion {
+                Distortion::KannalaBrandt(_) => DistortionModel::Equidistant,
+                Distortion::RadialTangential(m) if m.is_plumb_bob() => DistortionModel::PlumbBob,
+                Distortion::RadialTangential(_) => DistortionModel::RationalPolynomial,
+            },
+            distortion: distortion.coefficients(),
             image_width: camera.width(),
             image_height: camera.height(),
-            max_half_angle_deg: camera.max_theta().to_degrees(),
+            max_half_angle_deg: Some(camera.max_theta().to_degrees()),
             max_theta_d_rad: None,
         }
     }
 
-    /// Parse the YAML that OpenCV's `FileStorage` writes for a fisheye calibration (the subset
-    /// described in the module docs). `max_half_angle_deg` and `max_theta_d_rad` are optional
-    /// top-level scalars. Errors name the missing or bad key; never panics.
+    /// Parse the YAML of an OpenCV `FileStorage` calibration or a ROS `camera_info` file (the
+    /// subset described in the module docs). `max_half_angle_deg` and `max_theta_d_rad` are
+    /// optional top-level scalars. Errors name the missing or bad key; never panics.
     pub fn from_opencv_yaml(text: &str) -> Result<Self, CameraError> {
         let doc = YamlDoc::parse(text)?;
-        if let Some(model) = doc.scalar("distortion_model") {
-            let m = model.trim_matches(|c| c == '"' || c == '\'');
-            if !["equidistant", "fisheye", "kannala_brandt", "kannala-brandt"].contains(&m) {
-                return Err(CameraError::invalid(
-                    "distortion_model",
-                    format!("must be a fisheye model (equidistant), got `{m}`"),
-                ));
+        let k = doc.matrix("camera_matrix", Some(9))?;
+        let d = doc.matrix("distortion_coefficients", None)?;
+        let distortion_model = match doc.scalar("distortion_model") {
+            Some(model) => {
+                DistortionModel::from_name(model.trim_matches(|c| c == '"' || c == '\''))?
             }
-        }
-        let k = doc.matrix("camera_matrix", 3, 3)?;
-        let d = doc.matrix("distortion_coefficients", 4, 1)?;
+            None => DistortionModel::from_count(d.len())
+                .map_err(|e| rename_key(e, "distortion_coefficients"))?,
+        };
         let mut camera_matrix = [0.0; 9];
         camera_matrix.copy_from_slice(&k);
-        let mut distortion = [0.0; 4];
-        distortion.copy_from_slice(&d);
-        let defaults = FisheyeCalibration::default();
-        Ok(FisheyeCalibration {
+        Ok(CameraCalibration {
             camera_matrix: CameraMatrix::Flat(camera_matrix),
-            distortion,
+            distortion_model,
+            distortion: d,
             image_width: doc.uint("image_width")?,
             image_height: doc.uint("image_height")?,
             max_half_angle_deg: match doc.scalar("max_half_angle_deg") {
-                Some(s) => parse_f64("max_half_angle_deg", s)?,
-                None => defaults.max_half_angle_deg,
+                Some(s) => Some(parse_f64("max_half_angle_deg", s)?),
+                None => None,
             },
             max_theta_d_rad: match doc.scalar("max_theta_d_rad") {
                 Some(s) => Some(parse_f64("max_theta_d_rad", s)?),
@@ -234,7 +385,8 @@ impl FisheyeCalibration {
         })
     }
 
-    /// Write the calibration in the OpenCV `FileStorage` YAML layout.
+    /// Write the calibration in the OpenCV `FileStorage` YAML layout (with ROS's
+    /// `distortion_model` key).
     pub fn to_opencv_yaml(&self) -> String {
         let mut s = String::from("%YAML:1.0\n---\n");
         let list = |v: &[f64]| {
@@ -243,8 +395,14 @@ impl FisheyeCalibration {
                 .collect::<Vec<_>>()
                 .join(", ")
         };
+        let model = match self.distortion_model {
+            DistortionModel::Equidistant => "equidistant",
+            DistortionModel::PlumbBob => "plumb_bob",
+            DistortionModel::RationalPolynomial => "rational_polynomial",
+        };
         let _ = writeln!(s, "image_width: {}", self.image_width);
         let _ = writeln!(s, "image_height: {}", self.image_height);
+        let _ = writeln!(s, "distortion_model: {model}");
         let _ = writeln!(
             s,
             "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ {} ]",
@@ -252,14 +410,25 @@ impl FisheyeCalibration {
         );
         let _ = writeln!(
             s,
-            "distortion_coefficients: !!opencv-matrix\n   rows: 4\n   cols: 1\n   dt: d\n   data: [ {} ]",
+            "distortion_coefficients: !!opencv-matrix\n   rows: {}\n   cols: 1\n   dt: d\n   data: [ {} ]",
+            self.distortion.len(),
             list(&self.distortion)
         );
-        let _ = writeln!(s, "max_half_angle_deg: {:e}", self.max_half_angle_deg);
+        if let Some(deg) = self.max_half_angle_deg {
+            let _ = writeln!(s, "max_half_angle_deg: {deg:e}");
+        }
         if let Some(td) = self.max_theta_d_rad {
             let _ = writeln!(s, "max_theta_d_rad: {td:e}");
         }
         s
+    }
+}
+
+/// The same error under another key.
+fn rename_key(e: CameraError, key: &str) -> CameraError {
+    match e {
+        CameraError::Invalid { reason, .. } => CameraError::invalid(key, reason),
+        other => other,
     }
 }
 
@@ -393,9 +562,10 @@ impl YamlDoc {
             .map_err(|_| CameraError::invalid(key, format!("`{s}` is not a non-negative integer")))
     }
 
-    /// The data of matrix `key`, checked to hold rows × cols = `rows` · `cols` numbers (a
-    /// transposed shape is accepted).
-    fn matrix(&self, key: &str, rows: usize, cols: usize) -> Result<Vec<f64>, CameraError> {
+    /// The data of matrix `key`, checked to hold rows · cols numbers; with `count`, a 3 × 3
+    /// matrix of that many entries (count 9) or else a vector (rows or cols 1) of that many.
+    /// Without `count`, a vector of up to 14 numbers.
+    fn matrix(&self, key: &str, count: Option<usize>) -> Result<Vec<f64>, CameraError> {
         let entry = self
             .entry(key)
             .ok_or_else(|| CameraError::Missing(key.to_string()))?;
@@ -429,13 +599,20 @@ impl YamlDoc {
                 .parse()
                 .map_err(|_| CameraError::invalid(&k, format!("`{s}` is not an integer")))?;
         }
-        if dims != [rows, cols] && dims != [cols, rows] {
+        let shape_ok = match count {
+            Some(9) => dims == [3, 3],
+            Some(n) => dims == [n, 1] || dims == [1, n],
+            None => (dims[0] == 1 || dims[1] == 1) && dims[0].max(dims[1]) <= MAX_COEFFICIENTS,
+        };
+        if !shape_ok {
+            let want = match count {
+                Some(9) => "a 3 × 3 matrix".to_string(),
+                Some(n) => format!("a vector of {n}"),
+                None => format!("a vector of at most {MAX_COEFFICIENTS}"),
+            };
             return Err(CameraError::invalid(
                 key,
-                format!(
-                    "expected a {rows} × {cols} matrix, got {} × {}",
-                    dims[0], dims[1]
-                ),
+                format!("expected {want}, got {} × {}", dims[0], dims[1]),
             ));
         }
         if let Some(dt) = field("dt") {
@@ -446,10 +623,16 @@ impl YamlDoc {
                 ));
             }
         }
-        if values.len() != rows * cols {
+        if values.len() != dims[0] * dims[1] {
             return Err(CameraError::invalid(
                 &data_key,
-                format!("expected {} numbers, got {}", rows * cols, values.len()),
+                format!(
+                    "expected {} numbers ({} × {}), got {}",
+                    dims[0] * dims[1],
+                    dims[0],
+                    dims[1],
+                    values.len()
+                ),
             ));
         }
         Ok(values)
@@ -462,13 +645,13 @@ mod tests {
 
     #[test]
     fn mbzirc_calibration_matches_the_named_constructor() {
-        let a = FisheyeCalibration::mbzirc().to_camera().unwrap();
-        let b = FisheyeCamera::mbzirc();
+        let a = CameraCalibration::mbzirc().to_camera().unwrap();
+        let b = Camera::mbzirc();
         assert!((a.max_theta() - b.max_theta()).abs() < 1e-12);
         assert_eq!(a.distortion(), b.distortion());
         assert_eq!(
-            FisheyeCalibration::default().to_camera().unwrap(),
-            FisheyeCamera::default()
+            CameraCalibration::default().to_camera().unwrap(),
+            Camera::default()
         );
     }
 }

@@ -3,12 +3,13 @@
 //! Camera models, the landing-pattern detector and localizer (paper §4), and the onboard
 //! perception component that runs them on time-stamped frames.
 //!
-//! - [`FisheyeCamera`]: the Kannala–Brandt fisheye model (OpenCV's `fisheye` model) with the
-//!   equidistant special case as [`Default`] (f = 233 px, c = (376, 240), 752 × 480, θ_max = 92.5°)
-//!   and the MBZIRC 2017 calibration ([`FisheyeCamera::mbzirc`]). In: a point in the camera frame
+//! - [`Camera`]: the camera model — Kannala–Brandt fisheye (OpenCV's `fisheye` model) or a
+//!   pinhole with radial-tangential distortion ([`RadialTangential`], OpenCV's `calib3d` model) —
+//!   with the equidistant fisheye as [`Default`] (f = 233 px, c = (376, 240), 752 × 480, θ_max =
+//!   92.5°) and the MBZIRC 2017 calibration ([`Camera::mbzirc`]). In: a point in the camera frame
 //!   (m) or a pixel; out: a pixel or a unit ray.
-//! - [`FisheyeCalibration`]: OpenCV-style calibrations (`K`, `D`, image size) from TOML/serde or
-//!   from OpenCV `FileStorage` YAML.
+//! - [`CameraCalibration`]: OpenCV-style calibrations (`K`, `distortion_model`, `D`, image size)
+//!   from TOML/serde or from OpenCV `FileStorage` / ROS `camera_info` YAML.
 //! - [`UndistortionTable`]: precomputed unit rays for every pixel (the paper: library undistortion
 //!   is too slow); lookups allocate nothing.
 //! - [`Detector`] (module [`detector`]): the landing-pattern detector of §4 (adaptive threshold →
@@ -28,23 +29,27 @@
 //! Errors: [`CameraError`], naming the offending key; bad input never panics.
 
 mod calibration;
+mod camera;
 pub mod detector;
 mod error;
 mod fisheye;
 mod mount;
 pub mod perception;
+mod radtan;
 mod table;
 
-pub use calibration::{CameraMatrix, FisheyeCalibration};
+pub use calibration::{CameraCalibration, CameraMatrix, DistortionModel, FisheyeCalibration};
+pub use camera::{Camera, Distortion, FisheyeCamera, Intrinsics, MAX_IMAGE_SIDE_PX};
 pub use detector::{
     localize, pad_detection, Detection, Detector, DetectorConfig, DetectorError, Ellipse,
     Localization, LocalizerConfig, PatternGeometry, Regime,
 };
 pub use error::CameraError;
 pub use fisheye::{
-    FisheyeCamera, Intrinsics, DEFAULT_FOCAL_PX, DEFAULT_HEIGHT_PX, DEFAULT_MAX_HALF_ANGLE_DEG,
-    DEFAULT_PRINCIPAL_POINT_PX, DEFAULT_WIDTH_PX, MBZIRC_DISTORTION, MBZIRC_MAX_THETA_D_RAD,
+    DEFAULT_FOCAL_PX, DEFAULT_HEIGHT_PX, DEFAULT_MAX_HALF_ANGLE_DEG, DEFAULT_PRINCIPAL_POINT_PX,
+    DEFAULT_WIDTH_PX, MBZIRC_DISTORTION, MBZIRC_MAX_THETA_D_RAD,
 };
 pub use mount::{CameraMount, Ray};
 pub use perception::{CameraConfig, FrameOutcome, Perception, PerceptionConfig, PerceptionStats};
+pub use radtan::{RadialTangential, UNDISTORT_TOLERANCE};
 pub use table::UndistortionTable;

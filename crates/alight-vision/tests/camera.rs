@@ -1,6 +1,9 @@
-//! Public-API tests of the camera model, the undistortion table and calibration loading.
+//! Public-API tests of the camera models, the undistortion table and calibration loading.
 
-use alight_vision::{CameraError, FisheyeCalibration, FisheyeCamera, UndistortionTable};
+use alight_vision::{
+    Camera, CameraCalibration, CameraError, DistortionModel, Intrinsics, RadialTangential,
+    UndistortionTable,
+};
 use nalgebra::Vector3;
 use proptest::prelude::*;
 
@@ -9,23 +12,72 @@ fn angle(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
     a.cross(b).norm().atan2(a.dot(b))
 }
 
-fn models() -> [(&'static str, FisheyeCamera); 2] {
+/// A 640 × 480 pinhole with a typical wide-angle lens's barrel distortion (OpenCV `plumb_bob`).
+fn plumb_bob() -> Camera {
+    Camera::pinhole(
+        Intrinsics {
+            fx: 410.0,
+            fy: 412.5,
+            cx: 321.7,
+            cy: 236.2,
+        },
+        RadialTangential::from_opencv(&[-0.28, 0.075, 0.0009, -0.0006, -0.008])
+            .expect("5 coefficients"),
+        640,
+        480,
+        None,
+    )
+    .expect("a valid pinhole")
+}
+
+/// A 1280 × 720 pinhole with OpenCV's rational model (numerator and denominator terms).
+fn rational() -> Camera {
+    Camera::pinhole(
+        Intrinsics {
+            fx: 800.0,
+            fy: 800.0,
+            cx: 640.5,
+            cy: 359.0,
+        },
+        RadialTangential::from_opencv(&[2.0, 0.5, 0.0004, 0.0007, 0.01, 2.3, 1.0, 0.1])
+            .expect("8 coefficients"),
+        1280,
+        720,
+        None,
+    )
+    .expect("a valid pinhole")
+}
+
+fn models() -> [(&'static str, Camera); 5] {
     [
-        ("equidistant", FisheyeCamera::default()),
-        ("mbzirc", FisheyeCamera::mbzirc()),
+        ("equidistant", Camera::default()),
+        ("mbzirc", Camera::mbzirc()),
+        ("plumb_bob", plumb_bob()),
+        ("rational_polynomial", rational()),
+        (
+            "ideal pinhole",
+            Camera::pinhole_centred(640, 360, 370.0).expect("a valid pinhole"),
+        ),
     ]
 }
 
-/// Pixels on a grid of spacing `step` over the valid image circle (also outside the image).
-fn circle_pixels(cam: &FisheyeCamera, step: f64) -> Vec<[f64; 2]> {
+/// Pixels on a grid of spacing `step` over the valid region (also outside the image): the
+/// image circle's bounding box for a fisheye, the image and a margin of a tenth for a pinhole.
+fn region_pixels(cam: &Camera, step: f64) -> Vec<[f64; 2]> {
     let i = cam.intrinsics();
-    let (ru, rv) = (i.fx * cam.max_theta_d(), i.fy * cam.max_theta_d());
+    let (u0, u1, v0, v1) = if cam.distortion().model_name() == "equidistant" {
+        let (ru, rv) = (i.fx * cam.max_radius(), i.fy * cam.max_radius());
+        (i.cx - ru, i.cx + ru, i.cy - rv, i.cy + rv)
+    } else {
+        let (w, h) = (f64::from(cam.width()), f64::from(cam.height()));
+        (-0.1 * w, 1.1 * w, -0.1 * h, 1.1 * h)
+    };
     let mut out = Vec::new();
-    let mut v = i.cy - rv;
-    while v <= i.cy + rv {
-        let mut u = i.cx - ru;
-        while u <= i.cx + ru {
-            if cam.in_valid_circle([u, v]) {
+    let mut v = v0;
+    while v <= v1 {
+        let mut u = u0;
+        while u <= u1 {
+            if cam.in_valid_region([u, v]) {
                 out.push([u, v]);
             }
             u += step;
@@ -38,7 +90,7 @@ fn circle_pixels(cam: &FisheyeCamera, step: f64) -> Vec<[f64; 2]> {
 #[test]
 fn project_after_unproject_round_trips_over_the_whole_field_of_view() {
     for (name, cam) in models() {
-        let pixels = circle_pixels(&cam, 0.73);
+        let pixels = region_pixels(&cam, 0.73);
         let mut worst: f64 = 0.0;
         for px in &pixels {
             let ray = cam.unproject(*px).unwrap();
@@ -50,7 +102,9 @@ fn project_after_unproject_round_trips_over_the_whole_field_of_view() {
             pixels.len()
         );
         assert!(worst <= 1e-6, "{name}: {worst}");
-        // Every pixel centre of the image inside the circle, too.
+        // Every pixel centre of the image inside the region, too; a pinhole's region covers the
+        // whole image.
+        let pinhole = cam.distortion().model_name() != "equidistant";
         for v in 0..cam.height() {
             for u in 0..cam.width() {
                 let px = [u as f64, v as f64];
@@ -58,7 +112,8 @@ fn project_after_unproject_round_trips_over_the_whole_field_of_view() {
                     let back = cam.project(&ray).unwrap();
                     assert!((back[0] - px[0]).hypot(back[1] - px[1]) <= 1e-6);
                 } else {
-                    assert!(!cam.in_valid_circle(px));
+                    assert!(!pinhole, "{name}: {px:?} not unprojected");
+                    assert!(!cam.in_valid_region(px));
                 }
             }
         }
@@ -94,7 +149,7 @@ fn outside_the_valid_range_is_none() {
     for (_, cam) in models() {
         let t = cam.max_theta() + 1e-6;
         assert!(cam.project(&Vector3::new(t.sin(), 0.0, t.cos())).is_none());
-        let r = cam.intrinsics().fx * cam.max_theta_d() + 1e-3;
+        let r = cam.intrinsics().fx * cam.max_radius() * 1.01;
         assert!(cam
             .unproject([cam.intrinsics().cx + r, cam.intrinsics().cy])
             .is_none());
@@ -103,7 +158,7 @@ fn outside_the_valid_range_is_none() {
             .project(&Vector3::new(f64::INFINITY, 0.0, 1.0))
             .is_none());
         // In the circle but outside the image: projects, but not in the image.
-        let t = 85f64.to_radians().min(cam.max_theta());
+        let t = 85f64.to_radians().min(0.999 * cam.max_theta());
         let p = Vector3::new(t.sin(), 0.0, t.cos());
         assert!(cam.project(&p).is_some());
         let p = Vector3::new(0.0, t.sin(), t.cos());
@@ -165,7 +220,7 @@ fn table_matches_exact_unprojection() {
         }
     }
     assert!(matches!(
-        UndistortionTable::new(&FisheyeCamera::default(), 0),
+        UndistortionTable::new(&Camera::default(), 0),
         Err(CameraError::Invalid { ref key, .. }) if key == "step"
     ));
 }
@@ -192,28 +247,28 @@ max_theta_d_rad: 1.55
 
 #[test]
 fn opencv_yaml_loads_and_round_trips() {
-    let cal = FisheyeCalibration::from_opencv_yaml(OPENCV_YAML).unwrap();
+    let cal = CameraCalibration::from_opencv_yaml(OPENCV_YAML).unwrap();
     let cam = cal.to_camera().unwrap();
-    let m = FisheyeCamera::mbzirc();
+    let m = Camera::mbzirc();
     assert_eq!(cam.intrinsics(), m.intrinsics());
     assert_eq!(cam.distortion(), m.distortion());
     assert!((cam.max_theta() - m.max_theta()).abs() < 1e-12);
-    let again = FisheyeCalibration::from_opencv_yaml(&cal.to_opencv_yaml()).unwrap();
+    let again = CameraCalibration::from_opencv_yaml(&cal.to_opencv_yaml()).unwrap();
     assert_eq!(again.to_camera().unwrap().distortion(), cam.distortion());
     // ROS camera_info layout (no tags, 1 × 4 distortion).
     let ros =
         "image_width: 752\nimage_height: 480\ncamera_name: down\ndistortion_model: equidistant\n\
                camera_matrix:\n  rows: 3\n  cols: 3\n  data: [233, 0, 376, 0, 233, 240, 0, 0, 1]\n\
                distortion_coefficients:\n  rows: 1\n  cols: 4\n  data: [0, 0, 0, 0]\n";
-    let cam = FisheyeCalibration::from_opencv_yaml(ros)
+    let cam = CameraCalibration::from_opencv_yaml(ros)
         .unwrap()
         .to_camera()
         .unwrap();
-    assert_eq!(cam, FisheyeCamera::default());
+    assert_eq!(cam, Camera::default());
 }
 
 fn yaml_error(text: &str) -> CameraError {
-    match FisheyeCalibration::from_opencv_yaml(text).and_then(|c| c.to_camera().map(|_| c)) {
+    match CameraCalibration::from_opencv_yaml(text).and_then(|c| c.to_camera().map(|_| c)) {
         Ok(_) => panic!("accepted bad input:\n{text}"),
         Err(e) => e,
     }
@@ -245,7 +300,7 @@ fn bad_opencv_yaml_is_an_error_naming_the_key() {
         ),
         (
             OPENCV_YAML.replace("rows: 4", "rows: 5"),
-            "distortion_coefficients",
+            "distortion_coefficients.data",
         ),
         (OPENCV_YAML.replace("dt: d", "dt: u"), "camera_matrix.dt"),
         (
@@ -265,8 +320,20 @@ fn bad_opencv_yaml_is_an_error_naming_the_key() {
             "max_theta_d_rad",
         ),
         (
-            format!("{OPENCV_YAML}distortion_model: plumb_bob\n"),
+            format!("{OPENCV_YAML}distortion_model: thin_prism\n"),
             "distortion_model",
+        ),
+        // A pinhole model given the 4 fisheye coefficients is fine (k1 k2 p1 p2); with a
+        // fisheye's range of 92.5° it is not.
+        (
+            format!("{OPENCV_YAML}distortion_model: plumb_bob\n"),
+            "max_theta_d_rad",
+        ),
+        (
+            OPENCV_YAML
+                .replace("rows: 4", "rows: 12")
+                .replace("2.7011955e-02 ]", "2.7011955e-02, 0, 0, 0, 0, 0, 0, 0, 0 ]"),
+            "distortion_coefficients",
         ),
         ("   rows: 3\n".to_string(), "line 1"),
         ("image_width 752\n".to_string(), "line 1"),
@@ -289,22 +356,22 @@ fn bad_opencv_yaml_is_an_error_naming_the_key() {
         "\u{0}\u{ffff}",
         "camera_matrix:\n  data: ][",
     ] {
-        assert!(FisheyeCalibration::from_opencv_yaml(text).is_err());
+        assert!(CameraCalibration::from_opencv_yaml(text).is_err());
     }
 }
 
 #[test]
 fn bad_serde_calibrations_are_errors_naming_the_key() {
-    let good = FisheyeCalibration::default();
+    let good = CameraCalibration::default();
     let mut skew = good.clone();
     skew.camera_matrix =
         alight_vision::CameraMatrix::Flat([233.0, 1.0, 376.0, 0.0, 233.0, 240.0, 0.0, 0.0, 1.0]);
     let mut d = good.clone();
-    d.distortion = [f64::INFINITY, 0.0, 0.0, 0.0];
+    d.distortion = vec![f64::INFINITY, 0.0, 0.0, 0.0];
     let mut w = good.clone();
     w.image_width = 0;
     let mut a = good.clone();
-    a.max_half_angle_deg = 200.0;
+    a.max_half_angle_deg = Some(200.0);
     let mut td = good.clone();
     td.max_theta_d_rad = Some(-1.0);
     for (cal, key) in [
@@ -321,22 +388,219 @@ fn bad_serde_calibrations_are_errors_naming_the_key() {
     }
 }
 
+/// A ROS `camera_info` file (camera_calibration_parsers' layout) for a pinhole camera.
+const ROS_PLUMB_BOB: &str = "image_width: 640
+image_height: 480
+camera_name: narrow_stereo
+camera_matrix:
+  rows: 3
+  cols: 3
+  data: [410.0, 0.0, 321.7, 0.0, 412.5, 236.2, 0.0, 0.0, 1.0]
+distortion_model: plumb_bob
+distortion_coefficients:
+  rows: 1
+  cols: 5
+  data: [-0.28, 0.075, 0.0009, -0.0006, -0.008]
+rectification_matrix:
+  rows: 3
+  cols: 3
+  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]
+projection_matrix:
+  rows: 3
+  cols: 4
+  data: [410.0, 0, 321.7, 0, 0, 412.5, 236.2, 0, 0, 0, 1, 0]
+";
+
+#[test]
+fn pinhole_calibrations_load_from_ros_opencv_and_toml() {
+    let cal = CameraCalibration::from_opencv_yaml(ROS_PLUMB_BOB).unwrap();
+    assert_eq!(cal.distortion_model, DistortionModel::PlumbBob);
+    let cam = cal.to_camera().unwrap();
+    assert_eq!(cam, plumb_bob());
+    assert_eq!(cam.distortion().model_name(), "plumb_bob");
+    // Written back and read again: the same camera (θ_max now stated).
+    let again = CameraCalibration::from_opencv_yaml(&cal.to_opencv_yaml()).unwrap();
+    assert_eq!(again.to_camera().unwrap(), cam);
+    let stated = CameraCalibration::from_camera(&cam);
+    let c2 = stated.to_camera().unwrap();
+    assert_eq!(c2.distortion(), cam.distortion());
+    assert!((c2.max_theta() - cam.max_theta()).abs() < 1e-12);
+    // OpenCV's own calibration output: no model key, 8 coefficients → rational_polynomial.
+    let opencv8 = "%YAML:1.0\n---\nimage_width: 1280\nimage_height: 720\n\
+        camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n\
+        \x20  data: [ 800., 0., 640.5, 0., 800., 359., 0., 0., 1. ]\n\
+        distortion_coefficients: !!opencv-matrix\n   rows: 8\n   cols: 1\n   dt: d\n\
+        \x20  data: [ 2.0, 0.5, 0.0004, 0.0007, 0.01, 2.3, 1.0, 0.1 ]\n";
+    let cal = CameraCalibration::from_opencv_yaml(opencv8).unwrap();
+    assert_eq!(cal.distortion_model, DistortionModel::RationalPolynomial);
+    assert_eq!(cal.to_camera().unwrap(), rational());
+    // TOML (a scenario's `[camera.intrinsics]`, or `--camera file.toml`).
+    let toml_text = r#"
+        K = [[410.0, 0.0, 321.7], [0.0, 412.5, 236.2], [0.0, 0.0, 1.0]]
+        distortion_model = "plumb_bob"
+        D = [-0.28, 0.075, 0.0009, -0.0006, -0.008]
+        image_width = 640
+        image_height = 480
+    "#;
+    let cal: CameraCalibration = toml::from_str(toml_text).unwrap();
+    assert_eq!(cal.to_camera().unwrap(), plumb_bob());
+    // Refusals name the key and the model.
+    for (text, key, says) in [
+        (
+            toml_text.replace("-0.008]", "-0.008, 0, 0, 0, 0, 0, 0, 0]"),
+            "D",
+            "thin-prism",
+        ),
+        (
+            toml_text.replace("-0.008]", "-0.008, 0, 0, 0, 0, 0, 0, 0, 0, 0]"),
+            "D",
+            "tilted",
+        ),
+        (
+            toml_text.replace("-0.008]", "-0.008, 0.1]"),
+            "D",
+            "coefficients",
+        ),
+        (
+            toml_text.replace(
+                "image_height = 480",
+                "image_height = 480\nmax_half_angle_deg = 95",
+            ),
+            "max_half_angle_deg",
+            "90°",
+        ),
+    ] {
+        let cal: CameraCalibration = toml::from_str(&text).unwrap();
+        match cal.to_camera() {
+            Err(CameraError::Invalid { key: k, reason }) => {
+                assert_eq!(k, key, "{reason}");
+                assert!(reason.contains(says), "{reason}");
+            }
+            other => panic!("{text}: {other:?}"),
+        }
+    }
+    let e = toml::from_str::<CameraCalibration>(&toml_text.replace("plumb_bob", "thin_prism"))
+        .unwrap_err();
+    assert!(e.to_string().contains("distortion_model"), "{e}");
+}
+
+/// The camera models against OpenCV's own `projectPoints`, `fisheye.projectPoints` and
+/// `undistortPoints` (an independent implementation), when `ALIGHT_PYTHON` names a Python with
+/// `opencv-python-headless` (CI installs it).
+#[test]
+fn the_models_agree_with_opencv() {
+    let Ok(python) = std::env::var("ALIGHT_PYTHON") else {
+        eprintln!("note: ALIGHT_PYTHON is not set; the OpenCV comparison is skipped here");
+        return;
+    };
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scripts/opencv_camera_reference.py"
+    );
+    for (name, cam) in models() {
+        let i = cam.intrinsics();
+        let d = cam.distortion().coefficients();
+        let fisheye = cam.distortion().model_name() == "equidistant";
+        // Rays spread over the field of view (to 0.98 θ_max; OpenCV's fisheye is undefined past
+        // 90°, so the fisheyes stop at 85°).
+        let top = if fisheye {
+            85f64.to_radians().min(0.98 * cam.max_theta())
+        } else {
+            0.98 * cam.max_theta()
+        };
+        let mut points = Vec::new();
+        for a in 0..=12 {
+            let theta = top * a as f64 / 12.0;
+            for b in 0..16 {
+                let phi = std::f64::consts::TAU * (b as f64 + 0.3) / 16.0;
+                points.push(
+                    Vector3::new(
+                        theta.sin() * phi.cos(),
+                        theta.sin() * phi.sin(),
+                        theta.cos(),
+                    ) * 2.5,
+                );
+            }
+        }
+        let mut input = format!(
+            "{}\n{} {} {} {}\n{}\n",
+            if fisheye { "fisheye" } else { "pinhole" },
+            i.fx,
+            i.fy,
+            i.cx,
+            i.cy,
+            d.iter()
+                .map(|v| format!("{v:e}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+        for p in &points {
+            input.push_str(&format!("{:e} {:e} {:e}\n", p.x, p.y, p.z));
+        }
+        let out = run_python(&python, script, &input);
+        let mut worst_px: f64 = 0.0;
+        let mut worst_ray: f64 = 0.0;
+        for (line, p) in out.lines().zip(&points) {
+            let v: Vec<f64> = line
+                .split_whitespace()
+                .map(|t| t.parse().unwrap())
+                .collect();
+            let ours = cam.project(p).unwrap();
+            worst_px = worst_px.max((ours[0] - v[0]).hypot(ours[1] - v[1]));
+            // OpenCV's undistortion of our pixel (normalised x, y) against our unprojection.
+            if v.len() == 4 && !fisheye {
+                let ray = cam.unproject(ours).unwrap();
+                let theirs = Vector3::new(v[2], v[3], 1.0).normalize();
+                worst_ray = worst_ray.max(angle(&ray, &theirs));
+            }
+        }
+        assert_eq!(out.lines().count(), points.len(), "{name}: {out}");
+        println!(
+            "{name}: {} points, projection within {worst_px:.2e} px of OpenCV, unprojection within \
+             {worst_ray:.2e} rad of undistortPoints",
+            points.len()
+        );
+        assert!(worst_px < 1e-6, "{name}: {worst_px} px");
+        // Both iterate to convergence (the script asks OpenCV for 1e-15).
+        assert!(worst_ray < 1e-9, "{name}: {worst_ray} rad");
+    }
+}
+
+fn run_python(python: &str, script: &str, input: &str) -> String {
+    use std::io::Write;
+    let mut child = std::process::Command::new(python)
+        .arg(script)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("run the OpenCV reference script");
+    child
+        .stdin
+        .take()
+        .expect("a piped stdin")
+        .write_all(input.as_bytes())
+        .expect("write the points");
+    let out = child.wait_with_output().expect("the script's output");
+    assert!(out.status.success(), "OpenCV reference script failed");
+    String::from_utf8(out.stdout).expect("UTF-8 output")
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: Some(Box::new(proptest::test_runner::FileFailurePersistence::SourceParallel("proptest-regressions"))), rng_algorithm: proptest::test_runner::RngAlgorithm::ChaCha, rng_seed: proptest::test_runner::RngSeed::Fixed(0xca3_0001), ..ProptestConfig::default() })]
 
     #[test]
     fn prop_yaml_parser_never_panics(text in "[a-z_:!\\[\\], .0-9\n -]{0,200}") {
-        let _ = FisheyeCalibration::from_opencv_yaml(&text).map(|c| c.to_camera());
+        let _ = CameraCalibration::from_opencv_yaml(&text).map(|c| c.to_camera());
         // Also mangled versions of a good file.
         let cut = text.len().min(OPENCV_YAML.len());
         let mangled = format!("{}{}", &OPENCV_YAML[..OPENCV_YAML.len() - cut], text);
-        let _ = FisheyeCalibration::from_opencv_yaml(&mangled).map(|c| c.to_camera());
+        let _ = CameraCalibration::from_opencv_yaml(&mangled).map(|c| c.to_camera());
     }
 
     #[test]
     fn prop_rays_round_trip(theta_frac in 0.0f64..=1.0, phi in 0.0f64..std::f64::consts::TAU,
                             range in 0.01f64..100.0, mbzirc in any::<bool>()) {
-        let cam = if mbzirc { FisheyeCamera::mbzirc() } else { FisheyeCamera::default() };
+        let cam = if mbzirc { Camera::mbzirc() } else { Camera::default() };
         let theta = theta_frac * cam.max_theta();
         let ray = Vector3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
         let px = cam.project(&(ray * range)).unwrap();
@@ -347,14 +611,14 @@ proptest! {
     #[test]
     fn prop_pixels_round_trip(u in -20.0f64..772.0, v in -150.0f64..630.0,
                               k in prop::array::uniform4(-0.01f64..0.01)) {
-        let cam = FisheyeCamera::new(Default::default(), k, 752, 480, 85f64.to_radians());
+        let cam = Camera::new(Default::default(), k, 752, 480, 85f64.to_radians());
         prop_assume!(cam.is_ok());
         let cam = cam.unwrap();
         if let Some(ray) = cam.unproject([u, v]) {
             let back = cam.project(&ray).unwrap();
             prop_assert!((back[0] - u).hypot(back[1] - v) <= 1e-6);
         } else {
-            prop_assert!(!cam.in_valid_circle([u, v]));
+            prop_assert!(!cam.in_valid_region([u, v]));
         }
     }
 }

@@ -1,5 +1,7 @@
-//! `--camera`: a camera calibration file (TOML with `K`, `D`, `image_width`, `image_height`, or
-//! an OpenCV fisheye YAML), or `mbzirc` for the built-in MBZIRC 2017 calibration.
+//! `--camera`: a camera calibration file (TOML with `K`, `distortion_model`, `D`, `image_width`,
+//! `image_height`; or OpenCV `FileStorage` / ROS `camera_info` YAML — fisheye `equidistant` or
+//! pinhole `plumb_bob` / `rational_polynomial`), or `mbzirc` for the built-in MBZIRC 2017
+//! calibration.
 
 use alight_vision::{FisheyeCalibration, FisheyeCamera};
 use std::path::Path;

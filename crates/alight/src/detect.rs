@@ -2,7 +2,7 @@
 //! the landing-pattern detector (§4) on image files (PNG, JPEG, PGM) of any size. With a
 //! calibration the images must be its size, and with `--height` the pad's 3-D position in the
 //! camera frame is reported; without one a 752 × 480 image gets the default fisheye and any other
-//! size a pinhole stand-in (pixel space). An unreadable image is an error for that file; the
+//! size an ideal pinhole at the image centre (pixel space). An unreadable image is an error for that file; the
 //! others are still processed. `--json` adds the per-frame time and, for a miss, the last stage a
 //! candidate reached.
 
@@ -23,8 +23,9 @@ pub struct DetectArgs {
     /// Height of the camera above the pad, m (sets the adaptive threshold's box size).
     #[arg(long)]
     pub height: Option<f64>,
-    /// Camera calibration: TOML (`K`, `D`, `image_width`, `image_height`), OpenCV YAML, or `mbzirc`
-    /// for the built-in MBZIRC 2017 calibration. Without it: the default fisheye for 752 × 480
+    /// Camera calibration: TOML (`K`, `distortion_model`, `D`, `image_width`, `image_height`),
+    /// OpenCV or ROS `camera_info` YAML (fisheye `equidistant`, pinhole `plumb_bob` or
+    /// `rational_polynomial`), or `mbzirc` for the built-in MBZIRC 2017 calibration. Without it: the default fisheye for 752 × 480
     /// images, and for any other size a pinhole of `--focal-px` at the image centre (pixel
     /// space: no 3-D position then).
     #[arg(long)]
@@ -63,14 +64,16 @@ struct FileJson<'a> {
     /// The detector's time on this frame, ms.
     time_ms: Option<f64>,
     /// The pad's centre in the camera frame (x right, y down, z along the optical axis), m: with
-    /// `--height` and a camera model that is not the pinhole stand-in (the pad plane `height`
+    /// `--height` and a calibrated camera model, not the pixel-space pinhole (the pad plane `height`
     /// ahead along the axis).
     pad_in_camera_m: Option<[f64; 3]>,
     /// For a miss: how far the best candidate got (`no_ring_candidate`, `ring_without_hole`,
     /// `cross_not_confirmed`).
     last_stage: Option<&'static str>,
-    /// The camera model used (`calibration`, `default_fisheye`, `pinhole_stand_in`).
+    /// The camera model used (`calibration`, `default_fisheye`, `pinhole_centred`).
     camera_model: &'static str,
+    /// Its lens model (`equidistant`, `plumb_bob`, `rational_polynomial`).
+    distortion_model: &'static str,
 }
 
 fn regime_name(r: Regime) -> &'static str {
@@ -143,9 +146,9 @@ impl Detectors {
                     }
                     None => {
                         let f = self.focal_px.unwrap_or(0.58 * f64::from(size.0));
-                        let c = FisheyeCamera::pinhole_stand_in(size.0, size.1, f)
+                        let c = FisheyeCamera::pinhole_centred(size.0, size.1, f)
                             .map_err(|e| format!("a pinhole of focal {f} px: {e}"))?;
-                        (c, "pinhole_stand_in")
+                        (c, "pinhole_centred")
                     }
                 };
                 let mut d = Detector::new(&DetectorConfig::default(), size.0, size.1)
@@ -225,10 +228,12 @@ pub fn run(args: &DetectArgs) -> ExitCode {
         let mut timing = None;
         let mut stage = None;
         let mut model = "calibration";
+        let mut distortion_model = "equidistant";
         let mut pad = None;
         let result = load_gray(path).and_then(|gray| {
             let (detector, camera, m) = detectors.for_image(&gray)?;
             model = m;
+            distortion_model = camera.distortion().model_name();
             let start = std::time::Instant::now();
             let found = detector
                 .try_detect(gray.as_raw(), args.height, &camera)
@@ -237,7 +242,7 @@ pub fn run(args: &DetectArgs) -> ExitCode {
             if found.is_none() {
                 stage = Some(last_stage(detector.last_attempts()));
             }
-            if let (Some(d), Some(h), false) = (&found, args.height, m == "pinhole_stand_in") {
+            if let (Some(d), Some(h), false) = (&found, args.height, m == "pinhole_centred") {
                 pad = camera.unproject(d.centre_px).and_then(|ray| {
                     (ray.z > 1e-6).then(|| {
                         let s = h / ray.z;
@@ -288,6 +293,7 @@ pub fn run(args: &DetectArgs) -> ExitCode {
                     pad_in_camera_m: pad,
                     last_stage: stage,
                     camera_model: model,
+                    distortion_model,
                 },
                 Err(e) => FileJson {
                     file: &name,
@@ -297,6 +303,7 @@ pub fn run(args: &DetectArgs) -> ExitCode {
                     pad_in_camera_m: None,
                     last_stage: None,
                     camera_model: model,
+                    distortion_model,
                 },
             };
             if !crate::json::print_versioned(&line) {

@@ -340,7 +340,7 @@ pub fn images(
                 eprintln!("error: --focal-px must be positive");
                 return ExitCode::from(2);
             }
-            match alight_vision::FisheyeCamera::pinhole_stand_in(w, h, focal_px) {
+            match alight_vision::FisheyeCamera::pinhole_centred(w, h, focal_px) {
                 Ok(c) => c,
                 Err(e) => {
                     eprintln!("error: the pinhole of --focal-px {focal_px}: {e}");

@@ -82,9 +82,9 @@ fn detect_processes_every_file_and_reports_bad_ones() {
         "a miss says how far it got: {}",
         lines[2]
     );
-    // Another size without a calibration: processed in pixel space (a pinhole stand-in).
+    // Another size without a calibration: processed in pixel space (an ideal pinhole).
     assert!(lines[3]["error"].is_null(), "{}", lines[3]);
-    assert_eq!(lines[3]["camera_model"], "pinhole_stand_in");
+    assert_eq!(lines[3]["camera_model"], "pinhole_centred");
     assert!(lines[0]["time_ms"].as_f64().unwrap() > 0.0);
     // The default fisheye and a height: the pad 4 m ahead, straight below.
     let p = &lines[0]["pad_in_camera_m"];
@@ -104,4 +104,68 @@ fn detect_processes_every_file_and_reports_bad_ones() {
     let line: serde_json::Value =
         serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap();
     assert!(line["error"].as_str().unwrap().contains("64×48"), "{line}");
+}
+
+/// A ROS `camera_info` calibration of a pinhole (`plumb_bob`) on a real 640 × 360 frame: the
+/// detection carries a 3-D position, and it projects back onto the detected centre through the
+/// same calibration.
+#[test]
+fn detect_reads_a_ros_pinhole_calibration() {
+    let dir = std::env::temp_dir().join(format!("alight-detect-ros-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let yaml = "image_width: 640\nimage_height: 360\ncamera_name: down\n\
+        camera_matrix:\n  rows: 3\n  cols: 3\n  data: [370.0, 0.0, 319.5, 0.0, 371.0, 179.5, 0.0, 0.0, 1.0]\n\
+        distortion_model: plumb_bob\n\
+        distortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [-0.05, 0.01, 0.001, -0.0005, 0.0]\n";
+    let cal_path = dir.join("down.yaml");
+    std::fs::write(&cal_path, yaml).unwrap();
+    let frame = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../data/mbzirc-real-sample/new_target_2/frame0503.jpg"
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_alight"))
+        .args(["detect", "--json", "--height", "3.0", "--camera"])
+        .arg(&cal_path)
+        .arg(frame)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let line: serde_json::Value =
+        serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap();
+    assert_eq!(line["distortion_model"], "plumb_bob", "{line}");
+    assert_eq!(line["camera_model"], "calibration");
+    let c = &line["detection"]["centre_px"];
+    let centre = [c[0].as_f64().unwrap(), c[1].as_f64().unwrap()];
+    let p = &line["pad_in_camera_m"];
+    let pad = alight_msgs::Vec3::new(
+        p[0].as_f64().unwrap(),
+        p[1].as_f64().unwrap(),
+        p[2].as_f64().unwrap(),
+    );
+    assert!((pad.z - 3.0).abs() < 1e-9, "{line}");
+    let camera = alight_vision::CameraCalibration::from_opencv_yaml(yaml)
+        .unwrap()
+        .to_camera()
+        .unwrap();
+    let back = camera.project(&pad).unwrap();
+    assert!(
+        (back[0] - centre[0]).hypot(back[1] - centre[1]) < 1e-6,
+        "{back:?} vs {centre:?}"
+    );
+    // Without the calibration the same frame is detected in pixel space: no 3-D position.
+    let out = Command::new(env!("CARGO_BIN_EXE_alight"))
+        .args(["detect", "--json", "--height", "3.0"])
+        .arg(frame)
+        .output()
+        .unwrap();
+    let line: serde_json::Value =
+        serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap();
+    assert!(
+        line["detection"].is_object() && line["pad_in_camera_m"].is_null(),
+        "{line}"
+    );
 }

@@ -234,7 +234,7 @@ impl CameraStandIn {
         let theta = d_c.z.clamp(-1.0, 1.0).acos();
         let i = self.camera.intrinsics();
         let f = 0.5 * (i.fx + i.fy);
-        let sigma_pixel_rad = sigma_px / (f * self.camera.dtheta_d(theta));
+        let sigma_pixel_rad = sigma_px / (f * self.camera.dradius(theta));
         let sigma_ang = sigma_pixel_rad.hypot(self.attitude_std_rad);
         let cos_alpha = ray.dir_w.z.abs();
         let sigma_m = range * sigma_ang * ((1.0 + 1.0 / (cos_alpha * cos_alpha)) / 2.0).sqrt();
@@ -368,7 +368,10 @@ mod tests {
         let cfg: CameraSensorConfig = toml::from_str(text).unwrap();
         assert!(cfg.problems().is_empty(), "{:?}", cfg.problems());
         let cam = CameraStandIn::new(&cfg, 1.0, 1.5, 3).unwrap();
-        assert_eq!(cam.camera().distortion(), alight_vision::MBZIRC_DISTORTION);
+        assert_eq!(
+            cam.camera().distortion(),
+            alight_vision::Distortion::KannalaBrandt(alight_vision::MBZIRC_DISTORTION)
+        );
         assert_eq!(cam.frame_period(), Time(16_666_667));
         let text = toml::to_string(&CameraSensorConfig::default()).unwrap();
         let back: CameraSensorConfig = toml::from_str(&text).unwrap();
