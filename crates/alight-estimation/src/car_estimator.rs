@@ -19,7 +19,9 @@ use crate::car_model::{
     LinearState, PHI,
 };
 use crate::filters::{FilterError, Innovation, Lkf, Ukf, UkfModel, UkfParams};
-use crate::predictor::{CarPrediction, CarPredictor, PredictionStart, PredictorConfig};
+use crate::predictor::{
+    CarPrediction, CarPredictor, PredictionStart, PredictorConfig, TrackEvidence,
+};
 use alight_msgs::road::{wrap_angle, Track};
 use alight_msgs::{check, CarState, PadDetection, Time};
 use nalgebra::{SMatrix, SVector, Vector2};
@@ -225,6 +227,10 @@ pub struct CarEstimator {
     filter: Option<Filter>,
     t_filter: Time,
     last_accepted: Time,
+    /// Exposure of the first detection of the current track (its confirmation window's first).
+    track_first: Time,
+    /// Detections the current track rests on (confirmation and accepted since).
+    track_detections: u32,
     rejections_in_a_row: u32,
     candidates: [PadDetection; CONFIRM_CAPACITY],
     candidate_count: usize,
@@ -247,6 +253,8 @@ impl CarEstimator {
             filter: None,
             t_filter: Time::ZERO,
             last_accepted: Time::ZERO,
+            track_first: Time::ZERO,
+            track_detections: 0,
             rejections_in_a_row: 0,
             candidates: [empty; CONFIRM_CAPACITY],
             candidate_count: 0,
@@ -356,6 +364,7 @@ impl CarEstimator {
             Ok(true) => {
                 self.stats.accepted += 1;
                 self.last_accepted = detection.t_capture;
+                self.track_detections = self.track_detections.saturating_add(1);
                 self.rejections_in_a_row = 0;
             }
             Ok(false) => {
@@ -414,6 +423,12 @@ impl CarEstimator {
                 t: self.t_filter,
                 q: *f.state(),
                 p: *f.covariance(),
+                evidence: TrackEvidence {
+                    span_s: (self.last_accepted - self.track_first)
+                        .as_secs_f64()
+                        .max(0.0),
+                    detections: self.track_detections,
+                },
             }),
             Filter::Lkf(f) => Some(PredictionStart::Linear {
                 t: self.t_filter,
@@ -466,7 +481,21 @@ impl CarEstimator {
                 if fit.velocity.norm() <= self.config.max_car_speed_mps
                     && fit.velocity_variance <= max_var
                 {
+                    let used_here = self.candidates[..self.candidate_count]
+                        .iter()
+                        .zip(&used)
+                        .filter(|(_, u)| **u);
+                    let first = used_here
+                        .clone()
+                        .map(|(c, _)| c.t_capture)
+                        .min()
+                        .unwrap_or(detection.t_capture);
+                    let n = used_here.count() as u32;
                     self.start_track(&fit, detection.t_capture, sigma);
+                    if self.filter.is_some() {
+                        self.track_first = first;
+                        self.track_detections = n;
+                    }
                 }
                 return;
             }

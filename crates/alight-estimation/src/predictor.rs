@@ -41,10 +41,39 @@ pub struct TrackPriorConfig {
     pub hold_speed: bool,
     /// The car's speed profile when the rules give it, as (from time s, speed m/s) steps in the
     /// mission's time (MBZIRC: 15 km/h, 10 km/h after 6 min, 5 km/h after 12 min). Empty:
-    /// unknown. With `hold_speed`, the prediction drives at the profile's speed: a speed estimated
-    /// from a second of detections is off by a few tenths of a m/s, which a chase coasting for
-    /// ten seconds at 50 km/h cannot afford.
+    /// unknown. With `hold_speed`, the profile is a *prior* on the speed, weighed against the
+    /// estimate by their variances (see `speed_prior_sigma_mps`): a speed estimated from a second
+    /// of detections is off by a few tenths of a m/s, which the profile corrects, while a car that
+    /// does not keep to the profile is followed at the speed it drives.
     pub speed_profile: Vec<[f64; 2]>,
+    /// How far the car's true speed may lie from the profile's (1 σ), m/s: the prior's weight is
+    /// σ_v² / (σ_v² + σ_prior²), σ_v² the estimate's speed variance; an estimate more than
+    /// `speed_prior_gate_sigma` combined σ from the profile refutes it (weight 0).
+    pub speed_prior_sigma_mps: f64,
+    /// The gate, in combined standard deviations, beyond which the estimate refutes the profile.
+    pub speed_prior_gate_sigma: f64,
+    /// Position noise (1 σ, m) behind the floor on the estimate's speed variance: a track of N
+    /// detections over T seconds cannot know the speed better than σ √(12 / N) / T (the slope of a
+    /// least-squares line), whatever its filter's covariance says.
+    pub speed_evidence_position_sigma_m: f64,
+}
+
+/// The speed a prediction drives at: the estimate `v_est` (variance `var_est`) fused with the
+/// profile's `v_prior` (1 σ `sigma_prior`) by inverse variance, unless the two differ by more
+/// than `gate` combined σ (then the estimate alone).
+pub fn fused_speed(v_est: f64, var_est: f64, v_prior: f64, sigma_prior: f64, gate: f64) -> f64 {
+    let var_prior = sigma_prior * sigma_prior;
+    let var_est = var_est.max(0.0);
+    if var_est.is_infinite() {
+        // No evidence on the speed at all: the profile is all there is.
+        return v_prior;
+    }
+    let combined = var_est + var_prior;
+    let diff = v_prior - v_est;
+    if combined.is_nan() || combined <= 0.0 || diff * diff > gate * gate * combined {
+        return v_est;
+    }
+    v_est + var_est / combined * diff
 }
 
 impl TrackPriorConfig {
@@ -66,6 +95,9 @@ impl Default for TrackPriorConfig {
             track_sigma_m: 0.25,
             hold_speed: true,
             speed_profile: Vec::new(),
+            speed_prior_sigma_mps: 0.3,
+            speed_prior_gate_sigma: 3.0,
+            speed_evidence_position_sigma_m: 0.25,
         }
     }
 }
@@ -118,6 +150,35 @@ impl PredictorConfig {
                 self.horizon_s
             ));
         }
+        if !(self.prior.speed_prior_sigma_mps > 0.0 && self.prior.speed_prior_sigma_mps <= 50.0) {
+            out.push(format!(
+                "{prefix}.prior.speed_prior_sigma_mps must be in (0, 50], got {}",
+                self.prior.speed_prior_sigma_mps
+            ));
+        }
+        if !(self.prior.speed_prior_gate_sigma > 0.0 && self.prior.speed_prior_gate_sigma <= 100.0)
+        {
+            out.push(format!(
+                "{prefix}.prior.speed_prior_gate_sigma must be in (0, 100], got {}",
+                self.prior.speed_prior_gate_sigma
+            ));
+        }
+        let ev = self.prior.speed_evidence_position_sigma_m;
+        if !(0.0..=10.0).contains(&ev) {
+            out.push(format!(
+                "{prefix}.prior.speed_evidence_position_sigma_m must be in [0, 10], got {ev}"
+            ));
+        }
+        if let Some(bad) = self
+            .prior
+            .speed_profile
+            .iter()
+            .find(|s| !(s[0].is_finite() && s[1].is_finite() && s[1].abs() <= 100.0))
+        {
+            out.push(format!(
+                "{prefix}.prior.speed_profile steps must be finite (time s, speed ≤ 100 m/s), got {bad:?}"
+            ));
+        }
         if !(self.prior.track_sigma_m > 0.0 && self.prior.track_sigma_m.is_finite()) {
             out.push(format!(
                 "{prefix}.prior.track_sigma_m must be > 0, got {}",
@@ -159,6 +220,36 @@ impl PredictedPoint {
     };
 }
 
+/// What a track rests on: how many detections over how long.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TrackEvidence {
+    /// Time from the track's first detection to its last, s.
+    pub span_s: f64,
+    /// Detections in the track.
+    pub detections: u32,
+}
+
+impl TrackEvidence {
+    /// Evidence enough that only the filter's covariance counts.
+    pub const AMPLE: TrackEvidence = TrackEvidence {
+        span_s: f64::INFINITY,
+        detections: u32::MAX,
+    };
+
+    /// The variance to give a speed estimate whose filter claims `var_filter`: at least that of a
+    /// least-squares slope through this many detections over this span with position noise
+    /// `position_sigma_m` (σ² · 12 / (N T²)); infinite below two detections or a zero span.
+    pub fn speed_variance(&self, var_filter: f64, position_sigma_m: f64) -> f64 {
+        let n = f64::from(self.detections);
+        let floor = if self.detections < 2 || self.span_s.is_nan() || self.span_s <= 0.0 {
+            f64::INFINITY
+        } else {
+            position_sigma_m * position_sigma_m * 12.0 / (n * self.span_s * self.span_s)
+        };
+        var_filter.max(if position_sigma_m > 0.0 { floor } else { 0.0 })
+    }
+}
+
 /// Where a prediction starts: an estimator's state and covariance at its time.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PredictionStart {
@@ -170,6 +261,8 @@ pub enum PredictionStart {
         q: CarLikeState,
         /// Covariance.
         p: SMatrix<f64, 6, 6>,
+        /// What the track rests on (weighs the estimated speed against a speed prior).
+        evidence: TrackEvidence,
     },
     /// The LKF's linear state (x, ẋ, ẍ, y, ẏ, ÿ).
     Linear {
@@ -321,7 +414,9 @@ impl CarPredictor {
         let n = (((end - t0).as_nanos() / step.as_nanos()) as usize + 2).clamp(2, MAX_POINTS);
         self.prediction.len = n;
         match start {
-            PredictionStart::CarLike { q, p, .. } => self.roll_car_like(t0, q, p, n),
+            PredictionStart::CarLike { q, p, evidence, .. } => {
+                self.roll_car_like(t0, q, p, evidence, n)
+            }
             PredictionStart::Linear { x, p, .. } => self.roll_linear(t0, x, p, n),
         }
     }
@@ -347,7 +442,14 @@ impl CarPredictor {
         }
     }
 
-    fn roll_car_like(&mut self, t0: Time, q0: &CarLikeState, p0: &SMatrix<f64, 6, 6>, n: usize) {
+    fn roll_car_like(
+        &mut self,
+        t0: Time,
+        q0: &CarLikeState,
+        p0: &SMatrix<f64, 6, 6>,
+        evidence: &TrackEvidence,
+        n: usize,
+    ) {
         let h = self.prediction.step.as_secs_f64();
         let prior = &self.config.prior;
         let mut regions = (self.uses_regions && prior.curvature)
@@ -359,7 +461,13 @@ impl CarPredictor {
         if prior.hold_speed && self.track.is_some() {
             q[A] = 0.0;
             if let Some(v) = prior.profile_speed(t0.as_secs_f64()) {
-                q[V] = v;
+                q[V] = fused_speed(
+                    q[V],
+                    evidence.speed_variance(p0[(V, V)], prior.speed_evidence_position_sigma_m),
+                    v,
+                    prior.speed_prior_sigma_mps,
+                    prior.speed_prior_gate_sigma,
+                );
             }
         }
         // Lateral variance at the start: nᵀ P_xy n with n the left normal of the heading.
@@ -464,6 +572,7 @@ mod tests {
             t: Time::ZERO,
             q: car_like_from_state(&c),
             p,
+            evidence: TrackEvidence::AMPLE,
         }
     }
 
@@ -552,5 +661,46 @@ mod tests {
         assert!(pr.is_due(Time::ZERO));
         pr.update(Time::ZERO, &start_on_track(&track, 3.0, 0.0));
         assert!(!pr.is_due(Time::from_millis(20)) && pr.is_due(Time::from_millis(34)));
+    }
+
+    #[test]
+    fn the_speed_prior_is_weighed_against_the_estimate() {
+        // A well-measured estimate near the profile: pulled toward it by the variances' ratio.
+        let v = fused_speed(4.0, 0.09, 4.2, 0.3, 3.0);
+        assert!((v - 4.1).abs() < 1e-12, "{v}");
+        // An uncertain estimate: the profile wins almost entirely.
+        assert!((fused_speed(3.0, 100.0, 4.2, 0.3, 30.0) - 4.2).abs() < 0.002);
+        // No evidence at all (infinite variance): the profile, not NaN.
+        assert_eq!(fused_speed(3.0, f64::INFINITY, 4.2, 0.3, 3.0), 4.2);
+        // A car well off the profile refutes it: the estimate alone (gate 3 σ of √0.18 ≈ 1.27).
+        assert_eq!(fused_speed(5.6, 0.09, 4.2, 0.3, 3.0), 5.6);
+        // A perfect estimate ignores the prior.
+        assert_eq!(fused_speed(5.0, 0.0, 4.2, 0.3, 3.0), 5.0);
+    }
+
+    #[test]
+    fn a_short_track_cannot_claim_a_precise_speed() {
+        let pos_sigma = 0.25;
+        // One detection, or none in time: nothing known of the speed.
+        let one = TrackEvidence {
+            span_s: 0.0,
+            detections: 1,
+        };
+        assert!(one.speed_variance(0.01, pos_sigma).is_infinite());
+        // 30 detections over 1 s: σ² 12 / (N T²) = 0.0625 · 12 / 30 = 0.025 above a filter's 0.001.
+        let second = TrackEvidence {
+            span_s: 1.0,
+            detections: 30,
+        };
+        assert!((second.speed_variance(0.001, pos_sigma) - 0.025).abs() < 1e-12);
+        // Ten times the span: a hundred times less, and the filter's larger claim stands.
+        let long = TrackEvidence {
+            span_s: 10.0,
+            detections: 30,
+        };
+        assert_eq!(long.speed_variance(0.01, pos_sigma), 0.01);
+        assert_eq!(TrackEvidence::AMPLE.speed_variance(0.003, pos_sigma), 0.003);
+        // With no position noise given, the floor is off.
+        assert_eq!(one.speed_variance(0.01, 0.0), 0.01);
     }
 }

@@ -93,6 +93,7 @@ mod tests {
                 t,
                 q,
                 p: SMatrix::zeros(),
+                evidence: alight_estimation::predictor::TrackEvidence::AMPLE,
             },
         );
         p.prediction().clone()

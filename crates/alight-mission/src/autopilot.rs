@@ -191,6 +191,7 @@ impl Autopilot {
                 .clamp(-1.0, 1.0)
                 .acos()
                 .to_degrees(),
+            car_accel_mps2: estimate.map_or(0.0, |e| e.accel.abs()),
         }
     }
 

@@ -67,6 +67,17 @@ pub struct MissionConfig {
     pub abort_height_m: f64,
     /// Abort the landing when the horizontal error grows beyond this, m.
     pub abort_error_m: f64,
+    /// Start the landing only while the car's estimated acceleration stays within this, m/s²
+    /// (a car changing speed leaves the descent behind or ahead of the pad).
+    pub land_max_car_accel_mps2: f64,
+    /// Abort the landing when the car's estimated acceleration passes this, m/s².
+    pub abort_car_accel_mps2: f64,
+    /// Abort the landing when the relative horizontal speed passes this, m/s (the roof's limit
+    /// across it is about 1.5 m/s).
+    pub abort_relative_speed_mps: f64,
+    /// Abort the landing when the UAV tilts more than this, degrees (the legs need the roof
+    /// within about 30°).
+    pub abort_tilt_deg: f64,
     /// The car counts as lost without an accepted detection for this long, s.
     pub lost_after_s: f64,
     /// A detection this recent means the car is seen again, s.
@@ -99,6 +110,10 @@ impl Default for MissionConfig {
             touchdown_confirm_s: 0.15,
             abort_height_m: 1.5,
             abort_error_m: 0.6,
+            land_max_car_accel_mps2: 0.3,
+            abort_car_accel_mps2: 0.6,
+            abort_relative_speed_mps: 1.2,
+            abort_tilt_deg: 28.0,
             lost_after_s: 1.0,
             reacquired_within_s: 0.2,
             safe_height_m: 6.0,
@@ -150,6 +165,10 @@ impl MissionConfig {
                 ("touchdown_confirm_s", self.touchdown_confirm_s),
                 ("abort_height_m", self.abort_height_m),
                 ("abort_error_m", self.abort_error_m),
+                ("land_max_car_accel_mps2", self.land_max_car_accel_mps2),
+                ("abort_car_accel_mps2", self.abort_car_accel_mps2),
+                ("abort_relative_speed_mps", self.abort_relative_speed_mps),
+                ("abort_tilt_deg", self.abort_tilt_deg),
                 ("lost_after_s", self.lost_after_s),
                 ("reacquired_within_s", self.reacquired_within_s),
                 ("safe_height_m", self.safe_height_m),

@@ -28,6 +28,8 @@ pub struct MachineInputs {
     pub touchdown: bool,
     /// Tilt of the UAV from level, degrees.
     pub tilt_deg: f64,
+    /// Magnitude of the car's estimated longitudinal acceleration, m/s² (the car changing speed).
+    pub car_accel_mps2: f64,
 }
 
 /// The next phase (Fig. 8). Order of the checks in each phase: success first, then loss, then
@@ -86,6 +88,7 @@ pub fn transition(phase: Phase, i: &MachineInputs, c: &MissionConfig) -> Phase {
             } else if i.horizontal_error_m <= c.land_within_m
                 && i.relative_speed_mps <= c.land_max_relative_speed_mps
                 && i.tilt_deg <= c.land_max_tilt_deg
+                && i.car_accel_mps2 <= c.land_max_car_accel_mps2
                 && i.straight_ahead
             {
                 Land
@@ -99,7 +102,12 @@ pub fn transition(phase: Phase, i: &MachineInputs, c: &MissionConfig) -> Phase {
             } else if lost
                 || i.height_m < c.abort_height_m
                 || i.horizontal_error_m > c.abort_error_m
+                || i.relative_speed_mps > c.abort_relative_speed_mps
+                || i.tilt_deg > c.abort_tilt_deg
+                || i.car_accel_mps2 > c.abort_car_accel_mps2
             {
+                // Supervised at every step of the descent: off the pad, too fast across it, too
+                // tilted for the roof, or the car changing speed under the UAV.
                 AscendAndRepeat
             } else {
                 Land
@@ -149,18 +157,21 @@ mod tests {
                             for &relative_speed_mps in &[0.1, 2.0] {
                                 for straight_ahead in [false, true] {
                                     for touchdown in [false, true] {
-                                        for &tilt_deg in &[5.0, 25.0] {
-                                            out.push(MachineInputs {
-                                                height_m,
-                                                at_target,
-                                                car_tracked,
-                                                detection_age_s,
-                                                horizontal_error_m,
-                                                relative_speed_mps,
-                                                straight_ahead,
-                                                touchdown,
-                                                tilt_deg,
-                                            });
+                                        for &tilt_deg in &[5.0, 25.0, 35.0] {
+                                            for &car_accel_mps2 in &[0.0, 0.45, 1.0] {
+                                                out.push(MachineInputs {
+                                                    height_m,
+                                                    at_target,
+                                                    car_tracked,
+                                                    detection_age_s,
+                                                    horizontal_error_m,
+                                                    relative_speed_mps,
+                                                    straight_ahead,
+                                                    touchdown,
+                                                    tilt_deg,
+                                                    car_accel_mps2,
+                                                });
+                                            }
                                         }
                                     }
                                 }
@@ -208,6 +219,18 @@ mod tests {
                         );
                         assert!(i.relative_speed_mps <= config.land_max_relative_speed_mps);
                         assert!(i.tilt_deg <= config.land_max_tilt_deg);
+                        assert!(i.car_accel_mps2 <= config.land_max_car_accel_mps2);
+                    }
+                    // The descent stays supervised: a landing going wrong is aborted unless the
+                    // legs are already on the roof.
+                    if phase == Land
+                        && !i.touchdown
+                        && (i.relative_speed_mps > config.abort_relative_speed_mps
+                            || i.tilt_deg > config.abort_tilt_deg
+                            || i.car_accel_mps2 > config.abort_car_accel_mps2
+                            || i.horizontal_error_m > config.abort_error_m)
+                    {
+                        assert_eq!(next, AscendAndRepeat, "{i:?}");
                     }
                     // Losing the car while following always leads to ascend-and-repeat.
                     if phase.follows_car()
@@ -263,6 +286,7 @@ mod tests {
             straight_ahead: false,
             touchdown: false,
             tilt_deg: 3.0,
+            car_accel_mps2: 0.0,
         };
         let mut p = Takeoff;
         let steps = [

@@ -65,6 +65,26 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "uav-vision-height-step",
         include_str!("../../../../scenarios/uav-vision-height-step.toml"),
     ),
+    (
+        "car-faster-than-rules",
+        include_str!("../../../../scenarios/car-faster-than-rules.toml"),
+    ),
+    (
+        "car-slower-than-rules",
+        include_str!("../../../../scenarios/car-slower-than-rules.toml"),
+    ),
+    (
+        "car-alternating-speed",
+        include_str!("../../../../scenarios/car-alternating-speed.toml"),
+    ),
+    (
+        "mbzirc2017-wind12-gusts",
+        include_str!("../../../../scenarios/mbzirc2017-wind12-gusts.toml"),
+    ),
+    (
+        "mbzirc2017-wind15-gusts",
+        include_str!("../../../../scenarios/mbzirc2017-wind15-gusts.toml"),
+    ),
 ];
 
 /// Names of the built-in scenarios.

@@ -1,0 +1,38 @@
+//! Missions the rules' numbers do not describe (issue 18): a car faster or slower than the speed
+//! profile the track prior holds, a car changing speed, strong gusty wind. A handful of seeds
+//! each, with margins; the 500-seed figures are in docs/results.md. Before the prediction learned
+//! the car's speed, a car 2 km/h off the profile landed in 0 of 100 trials.
+#![allow(clippy::unwrap_used)]
+
+use alight_harness::{Outcome, Scenario, Trial};
+
+fn outcomes(name: &str, seeds: std::ops::Range<u64>) -> Vec<Outcome> {
+    let scenario = Scenario::load(name).unwrap();
+    seeds
+        .map(|seed| Trial::new(&scenario, seed).unwrap().run().0.outcome)
+        .collect()
+}
+
+#[test]
+fn a_car_off_the_rules_speed_is_followed_and_landed_on() {
+    for name in ["car-faster-than-rules", "car-slower-than-rules"] {
+        let o = outcomes(name, 1..7);
+        assert!(o.iter().all(|o| *o == Outcome::Landed), "{name}: {o:?}");
+    }
+    // Changing speed every 30 s: no landing starts or continues while it does; at most one of
+    // eight may miss, none may fall off.
+    let o = outcomes("car-alternating-speed", 1..9);
+    let landed = o.iter().filter(|o| **o == Outcome::Landed).count();
+    assert!(landed >= 7, "{o:?}");
+    assert!(!o.contains(&Outcome::FellOff), "{o:?}");
+}
+
+#[test]
+fn gusty_strong_wind_lands_without_falling_off() {
+    // 12 m/s toward 60° with 3 m/s gusts: before the landing was supervised through the descent,
+    // 12 of 100 trials fell off tilted 30–35°. Six seeds: at most one may miss, none may fall.
+    let o = outcomes("mbzirc2017-wind12-gusts", 1..7);
+    let landed = o.iter().filter(|o| **o == Outcome::Landed).count();
+    assert!(landed >= 5, "{o:?}");
+    assert!(!o.contains(&Outcome::FellOff), "{o:?}");
+}
