@@ -256,16 +256,16 @@ fn following_a_car_on_a_curve_tracks_and_respects_bounds() {
 fn hessian_check_accepts_default_and_rejects_huge_cross_weight() {
     MpcTracker::new(&MpcConfig::default()).unwrap();
     let bad = MpcConfig {
-        velocity_acceleration_weight: 1e9,
+        velocity_acceleration_weight: 1e7,
         ..MpcConfig::default()
     };
     let Err(err) = MpcTracker::new(&bad) else {
-        panic!("a cross weight of 1e9 must be rejected")
+        panic!("a cross weight of 1e7 must be rejected")
     };
     assert!(matches!(err, MpcError::HessianNotPositiveDefinite { .. }));
     let msg = err.to_string();
     assert!(
-        msg.contains("mpc.velocity_acceleration_weight=1000000000"),
+        msg.contains("mpc.velocity_acceleration_weight=10000000"),
         "{msg}"
     );
     assert!(bad.validate().is_err());
@@ -276,6 +276,33 @@ fn hessian_check_accepts_default_and_rejects_huge_cross_weight() {
         ..MpcConfig::default()
     };
     MpcTracker::new(&literal).unwrap();
+    // Out of range: named, with the value.
+    for (cfg, key) in [
+        (
+            MpcConfig {
+                velocity_acceleration_weight: -1.0,
+                ..MpcConfig::default()
+            },
+            "mpc.velocity_acceleration_weight",
+        ),
+        (
+            MpcConfig {
+                position_weight: -5.0,
+                ..MpcConfig::default()
+            },
+            "mpc.position_weight",
+        ),
+        (
+            MpcConfig {
+                horizontal_max_speed_mps: 1e9,
+                ..MpcConfig::default()
+            },
+            "mpc.horizontal_max_speed_mps",
+        ),
+    ] {
+        let msg = cfg.validate().expect_err(key).to_string();
+        assert!(msg.contains(key), "{msg}");
+    }
 }
 
 #[test]
@@ -315,7 +342,7 @@ fn config_rejects_bad_fields_and_round_trips() {
     };
     assert_eq!(
         c.validate().unwrap_err().to_string(),
-        "mpc.max_descent_accel_mps2 must be finite and > 0, got 0"
+        "mpc.max_descent_accel_mps2 must be in (0, 50], got 0"
     );
     assert!(MpcTracker::new(&c).is_err());
     let json = r#"{"solver": "sequential", "horizontal_max_speed_mps": 5.0}"#;

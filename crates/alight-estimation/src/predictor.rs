@@ -453,7 +453,11 @@ impl CarPredictor {
         let h = self.prediction.step.as_secs_f64();
         let prior = &self.config.prior;
         let mut regions = (self.uses_regions && prior.curvature)
-            .then(|| CurvatureStateMachine::mbzirc2017(q0[X], q0[Y], q0[PHI]));
+            .then(|| self.track.as_ref().and_then(Track::figure8_geometry))
+            .flatten()
+            .map(|g| {
+                CurvatureStateMachine::new(g.radius_m, g.centre_distance_m, q0[X], q0[Y], q0[PHI])
+            });
         let mut q = *q0;
         if let Some(m) = &regions {
             q[K] = m.curvature();

@@ -17,7 +17,7 @@ use crate::scenario::{FollowSetpoint, Scenario, Task};
 use crate::trial::{Trial, TrialError, CONTROL_PERIOD};
 use alight_estimation::car_estimator::{CarTracker, EstimatorKind};
 use alight_msgs::Time;
-use alight_sim::track::{wrap, Track, TrackKind};
+use alight_sim::track::wrap;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -204,10 +204,10 @@ fn run_one(
     // (`alight eval uav-estimation` measures the UAV's).
     scenario.estimator.uav.source = alight_estimation::uav_state::UavStateSource::Truth;
     let c = &scenario.car;
-    let road = c
-        .known_in_advance
-        .then(|| Track::of_kind(c.track, c.straight_length_m));
-    let regions = c.track == TrackKind::Mbzirc2017;
+    let road = c.known_in_advance.then(|| c.track());
+    let regions = road
+        .as_ref()
+        .is_some_and(|t| t.figure8_geometry().is_some());
     let mut trackers: Vec<CarTracker> = VARIANTS
         .iter()
         .map(|&(_, kind, curvature, snap)| {

@@ -36,3 +36,32 @@ fn gusty_strong_wind_lands_without_falling_off() {
     assert!(landed >= 5, "{o:?}");
     assert!(!o.contains(&Outcome::FellOff), "{o:?}");
 }
+
+#[test]
+fn roads_from_data_are_driven_and_landed_on() {
+    // A closed circuit from surveyed points (CSV) and an open 2.1 km road from a map (GeoJSON in
+    // WGS 84): the spline through the points is the road the car drives and the prior knows.
+    let o = outcomes("road-harbour-circuit", 1..7);
+    assert!(o.iter().all(|o| *o == Outcome::Landed), "{o:?}");
+    // The open road passes the UAV once: at most one of six may miss, none may fall off.
+    let o = outcomes("road-desert-geojson", 1..7);
+    let landed = o.iter().filter(|o| **o == Outcome::Landed).count();
+    assert!(landed >= 5, "{o:?}");
+    assert!(!o.contains(&Outcome::FellOff), "{o:?}");
+}
+
+#[test]
+fn a_figure8_of_another_size_is_landed_on() {
+    // Loops of 25 m radius whose straights cross at 60° (the rules: 16 m, ≈ 88°): the curvature
+    // machine and the regions follow the geometry the scenario gives.
+    let text = "task = \"mission\"\n[car]\ntrack = \"figure8\"\n\
+                [car.figure8]\nloop_radius_m = 25.0\ncrossing_angle_deg = 60.0\n";
+    let scenario = Scenario::from_toml(text, "figure8-25m-60deg").unwrap();
+    let track = scenario.car.track();
+    let g = track.figure8_geometry().unwrap();
+    assert!((g.radius_m - 25.0).abs() < 1e-9 && (g.centre_distance_m - 50.0).abs() < 1e-6);
+    let landed = (1..7)
+        .filter(|&seed| Trial::new(&scenario, seed).unwrap().run().0.outcome == Outcome::Landed)
+        .count();
+    assert!(landed >= 5, "{landed} of 6");
+}

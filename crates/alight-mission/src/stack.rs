@@ -13,7 +13,6 @@ use alight_control::mpc::MpcConfig;
 use alight_control::so3::So3Config;
 use alight_estimation::car_estimator::CarEstimatorConfig;
 use alight_msgs::check;
-use alight_msgs::road::{Track, TrackKind};
 
 use alight_vision::{CameraConfig, PatternGeometry, PerceptionConfig};
 use serde::{Deserialize, Serialize};
@@ -91,32 +90,10 @@ impl Default for AirframeConfig {
     }
 }
 
-/// The road, when it is known in advance (`[road]`): the track prior uses it.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RoadConfig {
-    /// Which road.
-    pub track: TrackKind,
-    /// Length of a straight road, m (ignored by the others).
-    #[serde(default = "default_straight_length_m")]
-    pub straight_length_m: f64,
-}
-
-fn default_straight_length_m() -> f64 {
-    2000.0
-}
-
-impl RoadConfig {
-    /// The road's geometry.
-    pub fn track(&self) -> Track {
-        Track::of_kind(self.track, self.straight_length_m)
-    }
-
-    /// Whether the track prior's five curvature regions of the MBZIRC 2017 figure 8 apply.
-    pub fn has_regions(&self) -> bool {
-        self.track == TrackKind::Mbzirc2017
-    }
-}
+/// The road, when it is known in advance (`[road]`): the track prior uses it. The same
+/// description as the world's `[car]` road keys (`track`, `straight_length_m`, `[figure8]`,
+/// `[path]`), its points resolved.
+pub type RoadConfig = alight_msgs::road_spec::RoadSpec;
 
 /// The whole stack's configuration (module docs). Its default: the paper's values, the road
 /// unknown.
@@ -209,6 +186,13 @@ impl StackConfig {
                 }
             });
         }
+        if let Some(p) = alight_vision::camera_size_problem(
+            "camera.intrinsics",
+            self.camera.intrinsics.image_width,
+            self.camera.intrinsics.image_height,
+        ) {
+            out.push(p);
+        }
         let o = self.camera.mount.offset_b;
         if !(o.iter().all(|c| c.is_finite()) && o.norm() <= 5.0) {
             out.push(format!(
@@ -223,7 +207,7 @@ impl StackConfig {
                 p.height_m
             ));
         }
-        check::positive(
+        check::positive_at_most(
             "pad",
             &[
                 ("square_side_m", p.square_side_m),
@@ -232,6 +216,7 @@ impl StackConfig {
                 ("bar_width_m", p.bar_width_m),
                 ("cross_length_m", p.cross_length_m),
             ],
+            alight_vision::detector::MAX_PATTERN_SIZE_M,
             &mut out,
         );
         if p.ring_outer_diameter_m > p.square_side_m
@@ -275,6 +260,8 @@ impl StackConfig {
                     "road.straight_length_m must be in (0, 100000], got {}",
                     r.straight_length_m
                 ));
+            } else {
+                out.extend(r.problems("road"));
             }
         }
         out
@@ -283,12 +270,13 @@ impl StackConfig {
     /// The car tracker (estimator and predictor) of this stack: its estimator configuration on
     /// the pad's height, with the road's prior when the road is known.
     pub fn car_tracker(&self) -> alight_estimation::car_estimator::CarTracker {
-        let road = self.road.as_ref();
-        alight_estimation::car_estimator::CarTracker::new(
-            &self.estimator_on_pad(),
-            road.map(|r| r.track()),
-            road.is_some_and(|r| r.has_regions()),
-        )
+        // A road that fails `problems` gives no prior (a validated configuration always has one).
+        let track = self.road.as_ref().and_then(|r| r.track().ok());
+        // The five curvature regions fit any figure 8 (the track carries its geometry).
+        let regions = track
+            .as_ref()
+            .is_some_and(|t| t.figure8_geometry().is_some());
+        alight_estimation::car_estimator::CarTracker::new(&self.estimator_on_pad(), track, regions)
     }
 
     /// The estimator configuration with the pad's height (`[pad]`) filled in.
@@ -308,14 +296,12 @@ impl StackConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use alight_msgs::road::TrackKind;
 
     #[test]
     fn defaults_are_valid_and_round_trip() {
         let c = StackConfig {
-            road: Some(RoadConfig {
-                track: TrackKind::Mbzirc2017,
-                straight_length_m: 2000.0,
-            }),
+            road: Some(RoadConfig::of_kind(TrackKind::Mbzirc2017, 2000.0)),
             ..StackConfig::default()
         };
         assert!(c.problems().is_empty(), "{:?}", c.problems());

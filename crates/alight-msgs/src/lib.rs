@@ -20,6 +20,8 @@ mod detection;
 pub mod history;
 mod reference;
 pub mod road;
+pub mod road_spec;
+pub mod road_spline;
 pub mod sensors;
 mod state;
 mod time;

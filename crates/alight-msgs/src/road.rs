@@ -115,6 +115,40 @@ pub enum TrackKind {
     /// A closed smooth road whose curvature varies everywhere (radius 15–86 m, ≈ 188 m a lap),
     /// unknown to the track prior.
     SplineRoad,
+    /// A figure 8 of any size: loop radius and crossing angle or straight length
+    /// ([`crate::road_spec::Figure8Config`]).
+    Figure8,
+    /// A road through given points (a polyline from CSV or GeoJSON, smoothed by a C² cubic
+    /// spline), open or closed ([`crate::road_spec::PathConfig`]).
+    Path,
+}
+
+/// The two numbers that fix a figure 8 of two loops joined by two straights crossing at the
+/// origin, tangent to both loops.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Figure8Geometry {
+    /// Loop radius, m.
+    pub radius_m: f64,
+    /// Distance of each loop's centre from the crossing, along ±x, m.
+    pub centre_distance_m: f64,
+}
+
+impl Figure8Geometry {
+    /// The MBZIRC 2017 rules' figure 8.
+    pub const MBZIRC2017: Figure8Geometry = Figure8Geometry {
+        radius_m: MBZIRC_RADIUS_M,
+        centre_distance_m: MBZIRC_CENTRE_X_M,
+    };
+
+    /// The angle between the two straights at the crossing, rad: 2 asin(R / c).
+    pub fn crossing_angle(&self) -> f64 {
+        2.0 * (self.radius_m / self.centre_distance_m).asin()
+    }
+
+    /// Each straight's length, tangent point to tangent point, m: 2 √(c² − R²).
+    pub fn straight_length_m(&self) -> f64 {
+        2.0 * (self.centre_distance_m.powi(2) - self.radius_m.powi(2)).sqrt()
+    }
 }
 
 /// A road: closed (a loop) or open.
@@ -126,24 +160,22 @@ pub struct Track {
     spacing: f64,
     length: f64,
     closed: bool,
+    /// The figure 8's parameters, when the road is one (the track prior's curvature regions).
+    figure8: Option<Figure8Geometry>,
 }
 
 impl Track {
-    /// The road of `kind`; `straight_length_m` is used by [`TrackKind::Straight`].
-    pub fn of_kind(kind: TrackKind, straight_length_m: f64) -> Self {
-        match kind {
-            TrackKind::Mbzirc2017 => Track::mbzirc2017(),
-            TrackKind::Straight => Track::from_segments(
-                &[Segment::Line {
-                    x0: -straight_length_m / 2.0,
-                    y0: 0.0,
-                    heading: 0.0,
-                    length: straight_length_m,
-                }],
-                false,
-            ),
-            TrackKind::SplineRoad => Track::spline_road(),
-        }
+    /// A straight road of `length` m along +x, centred on the origin.
+    pub fn straight(length: f64) -> Self {
+        Track::from_segments(
+            &[Segment::Line {
+                x0: -length / 2.0,
+                y0: 0.0,
+                heading: 0.0,
+                length,
+            }],
+            false,
+        )
     }
 
     /// From analytic segments, each starting where the previous ends.
@@ -222,17 +254,35 @@ impl Track {
             spacing,
             length,
             closed,
+            figure8: None,
         }
+    }
+
+    /// Built from samples already spaced `spacing` apart along the arc length (the last to the
+    /// first too, on a loop): for the road builders of this crate.
+    pub(crate) fn from_spaced_samples(
+        samples: Vec<TrackPoint>,
+        spacing: f64,
+        length: f64,
+        closed: bool,
+    ) -> Self {
+        Track::from_samples(samples, spacing, length, closed)
     }
 
     /// The MBZIRC 2017 figure 8, starting at the origin heading north-east.
     pub fn mbzirc2017() -> Self {
-        let (r, c) = (MBZIRC_RADIUS_M, MBZIRC_CENTRE_X_M);
-        let alpha = (r / c).asin(); // heading of the straights, ≈ 44.1°
+        Track::figure8(Figure8Geometry::MBZIRC2017)
+    }
+
+    /// The figure 8 of `geometry` (the caller checks R < c), starting at the origin heading
+    /// along the straight that leaves toward the loop at +x.
+    pub fn figure8(geometry: Figure8Geometry) -> Self {
+        let (r, c) = (geometry.radius_m, geometry.centre_distance_m);
+        let alpha = (r / c).asin(); // heading of the straights, ≈ 44.1° for MBZIRC
         let half = (c * c - r * r).sqrt(); // origin → tangent point, ≈ 16.5 m
         let beta = (r / c).acos(); // tangent point seen from a centre, off the origin direction
         let arc = (TAU - 2.0 * beta) * r;
-        Track::from_segments(
+        let mut track = Track::from_segments(
             &[
                 Segment::Line {
                     x0: 0.0,
@@ -270,7 +320,14 @@ impl Track {
                 },
             ],
             true,
-        )
+        );
+        track.figure8 = Some(geometry);
+        track
+    }
+
+    /// The figure 8's parameters, when the road is one.
+    pub fn figure8_geometry(&self) -> Option<Figure8Geometry> {
+        self.figure8
     }
 
     /// The `spline-road` track: x = 36 cos t + 4 cos 2t − 4, y = 22 sin t + 3 sin 2t + sin 3t.
@@ -299,12 +356,23 @@ impl Track {
             // Keep sample 0 at the same place: the loop starts where it started before.
             samples.rotate_right(1);
         }
-        Track::from_samples(samples, self.spacing, self.length, self.closed)
+        let mut track = Track::from_samples(samples, self.spacing, self.length, self.closed);
+        track.figure8 = self.figure8;
+        track
     }
 
     /// Total length, m.
     pub fn length(&self) -> f64 {
         self.length
+    }
+
+    /// Arc length and curvature of the sample that turns hardest (None on an empty road).
+    pub fn sharpest_turn(&self) -> Option<(f64, f64)> {
+        self.samples
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.curvature.abs().total_cmp(&b.1.curvature.abs()))
+            .map(|(i, p)| (i as f64 * self.spacing, p.curvature))
     }
 
     /// Whether the road is a loop.
@@ -518,7 +586,7 @@ mod tests {
         for t in [
             Track::mbzirc2017(),
             Track::spline_road(),
-            Track::of_kind(TrackKind::Straight, 100.0),
+            Track::straight(100.0),
         ] {
             for i in 0..300 {
                 let s = (i as f64 * 0.61).min(t.length() - 1.0);

@@ -10,6 +10,7 @@
 
 use crate::rng::{stream, Stream};
 use crate::track::{wrap, Track, TrackKind};
+use alight_msgs::road_spec::{Figure8Config, PathConfig, RoadSpec};
 use alight_msgs::{check, CarState, Time, Trajectory, TrajectorySample, Vec3};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -43,6 +44,10 @@ pub struct CarConfig {
     pub track: TrackKind,
     /// Length of a straight road, m.
     pub straight_length_m: f64,
+    /// A figure 8 of any size (`track = "figure8"`).
+    pub figure8: Figure8Config,
+    /// A road through points, from a CSV or GeoJSON file or given inline (`track = "path"`).
+    pub path: PathConfig,
     /// Speed profile (MBZIRC 2017: 15 km/h, 10 km/h after 6 min, 5 km/h after 12 min).
     pub speed_profile: Vec<SpeedStep>,
     /// Longitudinal acceleration limit, m/s².
@@ -63,12 +68,32 @@ pub struct CarConfig {
     pub steering_noise_time_constant_s: f64,
 }
 
+impl CarConfig {
+    /// The road, as the world and (when known in advance) the stack describe it.
+    pub fn road(&self) -> RoadSpec {
+        RoadSpec {
+            track: self.track,
+            straight_length_m: self.straight_length_m,
+            figure8: self.figure8.clone(),
+            path: self.path.clone(),
+        }
+    }
+
+    /// The road's geometry. A configuration that passed [`CarConfig::problems`] always has one;
+    /// otherwise the rules' figure 8 stands in.
+    pub fn track(&self) -> Track {
+        self.road().track().unwrap_or_else(|_| Track::mbzirc2017())
+    }
+}
+
 impl Default for CarConfig {
     fn default() -> Self {
         let kmh = |from_s: f64, speed_kmh: f64| SpeedStep { from_s, speed_kmh };
         CarConfig {
             track: TrackKind::Mbzirc2017,
             straight_length_m: 2000.0,
+            figure8: Figure8Config::default(),
+            path: PathConfig::default(),
             speed_profile: vec![kmh(0.0, 15.0), kmh(360.0, 10.0), kmh(720.0, 5.0)],
             max_accel_mps2: 1.0,
             start: CarStart::Random,
@@ -107,7 +132,6 @@ impl CarConfig {
             "car",
             &[
                 ("max_accel_mps2", self.max_accel_mps2),
-                ("straight_length_m", self.straight_length_m),
                 ("steering_time_constant_s", self.steering_time_constant_s),
                 (
                     "steering_noise_time_constant_s",
@@ -116,6 +140,16 @@ impl CarConfig {
             ],
             &mut out,
         );
+        // The road: a straight's length bounds its samples as the stack's does; a figure 8's
+        // parameters and a path's points are checked by building the road.
+        if !(self.straight_length_m > 0.0 && self.straight_length_m <= 100_000.0) {
+            out.push(format!(
+                "car.straight_length_m must be in (0, 100000], got {}",
+                self.straight_length_m
+            ));
+        } else {
+            out.extend(self.road().problems("car"));
+        }
         if !(0.0..=5.0).contains(&self.pad_height_m) {
             out.push(format!(
                 "car.pad_height_m must be in [0, 5], got {}",
@@ -155,7 +189,7 @@ pub struct CarTrajectory {
 impl CarTrajectory {
     /// Drive the car for `duration` with the model stepped every `period`.
     pub fn simulate(config: &CarConfig, seed: u64, duration: Time, period: Time) -> Self {
-        let base = Track::of_kind(config.track, config.straight_length_m);
+        let base = config.track();
         let mut start_rng = stream(seed, Stream::CarStart);
         let (track, s0) = match config.start {
             CarStart::Fixed => (base, config.start_arclength_m),

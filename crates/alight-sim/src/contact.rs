@@ -42,17 +42,30 @@ impl ContactConfig {
     /// Problems with the values, each naming its key.
     pub fn problems(&self) -> Vec<String> {
         let mut out = Vec::new();
-        check::positive(
+        check::positive_at_most(
             "contact",
             &[
                 ("car_length_m", self.car_length_m),
                 ("car_width_m", self.car_width_m),
                 ("pad_size_m", self.pad_size_m),
+            ],
+            30.0,
+            &mut out,
+        );
+        check::positive_at_most(
+            "contact",
+            &[
                 ("leg_length_m", self.leg_length_m),
                 ("max_vertical_speed_mps", self.max_vertical_speed_mps),
                 ("max_horizontal_speed_mps", self.max_horizontal_speed_mps),
-                ("max_tilt_deg", self.max_tilt_deg),
             ],
+            10.0,
+            &mut out,
+        );
+        check::positive_at_most(
+            "contact",
+            &[("max_tilt_deg", self.max_tilt_deg)],
+            90.0,
             &mut out,
         );
         if self.pad_size_m > self.car_width_m.min(self.car_length_m) {

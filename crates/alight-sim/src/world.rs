@@ -104,7 +104,7 @@ impl WorldConfig {
 
     /// The road the car drives.
     pub fn track(&self) -> Track {
-        Track::of_kind(self.car.track, self.car.straight_length_m)
+        self.car.track()
     }
 
     /// Every out-of-range value, each message naming its key.
@@ -142,7 +142,11 @@ impl WorldConfig {
             }
         }
         if let Err(e) = self.render_config().validate() {
-            out.push(format!("vision.render: {e}"));
+            // The renderer names its keys `render.…`: in a scenario they are `vision.render.…`.
+            out.push(match e.strip_prefix("render.") {
+                Some(rest) => format!("vision.render.{rest}"),
+                None => format!("vision.render: {e}"),
+            });
         }
         let pad = self.pad();
         if pad.ring_outer_diameter_m > pad.size_m {

@@ -50,6 +50,9 @@ pub use fisheye::{
     DEFAULT_WIDTH_PX, MBZIRC_DISTORTION, MBZIRC_MAX_THETA_D_RAD,
 };
 pub use mount::{CameraMount, Ray};
-pub use perception::{CameraConfig, FrameOutcome, Perception, PerceptionConfig, PerceptionStats};
+pub use perception::{
+    camera_size_problem, CameraConfig, FrameOutcome, Perception, PerceptionConfig, PerceptionStats,
+    MAX_CAMERA_PIXELS,
+};
 pub use radtan::{RadialTangential, UNDISTORT_TOLERANCE};
 pub use table::UndistortionTable;

@@ -49,6 +49,24 @@ impl Default for PerceptionConfig {
     }
 }
 
+/// The largest camera image a configuration may give: 4096 × 4096 pixels (16.8 MP; each side
+/// 16..=8192, the detector's limits). The renderer, the undistortion tables and the detector hold
+/// a few tens of bytes per pixel, so this bounds a trial's memory.
+pub const MAX_CAMERA_PIXELS: u64 = 4096 * 4096;
+
+/// The problem with a camera image of `width × height` pixels for a configuration (`key` names
+/// the calibration), if any: each side in 16..=8192 and at most [`MAX_CAMERA_PIXELS`] in all.
+pub fn camera_size_problem(key: &str, width: u32, height: u32) -> Option<String> {
+    let pixels = u64::from(width) * u64::from(height);
+    let sides = (16..=8192).contains(&width) && (16..=8192).contains(&height);
+    (!sides || pixels > MAX_CAMERA_PIXELS).then(|| {
+        format!(
+            "{key}: image_width × image_height must be at most 4096 × 4096 = {MAX_CAMERA_PIXELS} \
+             pixels, each side in [16, 8192], got {width} × {height}"
+        )
+    })
+}
+
 impl PerceptionConfig {
     /// Problems with the values, each naming its key under `prefix`.
     pub fn problems(&self, prefix: &str) -> Vec<String> {
@@ -59,8 +77,11 @@ impl PerceptionConfig {
                 self.state_history_s
             ));
         }
-        if let Err(e) = self.detector.validate() {
-            out.push(format!("{prefix}.detector.{e}"));
+        // The pattern is not a key of this table (a stack states it in `[pad]`, checked there).
+        for (key, reason) in self.detector.problems() {
+            if !key.starts_with("pattern.") {
+                out.push(format!("{prefix}.detector.{key}: {reason}"));
+            }
         }
         out
     }

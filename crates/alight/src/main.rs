@@ -495,7 +495,14 @@ fn main() -> ExitCode {
                 };
                 result.map(|(report, _)| report).map_err(|e| e.to_string())
             };
-            campaign::run_campaign_cli(&args, &run, &scenario.name)
+            // What the results depend on besides the seed: the resolved scenario (after
+            // `--camera`), the camera, this version.
+            let fingerprint = campaign::Fingerprint::new(
+                &scenario.name,
+                &scenario.to_toml(),
+                scenario.vision.source.name(),
+            );
+            campaign::run_campaign_cli(&args, &run, &fingerprint)
         }
         Command::Detect(args) => detect::run(&args),
         Command::Config { scenario, stack } => config::print(&scenario, stack),

@@ -141,37 +141,25 @@ impl MpcConfig {
     }
 
     pub(crate) fn validate_fields(&self) -> Result<(), MpcError> {
-        let nonneg = "finite and >= 0";
-        let pos = "finite and > 0";
-        check(
-            "mpc.position_weight",
-            self.position_weight,
-            self.position_weight >= 0.0,
-            nonneg,
-        )?;
-        check(
-            "mpc.velocity_weight",
-            self.velocity_weight,
-            self.velocity_weight >= 0.0,
-            nonneg,
-        )?;
-        check(
-            "mpc.acceleration_weight",
-            self.acceleration_weight,
-            self.acceleration_weight >= 0.0,
-            nonneg,
-        )?;
-        check(
-            "mpc.velocity_acceleration_weight",
-            self.velocity_acceleration_weight,
-            true,
-            "finite",
-        )?;
+        let weight = "in [0, 1e7]";
+        for (field, value) in [
+            ("mpc.position_weight", self.position_weight),
+            ("mpc.velocity_weight", self.velocity_weight),
+            ("mpc.acceleration_weight", self.acceleration_weight),
+            // The cross term: the paper's 800; a negative one would reward velocity and
+            // acceleration errors of opposite signs.
+            (
+                "mpc.velocity_acceleration_weight",
+                self.velocity_acceleration_weight,
+            ),
+        ] {
+            check(field, value, (0.0..=1e7).contains(&value), weight)?;
+        }
         check(
             "mpc.jerk_weight",
             self.jerk_weight,
-            self.jerk_weight > 0.0,
-            pos,
+            self.jerk_weight > 0.0 && self.jerk_weight <= 1e7,
+            "in (0, 1e7]",
         )?;
         let bounds = [
             (
@@ -186,11 +174,16 @@ impl MpcConfig {
             ("mpc.max_ascent_accel_mps2", self.max_ascent_accel_mps2),
             ("mpc.max_descent_speed_mps", self.max_descent_speed_mps),
             ("mpc.max_descent_accel_mps2", self.max_descent_accel_mps2),
-            ("mpc.max_heading_rate_radps", self.max_heading_rate_radps),
         ];
         for (field, value) in bounds {
-            check(field, value, value > 0.0, pos)?;
+            check(field, value, value > 0.0 && value <= 50.0, "in (0, 50]")?;
         }
+        check(
+            "mpc.max_heading_rate_radps",
+            self.max_heading_rate_radps,
+            self.max_heading_rate_radps > 0.0 && self.max_heading_rate_radps <= 20.0,
+            "in (0, 20]",
+        )?;
         check(
             "mpc.positioning_accel_margin",
             self.positioning_accel_margin,
@@ -249,7 +242,7 @@ mod tests {
         let msg = c.validate().expect_err("must fail").to_string();
         assert_eq!(
             msg,
-            "mpc.horizontal_max_speed_mps must be finite and > 0, got -1"
+            "mpc.horizontal_max_speed_mps must be in (0, 50], got -1"
         );
         let c = MpcConfig {
             jerk_weight: f64::NAN,

@@ -85,7 +85,32 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "mbzirc2017-wind15-gusts",
         include_str!("../../../../scenarios/mbzirc2017-wind15-gusts.toml"),
     ),
+    (
+        "road-harbour-circuit",
+        include_str!("../../../../scenarios/road-harbour-circuit.toml"),
+    ),
+    (
+        "road-desert-geojson",
+        include_str!("../../../../scenarios/road-desert-geojson.toml"),
+    ),
 ];
+
+/// Road files the built-in scenarios name (`car.path.file`), by their path under `scenarios/`.
+pub const ROAD_FILES: &[(&str, &str)] = &[
+    (
+        "roads/harbour-circuit.csv",
+        include_str!("../../../../scenarios/roads/harbour-circuit.csv"),
+    ),
+    (
+        "roads/desert-road.geojson",
+        include_str!("../../../../scenarios/roads/desert-road.geojson"),
+    ),
+];
+
+/// The text of a road file a built-in scenario names.
+pub fn road_file(path: &str) -> Option<&'static str> {
+    ROAD_FILES.iter().find(|(n, _)| *n == path).map(|(_, t)| *t)
+}
 
 /// Names of the built-in scenarios.
 pub fn names() -> Vec<&'static str> {

@@ -14,13 +14,17 @@
 //! `[airframe]` give them ([`beliefs`]).
 //!
 //! Every table is `#[serde(default, deny_unknown_fields)]`: a missing key takes the documented
-//! default (the paper's values, an F550-class hexacopter; an empty file is the default mission),
-//! an unknown key is an error naming it, a key that stated a fact twice names where it lives now
-//! ([`moved`]).
+//! default (the paper's values, an F550-class hexacopter; a file without `task` flies the
+//! mission), an unknown key is an error naming it, a key that stated a fact twice names where it
+//! lives now ([`moved`]). An empty file (no key at all) is an error. Every value is checked: no NaN
+//! or infinity anywhere, arrays as long as their key holds ([`input`]), and each key's range
+//! (the `problems` of each table's struct), each message naming its dotted key.
 
 pub mod beliefs;
 pub mod builtin;
+pub mod input;
 pub mod moved;
+pub mod road_file;
 pub mod tasks;
 
 pub use beliefs::{AirframeBelief, BeliefOverride, PadBelief};
@@ -30,7 +34,7 @@ use alight_control::attitude::AttitudeGains;
 use alight_control::mpc::MpcConfig;
 use alight_control::so3::So3Config;
 use alight_estimation::car_estimator::CarEstimatorConfig;
-use alight_mission::{AirframeConfig, MissionConfig, PadConfig, RoadConfig, StackConfig};
+use alight_mission::{AirframeConfig, MissionConfig, PadConfig, StackConfig};
 use alight_render::RenderConfig;
 use alight_sim::car::CarConfig;
 use alight_sim::contact::ContactConfig;
@@ -187,6 +191,15 @@ pub enum ScenarioError {
         /// Where the fact lives now.
         message: &'static str,
     },
+    /// A text without a single key (an empty or blank file): never a hidden default task.
+    #[error(
+        "scenario {origin} is empty: it sets no key (give at least `name` and `task`; the default \
+         mission is the built-in `mbzirc2017`)"
+    )]
+    Empty {
+        /// File or built-in name.
+        origin: String,
+    },
     /// Values out of range.
     #[error("scenario {origin}: {}", problems.join("; "))]
     Invalid {
@@ -200,6 +213,45 @@ pub enum ScenarioError {
     Unknown(String),
 }
 
+/// Where the road files a scenario names are found.
+enum RoadFiles {
+    /// Files relative to this directory (a scenario file's).
+    Dir(std::path::PathBuf),
+    /// The files shipped with the built-in scenarios.
+    Builtin,
+}
+
+impl RoadFiles {
+    /// Reads `path.file` into `path.points_m` (and empties `file`), or says why it cannot, naming
+    /// the key.
+    fn resolve(&self, path: &mut alight_msgs::road_spec::PathConfig) -> Result<(), String> {
+        if path.file.is_empty() {
+            return Ok(());
+        }
+        let name = path.file.clone();
+        let fail = |e: String| format!("car.path.file `{name}`: {e}");
+        if !path.points_m.is_empty() {
+            return Err(fail(
+                "give the road as a file or as car.path.points_m, not both".to_string(),
+            ));
+        }
+        let format = road_file::RoadFormat::of_path(&name).map_err(fail)?;
+        let text = match self {
+            RoadFiles::Builtin => builtin::road_file(&name)
+                .map(str::to_string)
+                .ok_or_else(|| fail("not a road file shipped with alight".to_string()))?,
+            RoadFiles::Dir(dir) => alight_msgs::check::read_text_limited(
+                &dir.join(&name),
+                alight_msgs::check::MAX_INPUT_FILE_BYTES,
+            )
+            .map_err(|e| fail(e.to_string()))?,
+        };
+        path.points_m = road_file::read_points(&text, format, path.origin).map_err(fail)?;
+        path.file.clear();
+        Ok(())
+    }
+}
+
 /// Names of the built-in scenarios.
 pub fn builtin_names() -> Vec<&'static str> {
     builtin::names()
@@ -207,26 +259,60 @@ pub fn builtin_names() -> Vec<&'static str> {
 
 impl Scenario {
     /// Parse and validate TOML text; `origin` names it in errors.
+    ///
+    /// In order: TOML syntax (the message gives the line and column); an empty text (no key at
+    /// all) is an error, not a hidden default; keys that moved; types and unknown keys (line and
+    /// column again); then every value: no NaN or infinity anywhere, arrays exactly as long as
+    /// their key holds, and each key's range ([`Scenario::problems`]).
+    ///
+    /// A road file (`car.path.file`) is read relative to the current directory; see
+    /// [`Scenario::load`] for files relative to the scenario's.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ScenarioError> {
-        let scenario: Scenario = match toml::from_str(text) {
-            Ok(s) => s,
-            Err(e) => {
-                if let Ok(table) = text.parse::<toml::Table>() {
-                    if let Some((key, message)) = moved::find_moved_key(&table) {
-                        return Err(ScenarioError::Moved {
-                            origin: origin.to_string(),
-                            key,
-                            message,
-                        });
-                    }
-                }
-                return Err(ScenarioError::Parse {
-                    origin: origin.to_string(),
-                    message: e.to_string(),
-                });
-            }
+        Scenario::from_toml_with_roads(text, origin, &RoadFiles::Dir(std::path::PathBuf::new()))
+    }
+
+    fn from_toml_with_roads(
+        text: &str,
+        origin: &str,
+        roads: &RoadFiles,
+    ) -> Result<Self, ScenarioError> {
+        let parse_error = |message: String| ScenarioError::Parse {
+            origin: origin.to_string(),
+            message,
         };
-        let problems = scenario.problems();
+        if text.len() as u64 > alight_msgs::check::MAX_INPUT_FILE_BYTES {
+            return Err(parse_error(format!(
+                "{} bytes, more than the {}-byte limit of a scenario",
+                text.len(),
+                alight_msgs::check::MAX_INPUT_FILE_BYTES
+            )));
+        }
+        let table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| parse_error(e.to_string().trim_end().to_string()))?;
+        if table.is_empty() {
+            return Err(ScenarioError::Empty {
+                origin: origin.to_string(),
+            });
+        }
+        if let Some((key, message)) = moved::find_moved_key(&table) {
+            return Err(ScenarioError::Moved {
+                origin: origin.to_string(),
+                key,
+                message,
+            });
+        }
+        let mut scenario: Scenario = toml::from_str(text)
+            .map_err(|e: toml::de::Error| parse_error(e.to_string().trim_end().to_string()))?;
+        let mut problems = input::problems(&table, &scenario);
+        if problems.is_empty() {
+            if let Err(p) = roads.resolve(&mut scenario.car.path) {
+                problems.push(p);
+            }
+        }
+        if problems.is_empty() {
+            problems = scenario.problems();
+        }
         if problems.is_empty() {
             Ok(scenario)
         } else {
@@ -237,18 +323,28 @@ impl Scenario {
         }
     }
 
-    /// A built-in scenario by name, or a TOML file by path.
+    /// A built-in scenario by name, or a TOML file by path (at most
+    /// [`alight_msgs::check::MAX_INPUT_FILE_BYTES`], read through `Read::take`).
     pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
         if let Some(text) = builtin::text(name_or_path) {
-            return Scenario::from_toml(text, name_or_path);
+            return Scenario::from_toml_with_roads(text, name_or_path, &RoadFiles::Builtin);
         }
         let path = std::path::Path::new(name_or_path);
         if path.extension().is_some_and(|e| e == "toml") || path.exists() {
-            let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            let text = alight_msgs::check::read_text_limited(
+                path,
+                alight_msgs::check::MAX_INPUT_FILE_BYTES,
+            )
+            .map_err(|source| ScenarioError::Io {
                 path: name_or_path.to_string(),
                 source,
             })?;
-            return Scenario::from_toml(&text, name_or_path);
+            let dir = path.parent().map(std::path::Path::to_path_buf);
+            return Scenario::from_toml_with_roads(
+                &text,
+                name_or_path,
+                &RoadFiles::Dir(dir.unwrap_or_default()),
+            );
         }
         Err(ScenarioError::Unknown(name_or_path.to_string()))
     }
@@ -373,10 +469,7 @@ impl Scenario {
             },
             pad,
             airframe,
-            road: self.car.known_in_advance.then_some(RoadConfig {
-                track: self.car.track,
-                straight_length_m: self.car.straight_length_m,
-            }),
+            road: self.car.known_in_advance.then(|| self.car.road()),
         };
         (stack, o)
     }
@@ -425,8 +518,15 @@ mod tests {
             Scenario::from_toml(&text, "default").expect("roundtrip"),
             Scenario::default()
         );
+        for blank in ["", "\n  \n", "# only a comment\n"] {
+            let e = Scenario::from_toml(blank, "empty.toml").expect_err("no hidden default");
+            assert!(
+                matches!(e, ScenarioError::Empty { .. }) && e.to_string().contains("is empty"),
+                "{e}"
+            );
+        }
         assert_eq!(
-            Scenario::from_toml("", "empty").expect("the default mission"),
+            Scenario::from_toml("task = \"mission\"\n", "t").expect("the default mission"),
             Scenario::default()
         );
         assert_eq!(
@@ -515,7 +615,7 @@ mod tests {
         assert_eq!(s.stack().road, None);
         let s = Scenario::default();
         let stack = s.stack();
-        assert_eq!(stack.road.map(|r| r.track), Some(s.car.track));
+        assert_eq!(stack.road.as_ref().map(|r| r.track), Some(s.car.track));
         assert_eq!(stack.camera.intrinsics, s.camera.intrinsics);
         assert_eq!(
             stack.estimator.predictor.prior.speed_profile.len(),

@@ -190,6 +190,13 @@ impl CameraSensorConfig {
                 }
             });
         }
+        if let Some(p) = alight_vision::camera_size_problem(
+            "camera.intrinsics",
+            self.intrinsics.image_width,
+            self.intrinsics.image_height,
+        ) {
+            out.push(p);
+        }
         let o = self.mount.offset_b;
         if !(o.iter().all(|c| c.is_finite()) && o.norm() <= 5.0) {
             out.push(format!(

@@ -151,14 +151,32 @@ impl Default for DetectorConfig {
     }
 }
 
+/// The largest side of the landing pattern's square the detector takes, m.
+pub const MAX_PATTERN_SIZE_M: f64 = 20.0;
+
 impl DetectorConfig {
-    /// Reject inconsistent values.
+    /// Reject inconsistent values: the first of [`DetectorConfig::problems`].
     pub fn validate(&self) -> Result<(), DetectorError> {
-        let bad = |key: &str, reason: &str| {
-            Err(DetectorError::Config {
-                key: key.to_string(),
-                reason: reason.to_string(),
-            })
+        match self.problems().into_iter().next() {
+            None => Ok(()),
+            Some((key, reason)) => Err(DetectorError::Config { key, reason }),
+        }
+    }
+
+    /// Every unusable value as (key, what is wrong): every number finite and in its range (the
+    /// sizes bound the detector's memory and work per frame), the pattern's proportions
+    /// consistent.
+    pub fn problems(&self) -> Vec<(String, String)> {
+        let mut out: Vec<(String, String)> = Vec::new();
+        let mut range = |key: &str, v: f64, lo: f64, hi: f64, lo_open: bool| {
+            let above = if lo_open { v > lo } else { v >= lo };
+            if !(v.is_finite() && above && v <= hi) {
+                let open = if lo_open { "(" } else { "[" };
+                out.push((
+                    key.to_string(),
+                    format!("must be in {open}{lo}, {hi}], got {v}"),
+                ));
+            }
         };
         let g = &self.pattern;
         for (k, v) in [
@@ -168,36 +186,189 @@ impl DetectorConfig {
             ("pattern.bar_width_m", g.bar_width_m),
             ("pattern.cross_length_m", g.cross_length_m),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return bad(k, "must be finite and > 0");
-            }
+            range(k, v, 0.0, MAX_PATTERN_SIZE_M, true);
+        }
+        let usize_f = |v: usize| v as f64;
+        for (k, v, lo, hi) in [
+            ("min_box_px", usize_f(self.min_box_px), 3.0, 255.0),
+            ("max_box_px", usize_f(self.max_box_px), 3.0, 255.0),
+            ("default_box_px", usize_f(self.default_box_px), 3.0, 255.0),
+            (
+                "min_contour_points",
+                usize_f(self.min_contour_points),
+                6.0,
+                100_000.0,
+            ),
+            ("max_candidates", usize_f(self.max_candidates), 1.0, 4096.0),
+            (
+                "arc_min_points",
+                usize_f(self.arc_min_points),
+                6.0,
+                100_000.0,
+            ),
+            (
+                "max_arc_contours",
+                usize_f(self.max_arc_contours),
+                0.0,
+                4096.0,
+            ),
+            (
+                "small_min_area_px",
+                usize_f(self.small_min_area_px),
+                1.0,
+                67_108_864.0,
+            ),
+            (
+                "ringless_min_points",
+                usize_f(self.ringless_min_points),
+                6.0,
+                1_000_000.0,
+            ),
+        ] {
+            range(k, v, lo, hi, false);
+        }
+        for (k, v, lo, hi, open) in [
+            (
+                "min_semi_minor_px",
+                self.min_semi_minor_px,
+                0.0,
+                10_000.0,
+                false,
+            ),
+            ("min_axis_ratio", self.min_axis_ratio, 0.0, 1.0, true),
+            ("max_fit_rms_px", self.max_fit_rms_px, 0.0, 1000.0, false),
+            ("max_fit_rms_rel", self.max_fit_rms_rel, 0.0, 10.0, false),
+            ("min_ring_contrast", self.min_ring_contrast, 0.0, 1.0, false),
+            (
+                "min_ring_contrast_dn",
+                self.min_ring_contrast_dn,
+                0.0,
+                255.0,
+                false,
+            ),
+            ("arc_inlier_px", self.arc_inlier_px, 0.0, 1000.0, true),
+            (
+                "arc_min_coverage_deg",
+                self.arc_min_coverage_deg,
+                0.0,
+                360.0,
+                true,
+            ),
+            (
+                "small_max_minor_px",
+                self.small_max_minor_px,
+                0.0,
+                100_000.0,
+                true,
+            ),
+            (
+                "large_min_minor_px",
+                self.large_min_minor_px,
+                0.0,
+                100_000.0,
+                true,
+            ),
+            ("small_mask_radius", self.small_mask_radius, 0.0, 1.0, true),
+            (
+                "small_no_closing_below_px",
+                self.small_no_closing_below_px,
+                0.0,
+                100_000.0,
+                false,
+            ),
+            (
+                "small_max_area_ratio",
+                self.small_max_area_ratio,
+                1.0,
+                1e6,
+                false,
+            ),
+            ("cross_mask_radius", self.cross_mask_radius, 0.0, 1.0, true),
+            (
+                "medium_min_line_fraction",
+                self.medium_min_line_fraction,
+                0.0,
+                1.0,
+                false,
+            ),
+            (
+                "min_cross_angle_deg",
+                self.min_cross_angle_deg,
+                0.0,
+                90.0,
+                false,
+            ),
+            ("centre_tolerance", self.centre_tolerance, 0.0, 1.0, true),
+            (
+                "parallel_tolerance_deg",
+                self.parallel_tolerance_deg,
+                0.0,
+                90.0,
+                false,
+            ),
+            (
+                "large_min_length_to_width",
+                self.large_min_length_to_width,
+                0.0,
+                1000.0,
+                false,
+            ),
+            (
+                "large_max_width_ratio",
+                self.large_max_width_ratio,
+                1.0,
+                1000.0,
+                false,
+            ),
+            (
+                "large_min_confidence",
+                self.large_min_confidence,
+                0.0,
+                1.0,
+                false,
+            ),
+            (
+                "ringless_min_arc_deg",
+                self.ringless_min_arc_deg,
+                0.0,
+                360.0,
+                false,
+            ),
+            (
+                "ringless_min_expected_ring_px",
+                self.ringless_min_expected_ring_px,
+                0.0,
+                100_000.0,
+                false,
+            ),
+        ] {
+            range(k, v, lo, hi, open);
         }
         if 2.0 * g.ring_width_m >= g.ring_outer_diameter_m {
-            return bad(
-                "pattern.ring_width_m",
-                "must be less than half of pattern.ring_outer_diameter_m",
-            );
+            out.push((
+                "pattern.ring_width_m".to_string(),
+                "must be less than half of pattern.ring_outer_diameter_m".to_string(),
+            ));
         }
-        if self.min_box_px < 3 || self.min_box_px > self.max_box_px || self.max_box_px > 255 {
-            return bad("min_box_px", "need 3 <= min_box_px <= max_box_px <= 255");
+        if self.min_box_px > self.max_box_px {
+            out.push((
+                "min_box_px".to_string(),
+                format!(
+                    "need min_box_px <= max_box_px, got {} > {}",
+                    self.min_box_px, self.max_box_px
+                ),
+            ));
         }
-        if !(self.small_max_minor_px > 0.0 && self.small_max_minor_px < self.large_min_minor_px) {
-            return bad("small_max_minor_px", "need 0 < small < large_min_minor_px");
+        if self.small_max_minor_px >= self.large_min_minor_px {
+            out.push((
+                "small_max_minor_px".to_string(),
+                format!(
+                    "need small_max_minor_px < large_min_minor_px, got {} >= {}",
+                    self.small_max_minor_px, self.large_min_minor_px
+                ),
+            ));
         }
-        for (k, v) in [
-            ("min_axis_ratio", self.min_axis_ratio),
-            ("small_mask_radius", self.small_mask_radius),
-            ("cross_mask_radius", self.cross_mask_radius),
-            ("centre_tolerance", self.centre_tolerance),
-        ] {
-            if !(v > 0.0 && v <= 1.0) {
-                return bad(k, "must be in (0, 1]");
-            }
-        }
-        if self.min_contour_points < 6 {
-            return bad("min_contour_points", "must be >= 6");
-        }
-        Ok(())
+        out
     }
 }
 

@@ -30,7 +30,7 @@ mod spokes;
 mod thinning;
 mod threshold;
 
-pub use config::{DetectorConfig, DetectorError, PatternGeometry};
+pub use config::{DetectorConfig, DetectorError, PatternGeometry, MAX_PATTERN_SIZE_M};
 pub use contours::{Contour, Contours};
 pub use ellipse::{fit_ellipse, Ellipse, EllipseFit, Normaliser};
 pub use lines::{hough_lines, Line, View};

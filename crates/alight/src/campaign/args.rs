@@ -7,20 +7,27 @@ use std::fmt;
 use std::path::PathBuf;
 use std::str::FromStr;
 
+/// The most trials run at once (`--jobs`).
+pub const MAX_JOBS: usize = 256;
+
+/// The most trials of a campaign (`--trials`): the seeds of a shard are listed in memory.
+pub const MAX_TRIALS: u64 = 10_000_000;
+
 /// `alight campaign --scenario S --trials N [--jobs J] [--seed0 K] [--out DIR] [--shard I/N] [--json]`,
-/// or `alight campaign --merge FILES… [--out DIR] [--json]`.
+/// or `alight campaign --merge FILES… [--allow-partial] [--out DIR] [--json]`.
 #[derive(Args, Debug, Clone, PartialEq)]
 pub struct CampaignArgs {
     /// Scenario: a built-in name or a path to a TOML file.
     #[arg(long, required_unless_present = "merge")]
     pub scenario: Option<String>,
-    /// Number of trials: seeds seed0 .. seed0 + trials.
-    #[arg(long, required_unless_present = "merge")]
+    /// Number of trials (at most 10000000): seeds seed0 .. seed0 + trials (modulo 2^64: after
+    /// 18446744073709551615 comes 0).
+    #[arg(long, required_unless_present = "merge", value_parser = parse_trials)]
     pub trials: Option<u64>,
-    /// Trials run in parallel [default: the number of CPUs].
+    /// Trials run in parallel, 1..=256 [default: the number of CPUs].
     #[arg(long, value_parser = parse_jobs)]
     pub jobs: Option<usize>,
-    /// First seed.
+    /// First seed (any seed `alight sim --seed` takes).
     #[arg(long, default_value_t = 1)]
     pub seed0: u64,
     /// Campaign directory (results.jsonl, summary.json) [default: campaign-<scenario>]. With --merge:
@@ -60,6 +67,12 @@ pub struct CampaignArgs {
         conflicts_with_all = ["scenario", "trials", "jobs", "seed0", "shard"]
     )]
     pub merge: Vec<PathBuf>,
+    /// With --merge: merge an incomplete or mismatched set of shards (a missing shard, missing
+    /// seeds, shards of different plans, files without a manifest) instead of refusing; the
+    /// summary's `coverage` says what it holds. Files of different scenarios, cameras or versions
+    /// are refused all the same.
+    #[arg(long, requires = "merge", conflicts_with_all = ["scenario", "trials", "shard"])]
+    pub allow_partial: bool,
 }
 
 impl CampaignArgs {
@@ -196,8 +209,22 @@ fn parse_shard(s: &str) -> Result<Shard, String> {
 fn parse_jobs(s: &str) -> Result<usize, String> {
     match s.trim().parse::<usize>() {
         Ok(0) => Err("--jobs must be at least 1".to_string()),
+        Ok(j) if j > MAX_JOBS => Err(format!(
+            "--jobs must be at most {MAX_JOBS} (trials run at once, each on its thread), got {j}"
+        )),
         Ok(j) => Ok(j),
-        Err(_) => Err(format!("`{s}` is not a whole number ≥ 1")),
+        Err(_) => Err(format!("`{s}` is not a whole number in 1..={MAX_JOBS}")),
+    }
+}
+
+fn parse_trials(s: &str) -> Result<u64, String> {
+    match s.trim().parse::<u64>() {
+        Ok(n) if n > MAX_TRIALS => Err(format!(
+            "--trials must be at most {MAX_TRIALS} (split a larger study into campaigns with \
+             other --seed0), got {n}"
+        )),
+        Ok(n) => Ok(n),
+        Err(_) => Err(format!("`{s}` is not a whole number in 0..={MAX_TRIALS}")),
     }
 }
 
@@ -274,6 +301,27 @@ mod tests {
         assert!(parse(&["--trials", "10"]).is_err(), "scenario required");
         assert!(parse(&["--scenario", "follow"]).is_err(), "trials required");
         assert!(parse(&["--scenario", "f", "--trials", "1", "--jobs", "0"]).is_err());
+        let e = parse(&["--scenario", "f", "--trials", "1", "--jobs", "100000"]).unwrap_err();
+        assert!(e.to_string().contains("--jobs must be at most 256"), "{e}");
+        assert_eq!(
+            parse(&["--scenario", "f", "--trials", "1", "--jobs", "256"])
+                .unwrap()
+                .jobs,
+            Some(256)
+        );
+        let e = parse(&["--scenario", "f", "--trials", "100000000000"]).unwrap_err();
+        assert!(e.to_string().contains("--trials must be at most"), "{e}");
+        // Any seed `alight sim` takes.
+        let a = parse(&[
+            "--scenario",
+            "f",
+            "--trials",
+            "3",
+            "--seed0",
+            "18446744073709551615",
+        ])
+        .unwrap();
+        assert_eq!(a.seed0, u64::MAX);
         assert!(parse(&["--scenario", "f", "--trials", "-1"]).is_err());
         let e = parse(&["--scenario", "f", "--trials", "1", "--shard", "4/4"]).unwrap_err();
         assert!(e.to_string().contains("0-based"), "{e}");
@@ -295,6 +343,16 @@ mod tests {
         assert!(
             parse(&["--merge"]).is_err(),
             "merge needs at least one file"
+        );
+        assert!(!parse(&["--merge", "a"]).unwrap().allow_partial);
+        assert!(
+            parse(&["--merge", "a", "--allow-partial"])
+                .unwrap()
+                .allow_partial
+        );
+        assert!(
+            parse(&["--scenario", "f", "--trials", "1", "--allow-partial"]).is_err(),
+            "--allow-partial is for --merge"
         );
     }
 }

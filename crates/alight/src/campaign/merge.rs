@@ -6,8 +6,15 @@
 //! are an error naming them. A file's unterminated last line that is not a result (a shard that
 //! crashed mid-write) is ignored with a warning; any other bad line is an error naming the file and
 //! line.
+//!
+//! What the files cover ([`check_coverage`]) comes from their manifests: files made with different
+//! fingerprints (scenario, camera, version) are refused; an incomplete or mismatched set (a shard
+//! missing, seeds without a result, shards of different plans, a file without a manifest) is
+//! refused unless `--allow-partial`, and the summary's `coverage` says what it holds.
 
+use super::manifest::{self, Manifest};
 use super::results::{read_results, same_result, Tail};
+use super::summary::Coverage;
 use super::CampaignError;
 use alight_harness::report::TrialReport;
 use std::collections::BTreeMap;
@@ -102,9 +109,165 @@ pub fn merge_files(paths: &[PathBuf]) -> Result<Merged, CampaignError> {
     })
 }
 
+/// What a merge covers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Covered {
+    /// For the summary.
+    pub coverage: Coverage,
+    /// Why the set is partial (empty when complete); with `--allow-partial` these are warnings.
+    pub problems: Vec<String>,
+    /// The manifest of the merged results (`None` when the plan or the fingerprint is not known).
+    pub manifest: Option<Manifest>,
+}
+
+/// What the result files `paths` (merged into `merged`) cover, from their manifests. Refuses
+/// files made with different fingerprints; refuses an incomplete or mismatched set unless
+/// `allow_partial`.
+pub fn check_coverage(
+    paths: &[PathBuf],
+    merged: &Merged,
+    allow_partial: bool,
+) -> Result<Covered, CampaignError> {
+    let mut manifests: Vec<(PathBuf, Manifest)> = Vec::new();
+    let mut without = Vec::new();
+    for path in paths {
+        match manifest::read(&manifest::path_for(path))? {
+            Some(m) => manifests.push((path.clone(), m)),
+            None => without.push(path.display().to_string()),
+        }
+    }
+    if let Some((first, m0)) = manifests.first() {
+        for (path, m) in &manifests[1..] {
+            let diff = m0.fingerprint.differences(&m.fingerprint);
+            if !diff.is_empty() {
+                return Err(CampaignError::new(format!(
+                    "cannot merge {} and {}: they were made with another scenario, camera or \
+                     version ({}); their results must not mix",
+                    first.display(),
+                    path.display(),
+                    diff.join(", ")
+                )));
+            }
+        }
+    }
+    let fingerprint = manifests.first().map(|(_, m)| m.fingerprint.clone());
+    let mut problems = Vec::new();
+    if !without.is_empty() {
+        problems.push(format!(
+            "no manifest beside {} (written by an older alight, or not a campaign's file): \
+             nothing says what it covers or what made it",
+            without.join(", ")
+        ));
+    }
+    let mut plans: Vec<(u64, u64, u64)> = manifests
+        .iter()
+        .map(|(_, m)| (m.seed0, m.trials, m.shard_count))
+        .collect();
+    plans.sort_unstable();
+    plans.dedup();
+    if plans.len() > 1 {
+        let list: Vec<String> = manifests
+            .iter()
+            .map(|(p, m)| {
+                format!(
+                    "{} is shard {}/{} of {} trials from seed {}",
+                    p.display(),
+                    m.shard_index,
+                    m.shard_count,
+                    m.trials,
+                    m.seed0
+                )
+            })
+            .collect();
+        problems.push(format!(
+            "the files are of different campaigns: {}",
+            list.join("; ")
+        ));
+    }
+    let (coverage, out_manifest) = match (plans.as_slice(), without.is_empty()) {
+        ([(seed0, trials, count)], true) => {
+            let mut present: Vec<u64> = manifests.iter().map(|(_, m)| m.shard_index).collect();
+            present.sort_unstable();
+            present.dedup();
+            let mut c = Coverage::of_plan(
+                *seed0,
+                *trials,
+                *count,
+                None,
+                &merged.reports,
+                fingerprint.clone(),
+            );
+            c.shards = present.clone();
+            let absent = count - present.len() as u64;
+            if absent > 0 {
+                let first: Vec<String> = (0..*count)
+                    .filter(|i| !present.contains(i))
+                    .take(20)
+                    .map(|i| i.to_string())
+                    .collect();
+                problems.push(format!(
+                    "{absent} of {count} shards have no file here (shard{} {}{})",
+                    if absent == 1 { "" } else { "s" },
+                    first.join(", "),
+                    if absent > 20 { ", …" } else { "" }
+                ));
+                c.complete = false;
+            }
+            if let Some(m) = c.seeds_missing.filter(|&m| m > 0) {
+                let list: Vec<String> = c.missing_seeds.iter().map(u64::to_string).collect();
+                problems.push(format!(
+                    "{m} of {trials} seeds have no result (first: {}{})",
+                    list.join(", "),
+                    if m as usize > c.missing_seeds.len() {
+                        ", …"
+                    } else {
+                        ""
+                    }
+                ));
+            }
+            if c.outside_plan > 0 {
+                problems.push(format!(
+                    "{} results are of seeds outside the campaign",
+                    c.outside_plan
+                ));
+            }
+            let m = fingerprint.clone().map(|fingerprint| Manifest {
+                schema_version: alight_harness::SCHEMA_VERSION,
+                fingerprint,
+                seed0: *seed0,
+                trials: *trials,
+                shard_index: 0,
+                shard_count: 1,
+            });
+            (c, m)
+        }
+        _ => (Coverage::unknown_plan(&merged.reports, fingerprint), None),
+    };
+    if !problems.is_empty() && !allow_partial {
+        return Err(CampaignError::new(format!(
+            "refusing to merge an incomplete or mismatched set of result files: {}. Run or \
+             resume the missing shards (errored trials run again on resume) and merge again, or \
+             pass --allow-partial to merge what there is (the summary then says what it covers)",
+            problems.join("; ")
+        )));
+    }
+    Ok(Covered {
+        coverage,
+        problems,
+        manifest: out_manifest,
+    })
+}
+
 /// Writes merged results to `dir/results.jsonl`, sorted by seed, each line as it was read; refuses
 /// to overwrite an existing file (it may be one of the inputs).
-pub fn write_merged(dir: &Path, merged: &Merged) -> Result<PathBuf, CampaignError> {
+///
+/// With `manifest`, `dir/campaign.json` is written too, so that the merged directory resumes as
+/// an ordinary campaign directory.
+pub fn write_merged(
+    dir: &Path,
+    merged: &Merged,
+    manifest: Option<&Manifest>,
+) -> Result<PathBuf, CampaignError> {
     std::fs::create_dir_all(dir)
         .map_err(|e| CampaignError::new(format!("cannot create {}: {e}", dir.display())))?;
     let path = dir.join("results.jsonl");
@@ -126,6 +289,9 @@ pub fn write_merged(dir: &Path, merged: &Merged) -> Result<PathBuf, CampaignErro
     file.write_all(text.as_bytes())
         .and_then(|()| file.sync_data())
         .map_err(|e| CampaignError::new(format!("cannot write {}: {e}", path.display())))?;
+    if let Some(m) = manifest {
+        manifest::write(&manifest::path_for(&path), m)?;
+    }
     Ok(path)
 }
 
@@ -136,7 +302,7 @@ mod tests {
     use crate::campaign::results::read_results;
     use crate::campaign::runner::{run_campaign, Plan};
     use crate::campaign::summary::Summary;
-    use crate::campaign::testing::{fake_report, fake_trial, TempDir};
+    use crate::campaign::testing::{fake_fingerprint, fake_report, fake_trial, TempDir};
 
     fn plan(dir: &Path, trials: u64, jobs: usize, shard: Shard) -> Plan {
         Plan {
@@ -147,6 +313,7 @@ mod tests {
             jobs,
             dir: dir.to_path_buf(),
             progress: false,
+            fingerprint: fake_fingerprint(),
         }
     }
 
@@ -205,7 +372,17 @@ mod tests {
 
         // Merging the merge with a shard again changes nothing (duplicates kept once).
         let out = TempDir::new("merged-out");
-        let written = write_merged(out.path(), &merged).unwrap();
+        let covered = check_coverage(&files, &merged, false).unwrap();
+        assert!(covered.coverage.complete && covered.problems.is_empty());
+        assert_eq!(covered.coverage.shards, vec![0, 1, 2]);
+        assert_eq!(
+            (
+                covered.coverage.seeds_planned,
+                covered.coverage.seeds_with_result
+            ),
+            (Some(31), 31)
+        );
+        let written = write_merged(out.path(), &merged, covered.manifest.as_ref()).unwrap();
         let mut again_files = vec![written.clone()];
         again_files.extend(files.iter().cloned());
         let again = merge_files(&again_files).unwrap();
@@ -215,7 +392,7 @@ mod tests {
             Summary::compute(None, &again.reports, &[]).deterministic(),
             single.summary.deterministic()
         );
-        let e = write_merged(out.path(), &merged).unwrap_err();
+        let e = write_merged(out.path(), &merged, None).unwrap_err();
         assert!(e.to_string().contains("never overwrites"), "{e}");
 
         // The merged file resumes as a finished campaign.
@@ -228,6 +405,114 @@ mod tests {
             resumed.summary.deterministic(),
             single.summary.deterministic()
         );
+    }
+
+    #[test]
+    fn incomplete_or_mismatched_shard_sets_are_refused_unless_allowed() {
+        let dir = TempDir::new("partial");
+        let mut files = Vec::new();
+        for index in 0..3 {
+            let shard = Shard { index, count: 3 };
+            run_campaign(&plan(dir.path(), 30, 1, shard), &fake_trial).unwrap();
+            files.push(dir.path().join(format!("results.shard-{index}-of-3.jsonl")));
+        }
+        // A shard missing.
+        let two = &files[..2];
+        let merged = merge_files(two).unwrap();
+        let e = check_coverage(two, &merged, false).unwrap_err().to_string();
+        assert!(
+            e.contains("1 of 3 shards have no file here (shard 2)")
+                && e.contains("--allow-partial"),
+            "{e}"
+        );
+        let covered = check_coverage(two, &merged, true).unwrap();
+        let c = &covered.coverage;
+        assert!(!c.complete);
+        assert_eq!(c.shards, vec![0, 1]);
+        assert_eq!((c.seeds_planned, c.seeds_with_result), (Some(30), 20));
+        assert_eq!(c.seeds_missing, Some(10));
+        assert_eq!(c.missing_seeds[..3], [5, 8, 11]);
+        let text = c.to_text();
+        assert!(
+            text.contains("shards 0, 1 of 3")
+                && text.contains("20 of 30")
+                && text.contains("PARTIAL"),
+            "{text}"
+        );
+        // Seeds missing inside a shard (a trial errored).
+        let cut = dir.path().join("cut.jsonl");
+        let kept: Vec<String> = std::fs::read_to_string(&files[2])
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| format!("{l}\n"))
+            .collect();
+        std::fs::write(&cut, kept.concat()).unwrap();
+        std::fs::copy(
+            dir.path().join("campaign.shard-2-of-3.json"),
+            dir.path().join("cut.campaign.json"),
+        )
+        .unwrap();
+        let set = vec![files[0].clone(), files[1].clone(), cut];
+        let merged = merge_files(&set).unwrap();
+        let e = check_coverage(&set, &merged, false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("1 of 30 seeds have no result"), "{e}");
+        // Shards of another plan.
+        let other = TempDir::new("partial-other");
+        run_campaign(
+            &plan(other.path(), 40, 1, Shard { index: 2, count: 3 }),
+            &fake_trial,
+        )
+        .unwrap();
+        let mixed = vec![
+            files[0].clone(),
+            files[1].clone(),
+            other.path().join("results.shard-2-of-3.jsonl"),
+        ];
+        let merged = merge_files(&mixed).unwrap();
+        let e = check_coverage(&mixed, &merged, false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("different campaigns"), "{e}");
+        let c = check_coverage(&mixed, &merged, true).unwrap().coverage;
+        assert!(!c.complete && c.seed0.is_none(), "{c:?}");
+        // Another scenario's content: refused even with --allow-partial.
+        let edited = TempDir::new("partial-edited");
+        run_campaign(
+            &Plan {
+                fingerprint: crate::campaign::manifest::Fingerprint::new(
+                    "fake", "edited", "stand-in",
+                ),
+                ..plan(edited.path(), 30, 1, Shard { index: 2, count: 3 })
+            },
+            &fake_trial,
+        )
+        .unwrap();
+        let foreign = vec![
+            files[0].clone(),
+            files[1].clone(),
+            edited.path().join("results.shard-2-of-3.jsonl"),
+        ];
+        let merged = merge_files(&foreign).unwrap();
+        let e = check_coverage(&foreign, &merged, true)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("scenario content") && e.contains("must not mix"),
+            "{e}"
+        );
+        // No manifest.
+        let bare = dir.path().join("bare.jsonl");
+        std::fs::write(&bare, lines(&[fake_report("fake", 3)])).unwrap();
+        let merged = merge_files(std::slice::from_ref(&bare)).unwrap();
+        let e = check_coverage(std::slice::from_ref(&bare), &merged, false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no manifest"), "{e}");
+        let c = check_coverage(&[bare], &merged, true).unwrap().coverage;
+        assert!(!c.complete && c.to_text().contains("unknown plan"), "{c:?}");
     }
 
     #[test]

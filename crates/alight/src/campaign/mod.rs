@@ -5,7 +5,9 @@
 //! - [`runner`]: the engine, generic over the trial function `seed → TrialReport or error`.
 //! - [`results`]: the results file (`results.jsonl`): strict reading, whole-line appends, repair
 //!   of a tail cut short by a crash.
-//! - [`merge`]: the union of result files of shards.
+//! - [`merge`]: the union of result files of shards, and what they cover.
+//! - [`manifest`]: what a results file was made with (the fingerprint: scenario, camera,
+//!   version) and what it is meant to cover; checked on resume and on merge.
 //! - [`summary`]: the summary (counts, success rate, percentiles) as a table or JSON.
 //!
 //! `main.rs` calls [`run_campaign_cli`] with the trial function, or [`run_merge_cli`] for
@@ -13,12 +15,14 @@
 //! 2 bad arguments or an unusable file. Usage and file formats: `docs/campaign.md`.
 
 pub mod args;
+pub mod manifest;
 pub mod merge;
 pub mod results;
 pub mod runner;
 pub mod summary;
 
 pub use args::{CampaignArgs, Shard};
+pub use manifest::Fingerprint;
 
 use alight_harness::report::TrialReport;
 use runner::{run_campaign, write_summary, Plan};
@@ -110,14 +114,15 @@ fn warnings_note(n: usize) -> String {
 /// **Entry point for `alight campaign --scenario S --trials N …`** (main.rs): runs the campaign
 /// with `run_trial` (seed → report; an `Err` is recorded for that seed, other trials go on) for the
 /// scenario named `scenario_name` (the loaded scenario's name: it names the default directory and
-/// is checked against the reports and the results file). Prints the summary; returns the exit code.
-/// Delegates to [`run_merge_cli`] when `args` is a `--merge`.
+/// is checked against the reports and the results file), whose results depend on `fingerprint`
+/// (recorded in the directory's manifest; a directory made with another one is refused). Prints
+/// the summary; returns the exit code. Delegates to [`run_merge_cli`] when `args` is a `--merge`.
 pub fn run_campaign_cli(
     args: &CampaignArgs,
     run_trial: &TrialFn<'_>,
-    scenario_name: &str,
+    fingerprint: &Fingerprint,
 ) -> ExitCode {
-    ExitCode::from(campaign_cli(args, run_trial, scenario_name))
+    ExitCode::from(campaign_cli(args, run_trial, fingerprint))
 }
 
 /// **Entry point for `alight campaign --merge FILES… [--out DIR] [--json]`** (main.rs): merges the
@@ -127,7 +132,8 @@ pub fn run_merge_cli(args: &CampaignArgs) -> ExitCode {
     ExitCode::from(merge_cli(args))
 }
 
-fn campaign_cli(args: &CampaignArgs, run_trial: &TrialFn<'_>, scenario_name: &str) -> u8 {
+fn campaign_cli(args: &CampaignArgs, run_trial: &TrialFn<'_>, fingerprint: &Fingerprint) -> u8 {
+    let scenario_name = fingerprint.scenario.as_str();
     if args.is_merge() {
         return merge_cli(args);
     }
@@ -151,6 +157,7 @@ fn campaign_cli(args: &CampaignArgs, run_trial: &TrialFn<'_>, scenario_name: &st
             .clone()
             .unwrap_or_else(|| default_dir(scenario_name)),
         progress: true,
+        fingerprint: fingerprint.clone(),
     };
     let run = match run_campaign(&plan, run_trial) {
         Ok(run) => run,
@@ -195,6 +202,16 @@ fn merge_cli(args: &CampaignArgs) -> u8 {
             return EXIT_BAD_INPUT;
         }
     };
+    let covered = match merge::check_coverage(&args.merge, &merged, args.allow_partial) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_BAD_INPUT;
+        }
+    };
+    for p in &covered.problems {
+        eprintln!("warning: partial merge (--allow-partial): {p}");
+    }
     eprintln!(
         "merged {} results from {} files ({} duplicates dropped, {} conflicts: the first of each \
          seed kept){}",
@@ -202,12 +219,13 @@ fn merge_cli(args: &CampaignArgs) -> u8 {
         args.merge.len(),
         merged.duplicates,
         merged.conflicts,
-        warnings_note(merged.warnings.len())
+        warnings_note(merged.warnings.len() + covered.problems.len())
     );
-    let summary = Summary::compute(None, &merged.reports, &[]);
+    let mut summary = Summary::compute(None, &merged.reports, &[]);
+    summary.coverage = Some(covered.coverage.clone());
     let mut files = Vec::new();
     if let Some(dir) = &args.out {
-        match merge::write_merged(dir, &merged) {
+        match merge::write_merged(dir, &merged, covered.manifest.as_ref()) {
             Ok(path) => files.push(format!("results in {}", path.display())),
             Err(e) => {
                 eprintln!("error: {e}");
@@ -284,6 +302,11 @@ pub(crate) mod testing {
         }
     }
 
+    /// The fingerprint of the fake scenario.
+    pub fn fake_fingerprint() -> crate::campaign::manifest::Fingerprint {
+        crate::campaign::manifest::Fingerprint::new("fake", "name = \"fake\"\n", "stand-in")
+    }
+
     static CALLS: AtomicU64 = AtomicU64::new(0);
 
     /// The fake trial of scenario `fake`; its wall time differs at every call.
@@ -325,7 +348,7 @@ pub(crate) mod testing {
 
 #[cfg(test)]
 mod tests {
-    use super::testing::{fake_trial, TempDir};
+    use super::testing::{fake_fingerprint, fake_trial, TempDir};
     use super::*;
     use clap::Parser;
 
@@ -366,7 +389,7 @@ mod tests {
             &out_s,
             "--json",
         ]);
-        assert_eq!(campaign_cli(&ok, &fake_trial, "fake"), 0);
+        assert_eq!(campaign_cli(&ok, &fake_trial, &fake_fingerprint()), 0);
         let summary: Summary =
             serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
                 .unwrap();
@@ -392,7 +415,7 @@ mod tests {
                 fake_trial(seed)
             }
         };
-        assert_eq!(campaign_cli(&a, &flaky, "fake"), 1);
+        assert_eq!(campaign_cli(&a, &flaky, &fake_fingerprint()), 1);
         let summary: Summary =
             serde_json::from_str(&std::fs::read_to_string(out2.join("summary.json")).unwrap())
                 .unwrap();
@@ -404,14 +427,28 @@ mod tests {
         std::fs::write(&file, "x").unwrap();
         let file_s = file.to_string_lossy().into_owned();
         let a = args(&["--scenario", "fake", "--trials", "2", "--out", &file_s]);
-        assert_eq!(campaign_cli(&a, &fake_trial, "fake"), 2);
+        assert_eq!(campaign_cli(&a, &fake_trial, &fake_fingerprint()), 2);
 
-        // Merge: the two campaigns' files mix scenarios? No: same scenario, different seeds → 0.
+        // Merge: the two campaigns are of the same scenario but of different seeds — refused
+        // (exit 2) unless --allow-partial, and c2 has an errored seed.
         let r1 = out.join("results.jsonl").to_string_lossy().into_owned();
         let r2 = out2.join("results.jsonl").to_string_lossy().into_owned();
         let m = dir.path().join("merged").to_string_lossy().into_owned();
         assert_eq!(
             merge_cli(&args(&["--merge", &r1, &r2, "--out", &m, "--json"])),
+            2
+        );
+        assert!(!dir.path().join("merged/results.jsonl").exists());
+        assert_eq!(
+            merge_cli(&args(&[
+                "--merge",
+                &r1,
+                &r2,
+                "--out",
+                &m,
+                "--json",
+                "--allow-partial"
+            ])),
             0
         );
         let merged: Summary = serde_json::from_str(
@@ -419,6 +456,25 @@ mod tests {
         )
         .unwrap();
         assert_eq!(merged.trials, 11);
+        let coverage = merged.coverage.expect("the merge says what it covers");
+        assert!(!coverage.complete);
+        // A complete campaign merges without the flag, and its merged directory resumes.
+        let m1 = dir.path().join("merged1").to_string_lossy().into_owned();
+        assert_eq!(merge_cli(&args(&["--merge", &r1, "--out", &m1])), 0);
+        assert!(dir.path().join("merged1/campaign.json").exists());
+        let resume = args(&[
+            "--scenario",
+            "fake",
+            "--trials",
+            "6",
+            "--out",
+            &m1,
+            "--json",
+        ]);
+        let never = |_: u64| -> Result<alight_harness::report::TrialReport, String> {
+            Err("must not run".to_string())
+        };
+        assert_eq!(campaign_cli(&resume, &never, &fake_fingerprint()), 0);
         // Merging into the same directory again would overwrite: exit 2, nothing lost.
         let before = std::fs::read_to_string(dir.path().join("merged/results.jsonl")).unwrap();
         assert_eq!(merge_cli(&args(&["--merge", &r1, "--out", &m])), 2);
@@ -431,7 +487,11 @@ mod tests {
             .to_string_lossy()
             .into_owned();
         assert_eq!(
-            campaign_cli(&args(&["--merge", &missing]), &fake_trial, "fake"),
+            campaign_cli(
+                &args(&["--merge", &missing]),
+                &fake_trial,
+                &fake_fingerprint()
+            ),
             2
         );
     }

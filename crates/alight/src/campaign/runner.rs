@@ -3,8 +3,9 @@
 //! summarise. Generic over the trial function, so that it is tested with fake ones.
 
 use super::args::Shard;
+use super::manifest::{self, Fingerprint, Manifest};
 use super::results::{read_results, same_result, Appender, Loaded, Tail};
-use super::summary::Summary;
+use super::summary::{Coverage, Summary};
 use super::CampaignError;
 use alight_harness::report::TrialReport;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -32,6 +33,9 @@ pub struct Plan {
     pub dir: PathBuf,
     /// Draw a progress bar on stderr (indicatif hides it when stderr is not a terminal).
     pub progress: bool,
+    /// What the results depend on besides the seed (recorded in the manifest, checked on
+    /// resume).
+    pub fingerprint: Fingerprint,
 }
 
 impl Plan {
@@ -59,26 +63,43 @@ impl Plan {
         }
     }
 
-    /// Whether `seed` is one of this process's trials.
-    pub fn owns(&self, seed: u64) -> bool {
-        seed >= self.seed0 && {
-            let index = seed - self.seed0;
-            index < self.trials && self.shard.contains(index)
-        }
+    /// `DIR/campaign.json`, or `DIR/campaign.shard-I-of-N.json` for a shard: the manifest.
+    pub fn manifest_path(&self) -> PathBuf {
+        manifest::path_for(&self.results_path())
     }
 
-    /// This process's seeds, ascending.
+    /// Whether `seed` is one of this process's trials. Trial `i` has the seed `seed0 + i` modulo
+    /// 2⁶⁴ (after 2⁶⁴ − 1 comes 0), so any first seed runs any number of trials.
+    pub fn owns(&self, seed: u64) -> bool {
+        let index = seed.wrapping_sub(self.seed0);
+        index < self.trials && self.shard.contains(index)
+    }
+
+    /// This process's seeds in trial order (`seed0 + i` modulo 2⁶⁴).
     pub fn seeds(&self) -> Result<Vec<u64>, CampaignError> {
-        if self.seed0.checked_add(self.trials).is_none() {
+        if self.trials > super::args::MAX_TRIALS {
             return Err(CampaignError::new(format!(
-                "--seed0 {} + --trials {} overflows the seed range",
-                self.seed0, self.trials
+                "--trials must be at most {}, got {}",
+                super::args::MAX_TRIALS,
+                self.trials
             )));
         }
         Ok((self.shard.index..self.trials)
             .step_by(usize::try_from(self.shard.count).unwrap_or(usize::MAX))
-            .map(|i| self.seed0 + i)
+            .map(|i| self.seed0.wrapping_add(i))
             .collect())
+    }
+
+    /// This plan's manifest.
+    pub fn manifest(&self) -> Manifest {
+        Manifest {
+            schema_version: alight_harness::SCHEMA_VERSION,
+            fingerprint: self.fingerprint.clone(),
+            seed0: self.seed0,
+            trials: self.trials,
+            shard_index: self.shard.index,
+            shard_count: self.shard.count,
+        }
     }
 }
 
@@ -218,11 +239,19 @@ where
     if plan.jobs == 0 {
         return Err(CampaignError::new("--jobs must be at least 1"));
     }
+    if plan.jobs > super::args::MAX_JOBS {
+        return Err(CampaignError::new(format!(
+            "--jobs must be at most {}, got {}",
+            super::args::MAX_JOBS,
+            plan.jobs
+        )));
+    }
     let seeds = plan.seeds()?;
     std::fs::create_dir_all(&plan.dir)
         .map_err(|e| CampaignError::new(format!("cannot create {}: {e}", plan.dir.display())))?;
     let path = plan.results_path();
-    let mut warnings = Vec::new();
+    // Results made with another scenario, camera or version are never resumed.
+    let mut warnings = manifest::check_dir(&plan.dir, &path, &plan.fingerprint)?;
     let loaded = if path.exists() {
         read_results(&path)?
     } else {
@@ -232,6 +261,7 @@ where
         }
     };
     let done = resumable(plan, &path, &loaded, &mut warnings);
+    manifest::write(&plan.manifest_path(), &plan.manifest())?;
     let (appender, note) = Appender::open(&path, loaded.tail)?;
     warnings.splice(0..0, note);
     for w in &warnings {
@@ -307,6 +337,14 @@ where
     let errored: Vec<u64> = failures.iter().map(|f| f.seed).collect();
     let mut summary = Summary::compute(Some(&plan.scenario), &reports, &errored);
     summary.wall_time_s = Some(start.elapsed().as_secs_f64());
+    summary.coverage = Some(Coverage::of_plan(
+        plan.seed0,
+        plan.trials,
+        plan.shard.count,
+        Some(&[plan.shard.index]),
+        &reports,
+        Some(plan.fingerprint.clone()),
+    ));
     write_summary(&plan.summary_path(), &summary)?;
     Ok(Run {
         summary,
@@ -334,7 +372,7 @@ pub fn write_summary(path: &Path, summary: &Summary) -> Result<(), CampaignError
 mod tests {
     use super::*;
     use crate::campaign::results::read_results;
-    use crate::campaign::testing::{fake_report, fake_trial, TempDir};
+    use crate::campaign::testing::{fake_fingerprint, fake_report, fake_trial, TempDir};
 
     fn plan(dir: &Path, trials: u64, jobs: usize, shard: Shard) -> Plan {
         Plan {
@@ -345,6 +383,7 @@ mod tests {
             jobs,
             dir: dir.to_path_buf(),
             progress: false,
+            fingerprint: fake_fingerprint(),
         }
     }
 
@@ -372,11 +411,90 @@ mod tests {
         let whole = plan(Path::new("d"), 4, 1, Shard::WHOLE);
         assert_eq!(whole.seeds().unwrap(), vec![1, 2, 3, 4]);
         assert!(whole.results_path().ends_with("results.jsonl"));
-        let over = Plan {
-            seed0: u64::MAX,
+        // Seeds wrap: any first seed runs (`alight sim` takes any u64).
+        let wrap = Plan {
+            seed0: u64::MAX - 1,
+            ..whole.clone()
+        };
+        assert_eq!(wrap.seeds().unwrap(), vec![u64::MAX - 1, u64::MAX, 0, 1]);
+        assert!(wrap.owns(u64::MAX) && wrap.owns(0) && wrap.owns(1) && !wrap.owns(2));
+        assert!(!wrap.owns(u64::MAX - 2));
+        let huge = Plan {
+            trials: u64::MAX,
             ..whole
         };
-        assert!(over.seeds().unwrap_err().to_string().contains("overflows"));
+        assert!(huge.seeds().unwrap_err().to_string().contains("--trials"));
+    }
+
+    #[test]
+    fn a_campaign_from_the_last_seed_runs_and_resumes() {
+        let dir = TempDir::new("wrap");
+        let p = Plan {
+            seed0: u64::MAX,
+            ..plan(dir.path(), 3, 2, Shard::WHOLE)
+        };
+        let run = run_campaign(&p, &fake_trial).unwrap();
+        assert_eq!((run.ran, run.summary.trials), (3, 3));
+        assert_eq!(file_seeds(&p.results_path()), vec![0, 1, u64::MAX]);
+        let again = run_campaign(&p, &|_| Err("must not run".to_string())).unwrap();
+        assert_eq!((again.resumed, again.ran), (3, 0));
+        let c = again.summary.coverage.unwrap();
+        assert!(c.complete && c.seeds_missing == Some(0), "{c:?}");
+    }
+
+    #[test]
+    fn resuming_with_another_scenario_camera_or_version_is_refused() {
+        let dir = TempDir::new("fingerprint");
+        let p = plan(dir.path(), 4, 1, Shard::WHOLE);
+        run_campaign(&p, &fake_trial).unwrap();
+        let manifest = std::fs::read_to_string(dir.path().join("campaign.json")).unwrap();
+        assert!(manifest.contains("scenario_sha256"), "{manifest}");
+        let results = std::fs::read_to_string(p.results_path()).unwrap();
+        let edited = Plan {
+            fingerprint: Fingerprint::new("fake", "name = \"fake\"\n[wind]\n", "stand-in"),
+            ..p.clone()
+        };
+        let rendered = Plan {
+            fingerprint: Fingerprint::new("fake", "name = \"fake\"\n", "rendered"),
+            ..p.clone()
+        };
+        let newer = Plan {
+            fingerprint: Fingerprint {
+                version: "99.0.0".to_string(),
+                ..fake_fingerprint()
+            },
+            ..p.clone()
+        };
+        for (other, what) in [
+            (edited, "scenario content"),
+            (rendered, "camera `stand-in` vs `rendered`"),
+            (newer, "alight version"),
+        ] {
+            let e = run_campaign(&other, &fake_trial).unwrap_err().to_string();
+            assert!(
+                e.contains(what) && e.contains("fresh --out") && e.contains("campaign.json"),
+                "{e}"
+            );
+            assert_eq!(std::fs::read_to_string(p.results_path()).unwrap(), results);
+        }
+        // A shard of another scenario in the same directory is refused too.
+        let shard = Plan {
+            shard: Shard { index: 0, count: 2 },
+            fingerprint: Fingerprint::new("fake", "other", "stand-in"),
+            ..p.clone()
+        };
+        assert!(run_campaign(&shard, &fake_trial).is_err());
+        // Results without a manifest (an older alight, or by hand) are refused.
+        std::fs::remove_file(dir.path().join("campaign.json")).unwrap();
+        let e = run_campaign(&p, &fake_trial).unwrap_err().to_string();
+        assert!(
+            e.contains("no manifest") && e.contains("fresh --out"),
+            "{e}"
+        );
+        // The same fingerprint resumes.
+        manifest::write(&p.manifest_path(), &p.manifest()).unwrap();
+        let again = run_campaign(&p, &|_| Err("must not run".to_string())).unwrap();
+        assert_eq!((again.resumed, again.ran), (4, 0));
     }
 
     #[test]
@@ -444,6 +562,8 @@ mod tests {
         }
         let partial = serde_json::to_string(&fake_trial(12).unwrap()).unwrap();
         std::fs::write(&path, format!("{text}{}", &partial[..partial.len() / 2])).unwrap();
+        let p = plan(dir.path(), 30, 2, Shard::WHOLE);
+        manifest::write(&p.manifest_path(), &p.manifest()).unwrap();
 
         let calls = Mutex::new(Vec::new());
         let counting = |seed: u64| {
@@ -500,6 +620,8 @@ mod tests {
         let conflicting = serde_json::to_string(&conflicting).unwrap();
         let head = format!("{other}\n{outside}\n{mine}\n{conflicting}\n");
         std::fs::write(&path, &head).unwrap();
+        let p = plan(dir.path(), 5, 1, Shard::WHOLE);
+        manifest::write(&p.manifest_path(), &p.manifest()).unwrap();
         let run = run_campaign(&plan(dir.path(), 5, 1, Shard::WHOLE), &fake_trial).unwrap();
         assert_eq!((run.resumed, run.ran), (1, 4));
         assert!(
@@ -531,7 +653,9 @@ mod tests {
             serde_json::to_string(&fake_trial(2).unwrap()).unwrap()
         );
         std::fs::write(&path, &text).unwrap();
-        let e = run_campaign(&plan(dir.path(), 5, 1, Shard::WHOLE), &fake_trial).unwrap_err();
+        let p = plan(dir.path(), 5, 1, Shard::WHOLE);
+        manifest::write(&p.manifest_path(), &p.manifest()).unwrap();
+        let e = run_campaign(&p, &fake_trial).unwrap_err();
         assert!(e.to_string().contains("results.jsonl:2:"), "{e}");
         assert_eq!(std::fs::read_to_string(&path).unwrap(), text);
     }
@@ -584,5 +708,7 @@ mod tests {
         assert!(e.to_string().contains("file"), "{e}");
         let e = run_campaign(&plan(dir.path(), 3, 0, Shard::WHOLE), &fake_trial).unwrap_err();
         assert!(e.to_string().contains("--jobs"), "{e}");
+        let e = run_campaign(&plan(dir.path(), 3, 100_000, Shard::WHOLE), &fake_trial).unwrap_err();
+        assert!(e.to_string().contains("--jobs must be at most 256"), "{e}");
     }
 }

@@ -7,6 +7,7 @@
 //! x⌊h⌋ + (h − ⌊h⌋)·(x⌊h⌋₊₁ − x⌊h⌋). The median is p = 0.5 (the mean of the two middle values when
 //! n is even). A statistic over no values is `null`.
 
+use super::manifest::Fingerprint;
 use alight_harness::report::{Outcome, TrialReport};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -100,6 +101,152 @@ pub struct RatioStats {
     pub n: usize,
 }
 
+/// Missing seeds listed at most in [`Coverage::missing_seeds`].
+const MISSING_LISTED: usize = 20;
+
+/// What a summary covers: the campaign's plan, the shards and the seeds whose results it holds,
+/// and what made them. A plan's fields are `null` when it is not known (files without a manifest,
+/// or of different plans, merged with `--allow-partial`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Coverage {
+    /// Every seed of the plan's shards has a result (and, for a merge, every shard is there).
+    pub complete: bool,
+    /// First seed.
+    pub seed0: Option<u64>,
+    /// Trials of the whole campaign.
+    pub trials: Option<u64>,
+    /// N of the shards (1: the campaign unsharded).
+    pub shard_count: Option<u64>,
+    /// The shards (0-based) the results are of, ascending.
+    pub shards: Vec<u64>,
+    /// Seeds of those shards (a run), or of the whole campaign (a merge).
+    pub seeds_planned: Option<u64>,
+    /// Of them, those with a result.
+    pub seeds_with_result: u64,
+    /// Of them, those without (errored or not run).
+    pub seeds_missing: Option<u64>,
+    /// The first missing seeds, in trial order (at most 20).
+    pub missing_seeds: Vec<u64>,
+    /// Results of seeds outside the plan.
+    pub outside_plan: u64,
+    /// What made the results (`null`: not known).
+    pub fingerprint: Option<Fingerprint>,
+}
+
+impl Coverage {
+    /// The coverage of `reports` for the plan (`seed0`, `trials`, `shard_count`), over the seeds
+    /// of `shards` (`None`: every seed of the campaign; [`Coverage::shards`] is then left empty
+    /// for the caller to fill with the shards it has).
+    pub fn of_plan(
+        seed0: u64,
+        trials: u64,
+        shard_count: u64,
+        shards: Option<&[u64]>,
+        reports: &[TrialReport],
+        fingerprint: Option<Fingerprint>,
+    ) -> Coverage {
+        let count = shard_count.max(1);
+        let owned = |index: u64| shards.is_none_or(|s| s.contains(&(index % count)));
+        let have: std::collections::BTreeSet<u64> = reports.iter().map(|r| r.seed).collect();
+        let (mut planned, mut with, mut missing) = (0u64, 0u64, 0u64);
+        let mut missing_seeds = Vec::new();
+        for index in (0..trials).filter(|&i| owned(i)) {
+            let seed = seed0.wrapping_add(index);
+            planned += 1;
+            if have.contains(&seed) {
+                with += 1;
+            } else {
+                missing += 1;
+                if missing_seeds.len() < MISSING_LISTED {
+                    missing_seeds.push(seed);
+                }
+            }
+        }
+        let outside = reports
+            .iter()
+            .filter(|r| {
+                let index = r.seed.wrapping_sub(seed0);
+                index >= trials || !owned(index)
+            })
+            .count() as u64;
+        let mut shards: Vec<u64> = shards.map(<[u64]>::to_vec).unwrap_or_default();
+        shards.sort_unstable();
+        shards.dedup();
+        Coverage {
+            complete: missing == 0 && outside == 0,
+            seed0: Some(seed0),
+            trials: Some(trials),
+            shard_count: Some(count),
+            shards,
+            seeds_planned: Some(planned),
+            seeds_with_result: with,
+            seeds_missing: Some(missing),
+            missing_seeds,
+            outside_plan: outside,
+            fingerprint,
+        }
+    }
+
+    /// The coverage of results whose plan is not known.
+    pub fn unknown_plan(reports: &[TrialReport], fingerprint: Option<Fingerprint>) -> Coverage {
+        Coverage {
+            complete: false,
+            seeds_with_result: reports.len() as u64,
+            fingerprint,
+            ..Coverage::default()
+        }
+    }
+
+    /// One line: what the results cover.
+    pub fn to_text(&self) -> String {
+        let mut s = String::new();
+        match (self.seed0, self.trials, self.shard_count) {
+            (Some(seed0), Some(trials), Some(n)) => {
+                if n > 1 {
+                    let list: Vec<String> = self.shards.iter().map(u64::to_string).collect();
+                    let _ = write!(
+                        s,
+                        "shard{} {} of {n}, ",
+                        if self.shards.len() == 1 { "" } else { "s" },
+                        list.join(", ")
+                    );
+                }
+                let _ = write!(
+                    s,
+                    "{} of {} seeds with a result (campaign: {trials} trials from seed {seed0})",
+                    self.seeds_with_result,
+                    self.seeds_planned.unwrap_or(0)
+                );
+                if let Some(m) = self.seeds_missing.filter(|&m| m > 0) {
+                    let list: Vec<String> = self.missing_seeds.iter().map(u64::to_string).collect();
+                    let more = if m as usize > self.missing_seeds.len() {
+                        ", …"
+                    } else {
+                        ""
+                    };
+                    let _ = write!(s, "; {m} missing: {}{more}", list.join(", "));
+                }
+                if self.outside_plan > 0 {
+                    let _ = write!(s, "; {} results outside the plan", self.outside_plan);
+                }
+            }
+            _ => {
+                let _ = write!(
+                    s,
+                    "{} results of an unknown plan (merged with --allow-partial)",
+                    self.seeds_with_result
+                );
+            }
+        }
+        s.push_str(if self.complete {
+            " — complete"
+        } else {
+            " — PARTIAL"
+        });
+        s
+    }
+}
+
 /// The summary of a set of trials, as `--json` prints it and `summary.json` holds it. Field names
 /// are an interface: add, never rename.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -153,6 +300,10 @@ pub struct Summary {
     pub trial_wall_time_s_median: Option<f64>,
     /// Wall-clock time of this command, s (`null` for a merge; not deterministic).
     pub wall_time_s: Option<f64>,
+    /// What the summary covers: plan, shards, seeds, fingerprint (`null` in summaries written
+    /// before the field).
+    #[serde(default)]
+    pub coverage: Option<Coverage>,
 }
 
 fn schema_v1() -> u32 {
@@ -289,6 +440,7 @@ impl Summary {
             trial_wall_time_s_total: reports.iter().map(|r| r.wall_time_s).sum(),
             trial_wall_time_s_median: percentile(&walls, 0.5),
             wall_time_s: None,
+            coverage: None,
         }
     }
 
@@ -300,6 +452,7 @@ impl Summary {
             trial_wall_time_s_total: 0.0,
             trial_wall_time_s_median: None,
             wall_time_s: None,
+            coverage: None,
             ..self.clone()
         }
     }
@@ -317,6 +470,9 @@ impl Summary {
                 .map(|src| format!(", flown on the `{src}` UAV state"))
                 .unwrap_or_default()
         );
+        if let Some(c) = &self.coverage {
+            let _ = writeln!(s, "  covers {}", c.to_text());
+        }
         let rate = self
             .success_rate
             .map_or_else(|| "—".to_string(), |r| format!("{:.1}%", 100.0 * r));

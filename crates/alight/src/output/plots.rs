@@ -857,7 +857,7 @@ mod tests {
 
     #[test]
     fn long_straight_road_is_clipped_to_the_view() {
-        let track = Track::of_kind(alight_msgs::road::TrackKind::Straight, 4000.0);
+        let track = Track::straight(4000.0);
         let runs = track_in_view(&track, (-60.0, 60.0), (-40.0, 40.0));
         assert_eq!(runs.len(), 1);
         let run = &runs[0];
