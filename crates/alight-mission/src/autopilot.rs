@@ -8,6 +8,7 @@
 //! software in simulation and in the field", §10). It reads no clock and allocates nothing after
 //! `new`.
 
+use crate::ambush::{AmbushLimits, AmbushPlanner};
 use crate::approach::{follow_setpoint, meeting_point_setpoint};
 use crate::config::{MissionConfig, SearchStrategy};
 use crate::machine::{transition, MachineInputs};
@@ -19,6 +20,9 @@ use alight_control::mpc::{MpcError, MpcSetpoint, MpcTracker, HORIZON_LEN};
 use alight_control::so3::{So3Controller, So3Error};
 use alight_estimation::car_estimator::CarTracker;
 use alight_msgs::{CarState, Reference, Time, UavState, Vec3};
+
+/// A detection at most this old places the car for the fast-car plan, s.
+const FRESH_DETECTION_S: f64 = 0.2;
 
 /// The nominal control period, s.
 pub const CONTROL_PERIOD_S: f64 = 0.01;
@@ -49,6 +53,9 @@ pub struct Autopilot {
     offsets: [Time; HORIZON_LEN],
     last_t: Time,
     touchdown: TouchdownDetector,
+    /// The fast-car plan over the known road (`fast_car_plan`), and whether it is in charge.
+    ambush: Option<AmbushPlanner>,
+    ambushing: bool,
 }
 
 impl Autopilot {
@@ -72,7 +79,64 @@ impl Autopilot {
             offsets: MpcTracker::horizon_offsets().map(Time::from_secs_f64),
             last_t: Time::ZERO,
             touchdown: TouchdownDetector::default(),
+            ambush: Self::ambush_planner(stack),
+            ambushing: false,
         })
+    }
+
+    fn ambush_planner(stack: &StackConfig) -> Option<AmbushPlanner> {
+        let m = &stack.mission;
+        if !m.fast_car_plan {
+            return None;
+        }
+        let track = stack.road.as_ref().and_then(|r| r.track().ok())?;
+        let limits = AmbushLimits {
+            max_speed_mps: stack.mpc.horizontal_max_speed_mps,
+            max_accel_mps2: stack.mpc.horizontal_max_accel_mps2,
+            run_in_accel_ratio: m.fast_car_run_in_accel_ratio,
+            follow_lateral_accel_ratio: m.fast_car_lateral_accel_ratio,
+            window_s: m.straight_lookahead_s,
+        };
+        let plan = AmbushPlanner::new(track, m.straight_curvature_per_m, limits);
+        (plan.window_count() > 0).then_some(plan)
+    }
+
+    /// Whether the fast-car plan is in charge (the car too fast to follow through the turns).
+    pub fn fast_car_plan_active(&self) -> bool {
+        self.ambushing
+    }
+
+    /// Hand the plan the car: where it is when a detection is fresh, coasted along the road
+    /// between; the plan takes over above the speed threshold and hands back below 0.9 of it
+    /// (the speed estimate is noisy).
+    fn update_ambushing(&mut self, t: Time, estimate: Option<&CarState>) {
+        let Some(plan) = self.ambush.as_mut() else {
+            return;
+        };
+        let fresh = self
+            .tracker
+            .estimator()
+            .last_accepted()
+            .is_some_and(|last| (t - last).as_secs_f64() <= FRESH_DETECTION_S);
+        if let (Some(e), true) = (estimate, fresh) {
+            plan.observe(t, e);
+        }
+        self.ambushing = match plan.car_now(t, self.config.fast_car_coast_s) {
+            Some((_, _, v)) if self.ambushing => !plan.followable(v / 0.9_f64.sqrt()),
+            Some((_, _, v)) => !plan.followable(v),
+            None => false,
+        };
+    }
+
+    /// With the plan in charge: the length of straight ahead of the car is enough to land in.
+    fn window_ahead(&self, t: Time) -> bool {
+        let Some(plan) = &self.ambush else {
+            return false;
+        };
+        plan.car_now(t, self.config.fast_car_coast_s)
+            .is_some_and(|(s, dir, v)| {
+                plan.window_ahead_m(s, dir) >= v.max(1.0) * self.config.straight_lookahead_s
+            })
     }
 
     /// Current phase.
@@ -105,10 +169,11 @@ impl Autopilot {
         let accepted = handle_detections(&mut self.tracker, inputs.detections, height_above_pad);
         self.tracker.update(t);
         let estimate = self.tracker.estimate(t);
+        self.update_ambushing(t, estimate.as_ref());
         let machine = self.machine_inputs(t, uav, estimate.as_ref(), inputs.range_m);
         self.phase = transition(self.phase, &machine, &self.config);
 
-        let reference = self.reference(t, uav);
+        let reference = self.reference(t, uav, estimate.as_ref());
         if self.phase == Phase::Takeoff && uav.p_w.z < 0.3 {
             // On the ground the integrators would wind up against the ground reaction.
             self.controller.reset();
@@ -176,11 +241,17 @@ impl Autopilot {
             ),
             None => (f64::INFINITY, f64::INFINITY),
         };
-        let straight_ahead = !c.land_only_on_straights || self.road_straight_ahead(t);
+        let straight_ahead = if self.ambushing {
+            self.window_ahead(t)
+        } else {
+            !self.config.land_only_on_straights || self.road_straight_ahead(t)
+        };
         MachineInputs {
             height_m: uav.p_w.z,
             at_target,
-            car_tracked: estimate.is_some() && !self.tracker.prediction().is_empty(),
+            // The plan coasting the car along the road keeps it tracked until the landing.
+            car_tracked: (estimate.is_some() && !self.tracker.prediction().is_empty())
+                || (self.ambushing && self.phase != Phase::Land),
             detection_age_s,
             horizontal_error_m,
             relative_speed_mps,
@@ -192,6 +263,7 @@ impl Autopilot {
                 .acos()
                 .to_degrees(),
             car_accel_mps2: estimate.map_or(0.0, |e| e.accel.abs()),
+            coasting: self.ambushing,
         }
     }
 
@@ -207,7 +279,10 @@ impl Autopilot {
                 .all(|p| p.curvature.abs() < c.straight_curvature_per_m)
     }
 
-    fn reference(&mut self, t: Time, uav: &UavState) -> Reference {
+    fn reference(&mut self, t: Time, uav: &UavState, estimate: Option<&CarState>) -> Reference {
+        if let Some(r) = self.run_in_reference(t, uav, estimate) {
+            return r;
+        }
         let c = &self.config;
         let cruise = match c.strategy {
             SearchStrategy::Baseline => c.waiting_point_m[2],
@@ -245,6 +320,52 @@ impl Autopilot {
             _ => self.target_point(),
         };
         self.mpc.update_positioning(target, 0.0)
+    }
+}
+
+impl Autopilot {
+    /// The fast-car plan's set point, when it is in charge and the car is not in a window long
+    /// enough to land in: hold on the next window's line, then run in along it.
+    fn run_in_reference(
+        &mut self,
+        t: Time,
+        uav: &UavState,
+        estimate: Option<&CarState>,
+    ) -> Option<Reference> {
+        let following = matches!(
+            self.phase,
+            Phase::AlignHorizontally
+                | Phase::Descend
+                | Phase::AlignForLanding
+                | Phase::AscendAndRepeat
+        );
+        if !self.ambushing || !following {
+            return None;
+        }
+        if self.window_ahead(t) && estimate.is_some() {
+            return None;
+        }
+        let c = &self.config;
+        let z = match self.phase {
+            Phase::AlignHorizontally => match c.strategy {
+                SearchStrategy::Baseline => c.waiting_point_m[2],
+                SearchStrategy::Intercept => c.search_point_m[2],
+            },
+            // Hold where the camera sees farther; descend to the approach height on the run-in.
+            _ => c.safe_height_m.max(c.approach_height_m),
+        };
+        let plan = self.ambush.as_ref()?;
+        let car = plan.car_now(t, c.fast_car_coast_s)?;
+        let run_in = plan.run_in(t, car, &uav.p_w)?;
+        plan.setpoint(
+            t,
+            &run_in,
+            car.2,
+            (z, c.approach_height_m),
+            &self.offsets,
+            &mut self.setpoint,
+        );
+        Some(self.mpc.update_following(&self.setpoint))
     }
 }
 

@@ -84,6 +84,19 @@ pub struct MissionConfig {
     pub reacquired_within_s: f64,
     /// Failsafe and ascend-and-repeat climb to this height, m.
     pub safe_height_m: f64,
+    /// With the road known, a car too fast to follow through its turns (v²κ_max above
+    /// `fast_car_lateral_accel_ratio` × the MPC's horizontal acceleration limit) is met at the
+    /// next straight instead: the UAV waits on the straight's line and runs in along it
+    /// (`ambush.rs`). Off (the default): follow the car everywhere. Experimental: the plan's
+    /// geometry is tested, but in flight it does not land yet (docs/results.md).
+    pub fast_car_plan: bool,
+    /// The plan takes over above this lateral acceleration the turns would need, as a fraction
+    /// of the horizontal acceleration limit (hands back below 0.9 of it).
+    pub fast_car_lateral_accel_ratio: f64,
+    /// The run-in's acceleration as a fraction of the horizontal acceleration limit.
+    pub fast_car_run_in_accel_ratio: f64,
+    /// The plan coasts an unseen car along the road for at most this long, s.
+    pub fast_car_coast_s: f64,
 }
 
 impl Default for MissionConfig {
@@ -117,6 +130,10 @@ impl Default for MissionConfig {
             lost_after_s: 1.0,
             reacquired_within_s: 0.2,
             safe_height_m: 6.0,
+            fast_car_plan: false,
+            fast_car_lateral_accel_ratio: 1.4,
+            fast_car_run_in_accel_ratio: 0.8,
+            fast_car_coast_s: 40.0,
         }
     }
 }
@@ -173,6 +190,11 @@ impl MissionConfig {
                 ("reacquired_within_s", self.reacquired_within_s),
                 ("safe_height_m", self.safe_height_m),
                 ("land_max_tilt_deg", self.land_max_tilt_deg),
+                (
+                    "fast_car_lateral_accel_ratio",
+                    self.fast_car_lateral_accel_ratio,
+                ),
+                ("fast_car_coast_s", self.fast_car_coast_s),
             ],
             &mut out,
         );
@@ -184,6 +206,12 @@ impl MissionConfig {
             ],
             &mut out,
         );
+        if !(self.fast_car_run_in_accel_ratio > 0.0 && self.fast_car_run_in_accel_ratio <= 1.0) {
+            out.push(format!(
+                "{prefix}.fast_car_run_in_accel_ratio must be in (0, 1], got {}",
+                self.fast_car_run_in_accel_ratio
+            ));
+        }
         if self.land_within_m >= self.abort_error_m {
             out.push(format!(
                 "{prefix}.land_within_m must be below {prefix}.abort_error_m"

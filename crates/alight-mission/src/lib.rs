@@ -4,6 +4,8 @@
 //! - [`phase`]: the phases of Fig. 8;
 //! - [`machine`]: the state machine as a pure transition function, every threshold in
 //!   [`config::MissionConfig`];
+//! - [`ambush`]: the plan for a car too fast to follow through the turns: meet it at the next
+//!   straight, co-moving;
 //! - [`approach`]: MPC set points from the car prediction, including the meeting point M (Fig. 9);
 //! - [`pilot`]: the [`Pilot`] trait, the seam where a simulator or a vehicle drives the stack;
 //! - [`autopilot`]: the [`Autopilot`] that runs estimator, predictor, state machine, MPC and SO(3)
@@ -20,6 +22,7 @@
 //!
 //! Frames: world ENU, m; heights are above the ground. Time: [`alight_msgs::Time`] arguments.
 
+pub mod ambush;
 pub mod approach;
 pub mod autopilot;
 pub mod companion;

@@ -30,13 +30,17 @@ pub struct MachineInputs {
     pub tilt_deg: f64,
     /// Magnitude of the car's estimated longitudinal acceleration, m/s² (the car changing speed).
     pub car_accel_mps2: f64,
+    /// The fast-car plan flies on the prediction (`ambush.rs`): until the landing starts, a gap in
+    /// the detections is not a loss (the car tracker still has to hold the track).
+    pub coasting: bool,
 }
 
 /// The next phase (Fig. 8). Order of the checks in each phase: success first, then loss, then
 /// progress.
 pub fn transition(phase: Phase, i: &MachineInputs, c: &MissionConfig) -> Phase {
     use Phase::*;
-    let lost = !i.car_tracked || i.detection_age_s > c.lost_after_s;
+    let lost = !i.car_tracked
+        || (i.detection_age_s > c.lost_after_s && !(i.coasting && phase != Phase::Land));
     let seen = i.car_tracked && i.detection_age_s <= c.reacquired_within_s;
     let intercept = c.strategy == SearchStrategy::Intercept;
     let at_approach = i.height_m <= c.approach_height_m + c.approach_height_tolerance_m;
@@ -170,6 +174,7 @@ mod tests {
                                                     touchdown,
                                                     tilt_deg,
                                                     car_accel_mps2,
+                                                    coasting: false,
                                                 });
                                             }
                                         }
@@ -287,6 +292,7 @@ mod tests {
             touchdown: false,
             tilt_deg: 3.0,
             car_accel_mps2: 0.0,
+            coasting: false,
         };
         let mut p = Takeoff;
         let steps = [
@@ -362,5 +368,37 @@ mod tests {
             p = transition(p, &i, &c);
             assert_eq!(p, expected);
         }
+    }
+
+    #[test]
+    fn coasting_on_the_prediction_is_no_loss_until_the_landing() {
+        use Phase::*;
+        let c = MissionConfig::default();
+        let i = MachineInputs {
+            height_m: 4.0,
+            at_target: false,
+            car_tracked: true,
+            detection_age_s: 3.0,
+            horizontal_error_m: 5.0,
+            relative_speed_mps: 3.0,
+            straight_ahead: false,
+            touchdown: false,
+            tilt_deg: 3.0,
+            car_accel_mps2: 0.0,
+            coasting: true,
+        };
+        assert_eq!(transition(AlignForLanding, &i, &c), AlignForLanding);
+        assert_eq!(transition(Descend, &i, &c), AlignForLanding);
+        assert_eq!(transition(Land, &i, &c), AscendAndRepeat);
+        let untracked = MachineInputs {
+            car_tracked: false,
+            ..i
+        };
+        assert_eq!(transition(AlignForLanding, &untracked, &c), AscendAndRepeat);
+        let plain = MachineInputs {
+            coasting: false,
+            ..i
+        };
+        assert_eq!(transition(AlignForLanding, &plain, &c), AscendAndRepeat);
     }
 }

@@ -85,9 +85,12 @@ mod tests {
         let p = problems("[arena]\nstart_m = [0.0, -25.0, 0.0, 7.0]\n");
         assert_eq!(p, vec!["arena.start_m: must have 3 elements, got 4"]);
         // A vector of nalgebra's is the parser's error, with the line and the key.
-        let e = Scenario::from_toml("[camera.mount]\noffset_b = [0.0, 0.0, -0.1, 1.0, 2.0]\n", "t")
-            .expect_err("too long")
-            .to_string();
+        let e = Scenario::from_toml(
+            "[camera.mount]\noffset_b = [0.0, 0.0, -0.1, 1.0, 2.0]\n",
+            "t",
+        )
+        .expect_err("too long")
+        .to_string();
         assert!(e.contains("line 2") && e.contains("offset_b"), "{e}");
         // Too few is the parser's error, which names the key too.
         let e = Scenario::from_toml("[arena]\nstart_m = [0.0, 1.0]\n", "t")
