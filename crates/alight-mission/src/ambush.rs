@@ -74,6 +74,10 @@ pub struct AmbushPlanner {
     s_hint: Option<f64>,
     /// The car where it was last seen: time, arc length, direction along s, speed.
     last_seen: Option<(Time, f64, f64, f64)>,
+    /// The window chosen (its start's arc length and the direction), and the car's distance to
+    /// it when last asked: kept while the car closes in, so the plan does not change its mind
+    /// during the run-in.
+    chosen: Option<(f64, f64, f64)>,
 }
 
 /// Sample spacing of the window search, m.
@@ -124,6 +128,7 @@ impl AmbushPlanner {
             limits,
             s_hint: None,
             last_seen: None,
+            chosen: None,
         }
     }
 
@@ -156,6 +161,7 @@ impl AmbushPlanner {
     /// Forget the car (a new track may be another car).
     pub fn forget(&mut self) {
         self.last_seen = None;
+        self.chosen = None;
     }
 
     /// Number of windows on the road.
@@ -228,25 +234,26 @@ impl AmbushPlanner {
             .fold(0.0, f64::max)
     }
 
-    /// The run-in to take now, if the plan has one: the first window ahead long enough to land
-    /// in whose hold point P₀ the UAV at `uav_p` can still reach before the run-in starts.
-    pub fn run_in(&self, now: Time, car: (f64, f64, f64), uav_p: &Vec3) -> Option<RunIn> {
+    /// The run-in to take now, if the plan has one: the window chosen before while the car is
+    /// still closing in on it; otherwise the first window ahead long enough to land in whose
+    /// hold point P₀ the UAV at `uav_p` can still reach before the run-in starts (or, if none
+    /// can be reached, the first window ahead).
+    pub fn run_in(&mut self, now: Time, car: (f64, f64, f64), uav_p: &Vec3) -> Option<RunIn> {
         let (s, dir, v) = car;
         let v = v.max(1.0);
         let l = self.limits;
         let need = v * l.window_s;
         let a = (l.run_in_accel_ratio * l.max_accel_mps2).max(1e-3);
         let run_in_s = v / a;
-        let len = self.track.length();
-        let mut best: Option<(f64, RunIn)> = None;
-        let mut first: Option<(f64, RunIn)> = None;
-        for w in &self.windows {
-            if w.length() < need {
-                continue;
-            }
+        let len = self.track.length().max(1e-9);
+        let chosen = self.chosen;
+        // (arc length of the window's start, distance to it, the run-in)
+        let mut reachable: Option<(f64, f64, RunIn)> = None;
+        let mut nearest: Option<(f64, f64, RunIn)> = None;
+        for w in self.windows.iter().filter(|w| w.length() >= need) {
             // Travelling with s the window starts at start_m, against s at end_m.
-            let start = if dir > 0.0 { w.start_m } else { w.end_m };
-            let Some(distance) = self.ahead(s, dir, start.rem_euclid(len.max(1e-9))) else {
+            let start = (if dir > 0.0 { w.start_m } else { w.end_m }).rem_euclid(len);
+            let Some(distance) = self.ahead(s, dir, start) else {
                 continue;
             };
             let p = self.track.point(start);
@@ -258,12 +265,19 @@ impl AmbushPlanner {
             let d = Vec3::new(heading.cos(), heading.sin(), 0.0);
             let start_w = Vec3::new(p.x, p.y, 0.0);
             let t_to_start = distance / v;
-            let candidate = RunIn {
+            let run_in = RunIn {
                 start_w,
                 direction_w: d,
                 t_start: now + Time::from_secs_f64(t_to_start),
                 length_m: w.length(),
             };
+            if let Some((c_start, c_dir, c_distance)) = chosen {
+                if c_dir == dir && (c_start - start).abs() < 1e-6 && distance <= c_distance + 1.0
+                {
+                    self.chosen = Some((start, dir, distance));
+                    return Some(run_in);
+                }
+            }
             let hold = start_w - d * (v * v / (2.0 * a));
             let to_hold = (hold - uav_p).xy().norm();
             // Time to fly there: accelerate and cruise (the braking overlaps the hold).
@@ -273,15 +287,18 @@ impl AmbushPlanner {
             } else {
                 to_hold / vm + 0.5 * vm / am
             };
-            if first.as_ref().is_none_or(|(t, _)| t_to_start < *t) {
-                first = Some((t_to_start, candidate));
+            if nearest.as_ref().is_none_or(|(_, dn, _)| distance < *dn) {
+                nearest = Some((start, distance, run_in));
             }
-            if fly_s <= t_to_start - run_in_s && best.as_ref().is_none_or(|(t, _)| t_to_start < *t)
+            if fly_s <= t_to_start - run_in_s
+                && reachable.as_ref().is_none_or(|(_, dr, _)| distance < *dr)
             {
-                best = Some((t_to_start, candidate));
+                reachable = Some((start, distance, run_in));
             }
         }
-        best.or(first).map(|(_, r)| r)
+        let (start, distance, run_in) = reachable.or(nearest)?;
+        self.chosen = Some((start, dir, distance));
+        Some(run_in)
     }
 
     /// Fill `out` with the run-in's set point (see the module's description): at height

@@ -354,7 +354,25 @@ impl Autopilot {
             // Hold where the camera sees farther; descend to the approach height on the run-in.
             _ => c.safe_height_m.max(c.approach_height_m),
         };
-        let plan = self.ambush.as_ref()?;
+        if self.phase == Phase::AscendAndRepeat && uav.p_w.z < c.approach_height_m {
+            // Just aborted over the roof: climb along the car's line at its speed first (turning
+            // after the car into a turn the UAV cannot follow, or toward the next window, this
+            // low would tilt the legs into the roof).
+            let climb = c.safe_height_m.max(c.approach_height_m);
+            let (p0, v) = match estimate {
+                Some(e) => (e.p_w, e.v_w()),
+                None => (uav.p_w, uav.v_w),
+            };
+            let v = Vec3::new(v.x, v.y, 0.0);
+            for (k, offset) in self.offsets.iter().enumerate() {
+                let tau = offset.as_secs_f64();
+                self.setpoint.p_w[k] = Vec3::new(p0.x, p0.y, climb) + v * tau;
+                self.setpoint.v_w[k] = v;
+                self.setpoint.a_w[k] = Vec3::zeros();
+            }
+            return Some(self.mpc.update_following(&self.setpoint));
+        }
+        let plan = self.ambush.as_mut()?;
         let car = plan.car_now(t, c.fast_car_coast_s)?;
         let run_in = plan.run_in(t, car, &uav.p_w)?;
         plan.setpoint(

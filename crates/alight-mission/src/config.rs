@@ -130,7 +130,7 @@ impl Default for MissionConfig {
             lost_after_s: 1.0,
             reacquired_within_s: 0.2,
             safe_height_m: 6.0,
-            fast_car_plan: false,
+            fast_car_plan: true,
             fast_car_lateral_accel_ratio: 1.4,
             fast_car_run_in_accel_ratio: 0.8,
             fast_car_coast_s: 40.0,

@@ -93,6 +93,14 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "road-desert-geojson",
         include_str!("../../../../scenarios/road-desert-geojson.toml"),
     ),
+    (
+        "mbzirc2017-car25kmh",
+        include_str!("../../../../scenarios/mbzirc2017-car25kmh.toml"),
+    ),
+    (
+        "mbzirc2017-car30kmh",
+        include_str!("../../../../scenarios/mbzirc2017-car30kmh.toml"),
+    ),
 ];
 
 /// Road files the built-in scenarios name (`car.path.file`), by their path under `scenarios/`.
