@@ -407,8 +407,6 @@ fn random_and_truncated_text_never_panics() {
 /// Every number of a scenario has a range: far outside it (±1e12) the scenario is rejected, and
 /// the message names the key.
 #[test]
-#[ignore = "open (issue 18 item 5): every key is checked for finiteness, but ~90 numeric keys \
-            still accept ±1e12; run with --ignored to list them"]
 fn every_number_has_a_range_and_a_rejection_names_its_key() {
     let base = rich_base();
     let mut all = Vec::new();

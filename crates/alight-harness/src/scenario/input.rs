@@ -5,6 +5,45 @@
 
 use super::Scenario;
 
+/// No number in a scenario is larger than this in its unit (SI, degrees, pixels, counts): the
+/// largest real ones are a road's points (100 km) and sample counts. Beyond it a value is a typo
+/// or an attack (1e12 m of road, a 10¹² px image), refused before the tables read it.
+pub const MAX_MAGNITUDE: f64 = 1e6;
+
+/// Numbers of the text larger in magnitude than [`MAX_MAGNITUDE`], each naming its dotted key.
+pub fn magnitude_problems(table: &toml::Table) -> Vec<String> {
+    fn walk(path: &str, value: &toml::Value, out: &mut Vec<String>) {
+        let x = match value {
+            toml::Value::Float(x) => Some(*x),
+            toml::Value::Integer(i) => Some(*i as f64),
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    walk(&format!("{path}.{k}"), v, out);
+                }
+                None
+            }
+            toml::Value::Array(items) => {
+                for (i, v) in items.iter().enumerate() {
+                    walk(&format!("{path}[{i}]"), v, out);
+                }
+                None
+            }
+            _ => None,
+        };
+        if let Some(x) = x.filter(|x| x.is_finite() && x.abs() > MAX_MAGNITUDE) {
+            out.push(format!(
+                "{path}: must be within ±{MAX_MAGNITUDE:e} (no quantity of a scenario is larger \
+                 in its unit), got {x:e}"
+            ));
+        }
+    }
+    let mut out = Vec::new();
+    for (key, value) in table {
+        walk(key, value, &mut out);
+    }
+    out
+}
+
 /// Problems of the text's values, each naming its dotted key: `table` is the file as read,
 /// `scenario` what it resolved to.
 pub fn problems(table: &toml::Table, scenario: &Scenario) -> Vec<String> {
@@ -78,6 +117,15 @@ mod tests {
             p,
             vec!["car.speed_profile[0].speed_kmh: must be a finite number, got NaN"]
         );
+    }
+
+    #[test]
+    fn numbers_beyond_any_quantity_are_refused_by_key() {
+        let p = problems("[vision.render.distractors]\nrandom_count = 1000000000000\n");
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert!(p[0].starts_with("vision.render.distractors.random_count: must be within"));
+        let p = problems("[camera.intrinsics]\nD = [-1e12, 0.0, 0.0, 0.0]\n");
+        assert!(p[0].starts_with("camera.intrinsics.D[0]: must be within"), "{p:?}");
     }
 
     #[test]

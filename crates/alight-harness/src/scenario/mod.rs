@@ -302,6 +302,13 @@ impl Scenario {
                 message,
             });
         }
+        let too_large = input::magnitude_problems(&table);
+        if !too_large.is_empty() {
+            return Err(ScenarioError::Invalid {
+                origin: origin.to_string(),
+                problems: too_large,
+            });
+        }
         let mut scenario: Scenario = toml::from_str(text)
             .map_err(|e: toml::de::Error| parse_error(e.to_string().trim_end().to_string()))?;
         let mut problems = input::problems(&table, &scenario);
