@@ -272,8 +272,7 @@ impl AmbushPlanner {
                 length_m: w.length(),
             };
             if let Some((c_start, c_dir, c_distance)) = chosen {
-                if c_dir == dir && (c_start - start).abs() < 1e-6 && distance <= c_distance + 1.0
-                {
+                if c_dir == dir && (c_start - start).abs() < 1e-6 && distance <= c_distance + 1.0 {
                     self.chosen = Some((start, dir, distance));
                     return Some(run_in);
                 }

@@ -21,6 +21,9 @@ use alight_control::so3::{So3Controller, So3Error};
 use alight_estimation::car_estimator::CarTracker;
 use alight_msgs::{CarState, Reference, Time, UavState, Vec3};
 
+/// The car must be too fast to follow for this long before the fast-car plan takes over, s.
+const FAST_CAR_CONFIRM_S: f64 = 1.5;
+
 /// A detection at most this old places the car for the fast-car plan, s.
 const FRESH_DETECTION_S: f64 = 0.2;
 
@@ -56,6 +59,7 @@ pub struct Autopilot {
     /// The fast-car plan over the known road (`fast_car_plan`), and whether it is in charge.
     ambush: Option<AmbushPlanner>,
     ambushing: bool,
+    too_fast_since: Option<Time>,
 }
 
 impl Autopilot {
@@ -81,6 +85,7 @@ impl Autopilot {
             touchdown: TouchdownDetector::default(),
             ambush: Self::ambush_planner(stack),
             ambushing: false,
+            too_fast_since: None,
         })
     }
 
@@ -121,11 +126,23 @@ impl Autopilot {
         if let (Some(e), true) = (estimate, fresh) {
             plan.observe(t, e);
         }
-        self.ambushing = match plan.car_now(t, self.config.fast_car_coast_s) {
-            Some((_, _, v)) if self.ambushing => !plan.followable(v / 0.9_f64.sqrt()),
-            Some((_, _, v)) => !plan.followable(v),
-            None => false,
+        let Some((_, _, v)) = plan.car_now(t, self.config.fast_car_coast_s) else {
+            self.ambushing = false;
+            self.too_fast_since = None;
+            return;
         };
+        if self.ambushing {
+            self.ambushing = !plan.followable(v / 0.9_f64.sqrt());
+            return;
+        }
+        // Take over only once the car has been too fast for a while: a young track's speed is
+        // noisy (first estimates of a 15 km/h car reach 20 km/h).
+        if plan.followable(v) {
+            self.too_fast_since = None;
+        } else {
+            let since = *self.too_fast_since.get_or_insert(t);
+            self.ambushing = (t - since).as_secs_f64() >= FAST_CAR_CONFIRM_S;
+        }
     }
 
     /// With the plan in charge: the length of straight ahead of the car is enough to land in.

@@ -125,7 +125,10 @@ mod tests {
         assert_eq!(p.len(), 1, "{p:?}");
         assert!(p[0].starts_with("vision.render.distractors.random_count: must be within"));
         let p = problems("[camera.intrinsics]\nD = [-1e12, 0.0, 0.0, 0.0]\n");
-        assert!(p[0].starts_with("camera.intrinsics.D[0]: must be within"), "{p:?}");
+        assert!(
+            p[0].starts_with("camera.intrinsics.D[0]: must be within"),
+            "{p:?}"
+        );
     }
 
     #[test]
