@@ -65,3 +65,24 @@ fn a_figure8_of_another_size_is_landed_on() {
         .count();
     assert!(landed >= 5, "{landed} of 6");
 }
+
+#[test]
+fn a_car_too_fast_to_follow_through_the_loops_is_met_at_a_straight() {
+    // 25 km/h with the paper team's limits and 30 km/h with 10 m/s, 3 m/s²: the loops would need
+    // 3.0 and 4.3 m/s². Before the fast-car plan both landed in 0 of 50 trials (all timeouts).
+    // Eight seeds each (all land today); at most two may miss.
+    for name in ["mbzirc2017-car25kmh", "mbzirc2017-car30kmh"] {
+        let o = outcomes(name, 1..9);
+        let landed = o.iter().filter(|o| **o == Outcome::Landed).count();
+        assert!(landed >= 6, "{name}: {o:?}");
+    }
+    // With the plan off the same car is never landed on in these seeds.
+    let text = alight_harness::scenario::builtin::text("mbzirc2017-car25kmh").unwrap();
+    let off = format!("{text}\nfast_car_plan = false\n");
+    let scenario = Scenario::from_toml(&off, "car25-no-plan").unwrap();
+    assert!(!scenario.mission.fast_car_plan);
+    let landed = (1..4)
+        .filter(|&seed| Trial::new(&scenario, seed).unwrap().run().0.outcome == Outcome::Landed)
+        .count();
+    assert_eq!(landed, 0);
+}
