@@ -135,6 +135,9 @@ pub struct Trial {
     start_p: Vec3,
     touchdown_z: f64,
     bounds: [alight_control::mpc::AxisBounds; 3],
+    /// The landing's descent (approach height to the roof at the descent limit), s: the oracle's
+    /// co-moving dwell.
+    oracle_dwell_s: f64,
     belief_overrides: BTreeMap<String, f64>,
     t: Time,
     end: Time,
@@ -340,6 +343,9 @@ impl Trial {
             start_p: world.uav_state().p_w,
             touchdown_z: world_config.pad().height_m + leg,
             bounds: stack.mpc.axis_bounds(),
+            oracle_dwell_s: (stack.mission.approach_height_m - (world_config.pad().height_m + leg))
+                .max(0.0)
+                / stack.mpc.axis_bounds()[2].v_min.abs().max(1e-3),
             state_source: StateSource::new(
                 &stack.estimator.uav,
                 world.uav_state().p_w,
@@ -794,6 +800,7 @@ impl Trial {
                     &self.start_p,
                     &self.bounds,
                     self.touchdown_z,
+                    self.oracle_dwell_s,
                     self.end,
                     Time::from_millis(50),
                 )
