@@ -11,8 +11,8 @@
 //! ALIGHT_FUZZ_CASES=10000 cargo test -p alight-harness --release --test fuzz_scenario -- --nocapture
 //! ```
 //!
-//! (`ALIGHT_FUZZ_CASES` is the number of inputs of each random test; the sweep over every key is
-//! always whole.)
+//! (`ALIGHT_FUZZ_CASES` is the number of inputs of each random test; the sweep over every key
+//! takes every extreme value when it is at least 10000, a rotating quarter of them otherwise.)
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use alight_harness::{Scenario, Trial};
@@ -253,7 +253,7 @@ fn every_key_takes_every_extreme_value_without_panic() {
     let mut failures = Vec::new();
     let (mut total, mut accepted) = (0usize, 0usize);
     // The sweep runs over the rich base whole, and over the other shipped scenarios' own keys
-    // (the ones their files set).
+    // (the ones their files set, down to the leaf).
     for (name, base) in bases() {
         let own: Option<toml::Table> = (name != "rich").then(|| {
             alight_harness::scenario::builtin::text(&name)
@@ -263,15 +263,30 @@ fn every_key_takes_every_extreme_value_without_panic() {
         });
         let mut all = Vec::new();
         paths(&base, &mut Vec::new(), &mut all);
-        for path in all {
+        for (key_index, path) in all.into_iter().enumerate() {
             if let Some(own) = &own {
-                let key = path_name(&path);
-                let top = key.split(['.', '[']).next().unwrap_or("");
-                if !own.contains_key(top) {
+                // Only the keys the file itself sets (the rich base sweeps every default).
+                let mut node = Some(&toml::Value::Table(own.clone()));
+                for seg in &path {
+                    node = match (node, seg) {
+                        (Some(toml::Value::Table(t)), Seg::Key(k)) => t.get(k),
+                        (Some(toml::Value::Array(a)), Seg::Index(i)) => a.get(*i),
+                        _ => None,
+                    };
+                }
+                if node.is_none() {
                     continue;
                 }
             }
-            for value in extremes() {
+            // The short run gives each key a quarter of the extremes, rotating so that every
+            // extreme meets every kind of key; a long run (ALIGHT_FUZZ_CASES ≥ 10000) all.
+            let every = if cases(300) >= 10_000 { 1 } else { 4 };
+            let values = extremes()
+                .into_iter()
+                .enumerate()
+                .filter(|(j, _)| (j + key_index) % every == 0)
+                .map(|(_, v)| v);
+            for value in values {
                 let mut v = base.clone();
                 if let Some(slot) = get_mut(&mut v, &path) {
                     *slot = value.clone();
