@@ -378,7 +378,6 @@ mod tests {
         assert_eq!(back, CameraSensorConfig::default());
         for (text, key) in [
             ("[intrinsics]\nK = [233.0, 0.0]\n", "K"),
-            ("[intrinsics]\nD = [0.0, 0.0, 0.0]\n", "D"),
             ("[intrinsics]\nimage_width = -3\n", "image_width"),
             ("[intrinsics]\nfocal = 3\n", "focal"),
             ("ratehz = 3\n", "ratehz"),
@@ -389,6 +388,12 @@ mod tests {
                 .to_string();
             assert!(e.contains(key), "{key}: {e}");
         }
+        // Three coefficients read (the length is the distortion model's to judge), and are
+        // refused for the equidistant model by the checks, naming D.
+        let three: CameraSensorConfig =
+            toml::from_str("[intrinsics]\nD = [0.0, 0.0, 0.0]\n").unwrap();
+        let problems = three.problems().join("; ");
+        assert!(problems.contains("D"), "{problems}");
     }
 
     #[test]
