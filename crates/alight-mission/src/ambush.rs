@@ -45,8 +45,6 @@ pub struct RunIn {
     pub direction_w: Vec3,
     /// When the car reaches S.
     pub t_start: Time,
-    /// Length of the window ahead of S, m.
-    pub length_m: f64,
 }
 
 /// The plan's limits.
@@ -92,9 +90,7 @@ impl AmbushPlanner {
         let straight: Vec<bool> = (0..n)
             .map(|i| track.point(i as f64 * SCAN_STEP_M).curvature.abs() < straight_curvature)
             .collect();
-        let max_curvature = (0..n)
-            .map(|i| track.point(i as f64 * SCAN_STEP_M).curvature.abs())
-            .fold(0.0, f64::max);
+        let max_curvature = track.sharpest_turn().map_or(0.0, |(_, k)| k.abs());
         let mut windows = Vec::new();
         let mut i = 0;
         while i < n {
@@ -158,12 +154,6 @@ impl AmbushPlanner {
         Some((self.track.normalize(s + dir * v * age), dir, v))
     }
 
-    /// Forget the car (a new track may be another car).
-    pub fn forget(&mut self) {
-        self.last_seen = None;
-        self.chosen = None;
-    }
-
     /// Number of windows on the road.
     pub fn window_count(&self) -> usize {
         self.windows.len()
@@ -206,13 +196,17 @@ impl AmbushPlanner {
         }
     }
 
+    /// Whether the car now (coasted at most `max_age_s`) is in a window with enough of it ahead
+    /// to land in (its speed × the limits' `window_s`).
+    pub fn landing_window_ahead(&self, now: Time, max_age_s: f64) -> bool {
+        self.car_now(now, max_age_s).is_some_and(|(s, dir, v)| {
+            self.window_ahead_m(s, dir) >= v.max(1.0) * self.limits.window_s
+        })
+    }
+
     /// How much of the window the car (at arc length `s`, direction `dir`) is in lies ahead of
     /// it, m (0 outside the windows).
     pub fn window_ahead_m(&self, s: f64, dir: f64) -> f64 {
-        self.current_window_ahead(s, dir)
-    }
-
-    fn current_window_ahead(&self, s: f64, dir: f64) -> f64 {
         let len = self.track.length();
         let closed = self.track.is_closed();
         self.windows
@@ -269,7 +263,6 @@ impl AmbushPlanner {
                 start_w,
                 direction_w: d,
                 t_start: now + Time::from_secs_f64(t_to_start),
-                length_m: w.length(),
             };
             if let Some((c_start, c_dir, c_distance)) = chosen {
                 if c_dir == dir && (c_start - start).abs() < 1e-6 && distance <= c_distance + 1.0 {

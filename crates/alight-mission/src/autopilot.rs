@@ -106,11 +106,6 @@ impl Autopilot {
         (plan.window_count() > 0).then_some(plan)
     }
 
-    /// Whether the fast-car plan is in charge (the car too fast to follow through the turns).
-    pub fn fast_car_plan_active(&self) -> bool {
-        self.ambushing
-    }
-
     /// Hand the plan the car: where it is when a detection is fresh, coasted along the road
     /// between; the plan takes over above the speed threshold and hands back below 0.9 of it
     /// (the speed estimate is noisy).
@@ -147,13 +142,9 @@ impl Autopilot {
 
     /// With the plan in charge: the length of straight ahead of the car is enough to land in.
     fn window_ahead(&self, t: Time) -> bool {
-        let Some(plan) = &self.ambush else {
-            return false;
-        };
-        plan.car_now(t, self.config.fast_car_coast_s)
-            .is_some_and(|(s, dir, v)| {
-                plan.window_ahead_m(s, dir) >= v.max(1.0) * self.config.straight_lookahead_s
-            })
+        self.ambush
+            .as_ref()
+            .is_some_and(|plan| plan.landing_window_ahead(t, self.config.fast_car_coast_s))
     }
 
     /// Current phase.

@@ -135,14 +135,7 @@ pub fn read(path: &Path) -> Result<Option<Manifest>, CampaignError> {
 
 /// Writes `manifest` to `path` (through a temporary file and a rename).
 pub fn write(path: &Path, manifest: &Manifest) -> Result<(), CampaignError> {
-    let err = |e: String| CampaignError::new(format!("cannot write {}: {e}", path.display()));
-    let mut text = serde_json::to_string_pretty(manifest).map_err(|e| err(e.to_string()))?;
-    text.push('\n');
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    std::fs::write(&tmp, text).map_err(|e| err(e.to_string()))?;
-    std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))
+    super::runner::write_json_atomically(path, manifest)
 }
 
 /// Every manifest in `dir` (`campaign.json`, `campaign.shard-*.json`), with its path.

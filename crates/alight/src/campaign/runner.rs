@@ -358,8 +358,17 @@ where
 /// Writes `summary` as pretty JSON to `path` (through a temporary file and a rename, so that a
 /// reader never sees half a summary).
 pub fn write_summary(path: &Path, summary: &Summary) -> Result<(), CampaignError> {
+    write_json_atomically(path, summary)
+}
+
+/// Writes `value` as pretty JSON to `path` through a temporary file and a rename: a reader sees
+/// the old file or the whole new one, never half of it.
+pub fn write_json_atomically(
+    path: &Path,
+    value: &impl serde::Serialize,
+) -> Result<(), CampaignError> {
     let err = |e: String| CampaignError::new(format!("cannot write {}: {e}", path.display()));
-    let mut text = serde_json::to_string_pretty(summary).map_err(|e| err(e.to_string()))?;
+    let mut text = serde_json::to_string_pretty(value).map_err(|e| err(e.to_string()))?;
     text.push('\n');
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
