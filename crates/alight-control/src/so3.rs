@@ -149,6 +149,15 @@ impl So3Controller {
         })
     }
 
+    /// Limit the thrust vector's tilt to `limit_deg` from this step on, never above the
+    /// configured `max_tilt_deg` (in the last metre above a roof, where the legs need the roof
+    /// within their limit); `None` restores the configured limit.
+    pub fn set_tilt_limit_deg(&mut self, limit_deg: Option<f64>) {
+        let max = self.config.max_tilt_deg;
+        let deg = limit_deg.map_or(max, |l| l.clamp(0.0, max));
+        self.tan_max_tilt = deg.to_radians().tan();
+    }
+
     /// Forget the integrators (e.g. on the ground, before takeoff).
     pub fn reset(&mut self) {
         self.integral_world = Vec3::zeros();
@@ -315,6 +324,24 @@ mod tests {
         assert!(b3.z.acos().to_degrees() <= 35.0 + 1e-9);
         // Saturated: the integrators did not wind up.
         assert_eq!(c.integral_terms().0, Vec3::zeros());
+    }
+
+    #[test]
+    fn a_lower_tilt_limit_holds_until_restored_and_never_raises_the_configured_one() {
+        let mut c = controller();
+        let s = UavState::at_rest(Vec3::new(-100.0, 0.0, 5.0));
+        let hold = Reference::hold(Vec3::new(0.0, 0.0, 5.0), 0.0);
+        let tilt = |c: &mut So3Controller| {
+            let b3 = c.update(&s, &hold, 0.01).q_wb * Vec3::z();
+            b3.z.acos().to_degrees()
+        };
+        c.set_tilt_limit_deg(Some(22.0));
+        assert_relative_eq!(tilt(&mut c), 22.0, epsilon = 1e-6);
+        c.set_tilt_limit_deg(Some(60.0));
+        assert_relative_eq!(tilt(&mut c), 35.0, epsilon = 1e-6);
+        c.set_tilt_limit_deg(Some(22.0));
+        c.set_tilt_limit_deg(None);
+        assert_relative_eq!(tilt(&mut c), 35.0, epsilon = 1e-6);
     }
 
     #[test]

@@ -27,6 +27,17 @@ pub struct LogRow {
     pub tracking_error_m: f64,
     /// Rangefinder distance, m, when it has a return.
     pub range_m: Option<f64>,
+    /// UAV tilt: the angle of its thrust axis from vertical (true), degrees.
+    pub tilt_deg: f64,
+}
+
+/// The angle of the body z axis from the world's vertical, degrees.
+pub fn tilt_deg(q_wb: &alight_msgs::Quat) -> f64 {
+    (q_wb * alight_msgs::Vec3::z())
+        .z
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
 }
 
 /// The log: rows preallocated for the whole trial at start-up.

@@ -38,6 +38,38 @@ fn gusty_strong_wind_lands_without_falling_off() {
 }
 
 #[test]
+fn in_the_last_metre_the_tilt_stays_within_the_roofs_limit() {
+    // 15 m/s with 3 m/s gusts: seeds 3, 11, 24, 47 and 50 fell off tilted past the roof's 30° when
+    // the controller could tilt to its 35° all the way down. With the tilt limited near the roof
+    // (`touchdown_max_tilt_deg`) none of them falls: each lands, or aborts and lands later.
+    let scenario = Scenario::load("mbzirc2017-wind15-gusts").unwrap();
+    let seeds = [3, 11, 24, 47, 50];
+    let run = |s: &Scenario| -> Vec<Outcome> {
+        seeds
+            .iter()
+            .map(|&seed| Trial::new(s, seed).unwrap().run().0.outcome)
+            .collect()
+    };
+    let o = run(&scenario);
+    assert!(!o.contains(&Outcome::FellOff), "{o:?}");
+    assert!(
+        o.iter().filter(|o| **o == Outcome::Landed).count() >= 4,
+        "{o:?}"
+    );
+    // The same seeds with the limit lifted to the controller's own: the test can fail.
+    let text = format!(
+        "{}\n[mission]\ntouchdown_max_tilt_deg = 35.0\n",
+        std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../scenarios/mbzirc2017-wind15-gusts.toml")
+        )
+        .unwrap()
+    );
+    let unlimited = Scenario::from_toml(&text, "wind15-unlimited-tilt").unwrap();
+    assert!(run(&unlimited).contains(&Outcome::FellOff));
+}
+
+#[test]
 fn roads_from_data_are_driven_and_landed_on() {
     // A closed circuit from surveyed points (CSV) and an open 2.1 km road from a map (GeoJSON in
     // WGS 84): the spline through the points is the road the car drives and the prior knows.

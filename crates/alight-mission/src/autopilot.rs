@@ -186,6 +186,10 @@ impl Autopilot {
             // On the ground the integrators would wind up against the ground reaction.
             self.controller.reset();
         }
+        let near_roof = matches!(self.phase, Phase::Land | Phase::AscendAndRepeat)
+            && uav.p_w.z - self.touchdown_height_m < self.config.touchdown_tilt_height_m;
+        self.controller
+            .set_tilt_limit_deg(near_roof.then_some(self.config.touchdown_max_tilt_deg));
         let command = self.controller.update(uav, &reference, dt);
         PilotOutput {
             command,
@@ -220,6 +224,7 @@ impl Autopilot {
     ) -> MachineInputs {
         let aborted = matches!(self.phase, Phase::AscendAndRepeat | Phase::Failsafe);
         let strict = aborted;
+        let relative_speed = estimate.map(|e| (uav.v_w - e.v_w()).xy().norm());
         let touchdown = (self.phase == Phase::Land || aborted)
             && self.touchdown.update(
                 &self.config,
@@ -228,6 +233,7 @@ impl Autopilot {
                 self.touchdown_height_m,
                 range_m,
                 strict,
+                relative_speed,
             );
         if !(self.phase == Phase::Land || aborted) {
             self.touchdown.reset();

@@ -63,6 +63,9 @@ pub struct MissionConfig {
     pub touchdown_stopped_speed_mps: f64,
     /// … stopped at the roof for this long is a touchdown, s.
     pub touchdown_confirm_s: f64,
+    /// … after an abort, moving with the car within this horizontal speed, m/s (the magnets
+    /// hold the legs to the roof).
+    pub touchdown_relative_speed_mps: f64,
     /// Abort the landing below this height above the ground (§5: 1.5 m).
     pub abort_height_m: f64,
     /// Abort the landing when the horizontal error grows beyond this, m.
@@ -78,6 +81,12 @@ pub struct MissionConfig {
     /// Abort the landing when the UAV tilts more than this, degrees (the legs need the roof
     /// within about 30°).
     pub abort_tilt_deg: f64,
+    /// In the landing (and just after an abort) below `touchdown_tilt_height_m` above the roof,
+    /// the controller tilts at most this much, degrees: the legs meet the roof within its 30°
+    /// while a gust or a turn asks for more (a few centimetres of drift instead of a fall).
+    pub touchdown_max_tilt_deg: f64,
+    /// … the height above the roof below which that limit holds, m.
+    pub touchdown_tilt_height_m: f64,
     /// The car counts as lost without an accepted detection for this long, s.
     pub lost_after_s: f64,
     /// A detection this recent means the car is seen again, s.
@@ -121,12 +130,15 @@ impl Default for MissionConfig {
             touchdown_height_tolerance_m: 0.3,
             touchdown_stopped_speed_mps: 0.25,
             touchdown_confirm_s: 0.15,
+            touchdown_relative_speed_mps: 0.3,
             abort_height_m: 1.5,
             abort_error_m: 0.6,
             land_max_car_accel_mps2: 0.3,
             abort_car_accel_mps2: 0.6,
             abort_relative_speed_mps: 1.2,
             abort_tilt_deg: 28.0,
+            touchdown_max_tilt_deg: 28.5,
+            touchdown_tilt_height_m: 1.0,
             lost_after_s: 1.0,
             reacquired_within_s: 0.2,
             safe_height_m: 6.0,
@@ -180,12 +192,18 @@ impl MissionConfig {
                     self.touchdown_stopped_speed_mps,
                 ),
                 ("touchdown_confirm_s", self.touchdown_confirm_s),
+                (
+                    "touchdown_relative_speed_mps",
+                    self.touchdown_relative_speed_mps,
+                ),
                 ("abort_height_m", self.abort_height_m),
                 ("abort_error_m", self.abort_error_m),
                 ("land_max_car_accel_mps2", self.land_max_car_accel_mps2),
                 ("abort_car_accel_mps2", self.abort_car_accel_mps2),
                 ("abort_relative_speed_mps", self.abort_relative_speed_mps),
                 ("abort_tilt_deg", self.abort_tilt_deg),
+                ("touchdown_max_tilt_deg", self.touchdown_max_tilt_deg),
+                ("touchdown_tilt_height_m", self.touchdown_tilt_height_m),
                 ("lost_after_s", self.lost_after_s),
                 ("reacquired_within_s", self.reacquired_within_s),
                 ("safe_height_m", self.safe_height_m),

@@ -14,7 +14,7 @@ use std::borrow::Cow;
 use std::path::Path;
 
 /// The CSV columns, in order (the header line). Units are part of the names.
-pub const COLUMNS: [&str; 19] = [
+pub const COLUMNS: [&str; 20] = [
     "t_s",
     "uav_x_m",
     "uav_y_m",
@@ -34,6 +34,7 @@ pub const COLUMNS: [&str; 19] = [
     "phase",
     "tracking_error_m",
     "range_m",
+    "tilt_deg",
 ];
 
 /// One line of the file, field by field in [`COLUMNS`] order.
@@ -58,6 +59,7 @@ struct Line<'a> {
     phase: Cow<'a, str>,
     tracking_error_m: f64,
     range_m: Option<f64>,
+    tilt_deg: f64,
 }
 
 impl<'a> Line<'a> {
@@ -86,6 +88,7 @@ impl<'a> Line<'a> {
             phase,
             tracking_error_m: row.tracking_error_m,
             range_m: row.range_m,
+            tilt_deg: row.tilt_deg,
         }
     }
 }
@@ -177,12 +180,13 @@ mod tests {
             phase: 2,
             tracking_error_m: 9.25,
             range_m: Some(1.5),
+            tilt_deg: 12.5,
         };
         let path = dir.path().join("one.csv");
         write_log_csv(&log, &path).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         let expected = format!(
-            "0.5,1.0,-2.25,3.0,0.0,0.1,-0.5,1.0,-2.0,3.5,10.0,0.0,1.5,{},,,{},9.25,1.5",
+            "0.5,1.0,-2.25,3.0,0.0,0.1,-0.5,1.0,-2.0,3.5,10.0,0.0,1.5,{},,,{},9.25,1.5,12.5",
             std::f64::consts::FRAC_PI_2,
             log.phase_names[2]
         );

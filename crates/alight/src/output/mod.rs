@@ -220,6 +220,7 @@ pub(crate) mod test_support {
                 phase,
                 tracking_error_m: tracking,
                 range_m: Some(if over_car { uav[2] - pad_z } else { uav[2] }).filter(|r| *r < 10.0),
+                tilt_deg: 5.0 * (t * 0.7).sin().abs(),
             });
         }
         TrialLog {
