@@ -118,3 +118,51 @@ fn a_car_too_fast_to_follow_through_the_loops_is_met_at_a_straight() {
         .count();
     assert_eq!(landed, 0);
 }
+
+#[test]
+fn no_landing_starts_where_the_uav_cannot_follow_the_car() {
+    // 20 km/h on the rules' figure 8: its 16 m loops need v²/R = 1.93 m/s², the MPC allows 1.65.
+    // The UAV follows through them cutting inside; landings there ended beside the pad. Every
+    // landing must start where the car's lateral acceleration (from its true heading rate) stays
+    // within the limit for the next second, and the trials still land. (With
+    // `land_max_lateral_accel_ratio = 5` seed 2 starts a landing at 26.78 s in a loop.)
+    let text = "task = \"mission\"\n[car]\nspeed_profile = [{ from_s = 0.0, speed_kmh = 20.0 }]\n";
+    let scenario = Scenario::from_toml(text, "figure8-20kmh").unwrap();
+    let limit = scenario.stack().mpc.horizontal_max_accel_mps2;
+    let options = alight_harness::TrialOptions {
+        log: true,
+        ..Default::default()
+    };
+    let mut starts = 0;
+    for seed in 1..5 {
+        let (report, log) = Trial::with_options(&scenario, seed, &options)
+            .unwrap()
+            .run();
+        assert_eq!(report.outcome, Outcome::Landed, "seed {seed}");
+        let log = log.unwrap();
+        let land = log.phase_names.iter().position(|n| *n == "land").unwrap() as u8;
+        let rows = &log.rows;
+        for k in 1..rows.len() {
+            if rows[k].phase != land || rows[k - 1].phase == land {
+                continue;
+            }
+            starts += 1;
+            // 1 s ahead at 100 Hz: v · dφ/dt over each 0.1 s.
+            for j in (k..(k + 100).min(rows.len() - 10)).step_by(10) {
+                let (a, b) = (&rows[j], &rows[j + 10]);
+                let v = (b.car_p[0] - a.car_p[0]).hypot(b.car_p[1] - a.car_p[1]) / (b.t_s - a.t_s);
+                let dphi = (b.car_heading - a.car_heading + std::f64::consts::PI)
+                    .rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI;
+                let lateral = v * dphi.abs() / (b.t_s - a.t_s);
+                assert!(
+                    lateral <= limit + 0.1,
+                    "seed {seed}: landing at {:.2} s, car at {lateral:.2} m/s² at {:.2} s",
+                    rows[k].t_s,
+                    a.t_s
+                );
+            }
+        }
+    }
+    assert!(starts >= 4);
+}

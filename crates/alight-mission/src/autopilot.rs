@@ -60,6 +60,8 @@ pub struct Autopilot {
     ambush: Option<AmbushPlanner>,
     ambushing: bool,
     too_fast_since: Option<Time>,
+    /// The MPC's horizontal acceleration limit, m/s².
+    max_horizontal_accel_mps2: f64,
 }
 
 impl Autopilot {
@@ -86,6 +88,7 @@ impl Autopilot {
             ambush: Self::ambush_planner(stack),
             ambushing: false,
             too_fast_since: None,
+            max_horizontal_accel_mps2: stack.mpc.horizontal_max_accel_mps2,
         })
     }
 
@@ -258,7 +261,8 @@ impl Autopilot {
         let straight_ahead = if self.ambushing {
             self.window_ahead(t)
         } else {
-            !self.config.land_only_on_straights || self.road_straight_ahead(t)
+            (!self.config.land_only_on_straights || self.road_straight_ahead(t))
+                && self.followable_ahead(t)
         };
         MachineInputs {
             height_m: uav.p_w.z,
@@ -291,6 +295,22 @@ impl Autopilot {
                 .iter()
                 .filter(|p| p.t >= t && p.t <= end)
                 .all(|p| p.curvature.abs() < c.straight_curvature_per_m)
+    }
+
+    /// Whether the UAV can follow the predicted car over the landing's look-ahead: the lateral
+    /// acceleration v²K of every point within `land_max_lateral_accel_ratio` × the MPC's
+    /// horizontal limit. A car a little too fast for a loop is followed, cutting inside it, but a
+    /// landing there ends beside the pad.
+    fn followable_ahead(&self, t: Time) -> bool {
+        let c = &self.config;
+        let end = t + Time::from_secs_f64(c.straight_lookahead_s);
+        let limit = c.land_max_lateral_accel_ratio * self.max_horizontal_accel_mps2;
+        self.tracker
+            .prediction()
+            .points()
+            .iter()
+            .filter(|p| p.t >= t && p.t <= end)
+            .all(|p| p.v_w.xy().norm_squared() * p.curvature.abs() <= limit)
     }
 
     fn reference(&mut self, t: Time, uav: &UavState, estimate: Option<&CarState>) -> Reference {

@@ -52,6 +52,10 @@ pub struct MissionConfig {
     pub straight_curvature_per_m: f64,
     /// The predicted road must stay straight for this long after the landing starts, s.
     pub straight_lookahead_s: f64,
+    /// The landing starts only where the UAV can follow the predicted car for
+    /// `straight_lookahead_s`: its lateral acceleration v²K within this fraction of the MPC's
+    /// horizontal acceleration limit.
+    pub land_max_lateral_accel_ratio: f64,
     /// Landing: the set point lies this far below the roof so the descent does not slow, m.
     pub land_target_below_roof_m: f64,
     /// Touchdown (`touchdown.rs`): a rangefinder reading of at most this at the roof is the
@@ -126,6 +130,7 @@ impl Default for MissionConfig {
             straight_curvature_per_m: 0.02,
             straight_lookahead_s: 3.5,
             land_target_below_roof_m: 0.5,
+            land_max_lateral_accel_ratio: 1.0,
             touchdown_range_m: 0.15,
             touchdown_height_tolerance_m: 0.3,
             touchdown_stopped_speed_mps: 0.25,
@@ -208,6 +213,10 @@ impl MissionConfig {
                 ("reacquired_within_s", self.reacquired_within_s),
                 ("safe_height_m", self.safe_height_m),
                 ("land_max_tilt_deg", self.land_max_tilt_deg),
+                (
+                    "land_max_lateral_accel_ratio",
+                    self.land_max_lateral_accel_ratio,
+                ),
                 (
                     "fast_car_lateral_accel_ratio",
                     self.fast_car_lateral_accel_ratio,
