@@ -67,6 +67,92 @@ pub fn meeting_point_setpoint(
     true
 }
 
+/// The approach of Fig. 9 with the car's velocity matched at the meeting: the UAV does not wait
+/// at M for the car and then fall behind while it accelerates (at 20 km/h and 1.3 m/s², 12 m:
+/// out of the camera's view at 4 m); it sets off along the car's direction early enough to be
+/// level with the car as it reaches the car's speed.
+///
+/// Along the car's direction d at M (speed v), the car is g = v (t_M − now) behind the UAV, whose
+/// speed along d is u₀ (clamped to [0, v]). Accelerating at a from u₀ to v the car gains
+/// (v − u₀)²/(2a), so:
+/// - a_req = (v − u₀)²/(2g) ≥ a (late): accelerate now at a_req, at most `max_accel_mps2`;
+/// - u₀ ≈ 0 (waiting): the set point runs from U to M in a straight line, arriving when the car is
+///   v²/(2a) behind M, then accelerates from M along d;
+/// - moving along d: keep u₀ for c = (g − (v − u₀)²/(2a)) / (v − u₀), then accelerate (more than
+///   2 s of it: [`meeting_point_setpoint`], which slows the UAV down to wait).
+///
+/// From the meeting on the set point is the prediction; it is the prediction throughout when the
+/// car is less than 2 m behind or the UAV already within 10 % of its speed. A car slower than
+/// 0.5 m/s, or M the prediction's first point, gives [`meeting_point_setpoint`]'s set point.
+#[allow(clippy::too_many_arguments)]
+pub fn matched_meeting_setpoint(
+    now: Time,
+    uav_p: &Vec3,
+    uav_v: &Vec3,
+    prediction: &CarPrediction,
+    z: f64,
+    (accel_mps2, max_accel_mps2): (f64, f64),
+    offsets: &[Time; HORIZON_LEN],
+    out: &mut MpcSetpoint,
+) -> bool {
+    let points = prediction.points();
+    let meeting = points.iter().filter(|p| p.t >= now).min_by(|a, b| {
+        (a.p_w - uav_p)
+            .xy()
+            .norm_squared()
+            .total_cmp(&(b.p_w - uav_p).xy().norm_squared())
+    });
+    let Some(m) = meeting else { return false };
+    let first = points.iter().find(|p| p.t >= now).map(|p| p.t);
+    let v = m.v_w.xy().norm();
+    if first == Some(m.t) || v < 0.5 || accel_mps2 <= 0.0 {
+        return meeting_point_setpoint(now, uav_p, prediction, z, offsets, out);
+    }
+    if !follow_setpoint(now, prediction, z, offsets, out) {
+        return false;
+    }
+    let d = Vec3::new(m.v_w.x / v, m.v_w.y / v, 0.0);
+    let u0 = uav_v.dot(&d).clamp(0.0, v);
+    let gap = v * (m.t - now).as_secs_f64();
+    let u = Vec3::new(uav_p.x, uav_p.y, z);
+    let m_p = Vec3::new(m.p_w.x, m.p_w.y, z);
+    let closing = v - u0;
+    if gap < 2.0 || closing < 0.1 * v {
+        // Level with the car, or nearly: follow it.
+        return true;
+    }
+    let a_req = closing * closing / (2.0 * gap.max(1e-6));
+    // (where the acceleration starts, its time from now, the velocity until then, the speed and
+    // acceleration from then on)
+    let wait_s = (gap - v * v / (2.0 * accel_mps2)) / v;
+    let (origin, start_in, before_v, speed0, a) = if a_req >= accel_mps2 || wait_s < 0.05 {
+        (u, 0.0, Vec3::zeros(), u0, a_req.clamp(1e-3, max_accel_mps2))
+    } else if u0 < 0.3 {
+        (m_p, wait_s, (m_p - u) / wait_s, 0.0, accel_mps2)
+    } else {
+        let coast = (gap - closing * closing / (2.0 * accel_mps2)) / closing;
+        if coast > 2.0 {
+            return meeting_point_setpoint(now, uav_p, prediction, z, offsets, out);
+        }
+        (u + d * (u0 * coast), coast, d * u0, u0, accel_mps2)
+    };
+    let run_s = (v - speed0) / a;
+    for (k, offset) in offsets.iter().enumerate() {
+        let tau = offset.as_secs_f64();
+        if tau < start_in {
+            out.p_w[k] = origin - before_v * (start_in - tau);
+            out.v_w[k] = before_v;
+            out.a_w[k] = Vec3::zeros();
+        } else if tau < start_in + run_s {
+            let s = tau - start_in;
+            out.p_w[k] = origin + d * (speed0 * s + 0.5 * a * s * s);
+            out.v_w[k] = d * (speed0 + a * s);
+            out.a_w[k] = d * a;
+        }
+    }
+    true
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -176,6 +262,89 @@ mod tests {
             &behind,
             &pred,
             5.0,
+            &offsets(),
+            &mut out
+        ));
+        assert!(follow_setpoint(now, &pred, 5.0, &offsets(), &mut follow));
+        assert_eq!(out.p_w, follow.p_w);
+    }
+
+    #[test]
+    fn the_matched_meeting_waits_then_meets_the_car_at_its_speed() {
+        let (pred, now) = (prediction(), Time::from_secs_f64(10.0));
+        // Waiting on the road 20 m ahead of the car (4 m/s): hold at M until the car is
+        // v²/(2a) behind, then accelerate along the road and be level with it at its speed.
+        let (a, a_max) = (1.32, 1.65);
+        let uav = Vec3::new(20.0, 0.0, 5.0);
+        let mut out = MpcSetpoint::hold(Vec3::zeros(), 0.0);
+        assert!(matched_meeting_setpoint(
+            now,
+            &uav,
+            &Vec3::zeros(),
+            &pred,
+            5.0,
+            (a, a_max),
+            &offsets(),
+            &mut out
+        ));
+        let v = 4.0;
+        let wait = (20.0 - v * v / (2.0 * a)) / v;
+        let meet = wait + v / a;
+        let mut phases = [0; 3];
+        for (k, o) in offsets().iter().enumerate() {
+            let tau = o.as_secs_f64();
+            let car_x = v * tau;
+            let (x, vx) = if tau < wait {
+                phases[0] += 1;
+                (20.0, 0.0)
+            } else if tau < meet {
+                phases[1] += 1;
+                let s = tau - wait;
+                (20.0 + 0.5 * a * s * s, a * s)
+            } else {
+                phases[2] += 1;
+                (car_x, v)
+            };
+            assert!(
+                (out.p_w[k] - Vec3::new(x, 0.0, 5.0)).norm() < 1e-6,
+                "{k}: {:?}",
+                out.p_w[k]
+            );
+            assert!((out.v_w[k].x - vx).abs() < 1e-6, "{k}");
+            // Never behind the car before the meeting.
+            assert!(out.p_w[k].x >= car_x - 1e-6, "{k}");
+        }
+        assert!(phases.iter().all(|&n| n > 0), "{phases:?}");
+        // Continuous at the meeting: where the acceleration ends the car is.
+        let s = meet - wait;
+        assert!((20.0 + 0.5 * a * s * s - v * meet).abs() < 1e-9);
+
+        // Late (the car 6 m behind, closer than v²/(2a) = 6.06 m): accelerate now, harder.
+        let late = Vec3::new(6.0, 0.0, 5.0);
+        assert!(matched_meeting_setpoint(
+            now,
+            &late,
+            &Vec3::zeros(),
+            &pred,
+            5.0,
+            (a, a_max),
+            &offsets(),
+            &mut out
+        ));
+        let a_req = v * v / (2.0 * 6.0);
+        assert!(a_req > a && a_req < a_max);
+        assert!((out.a_w[1].x - a_req).abs() < 1e-6, "{:?}", out.a_w[1]);
+
+        // Level with the car at its speed: the prediction itself.
+        let level = Vec3::new(1.0, 0.0, 5.0);
+        let mut follow = MpcSetpoint::hold(Vec3::zeros(), 0.0);
+        assert!(matched_meeting_setpoint(
+            now,
+            &level,
+            &Vec3::new(4.0, 0.0, 0.0),
+            &pred,
+            5.0,
+            (a, a_max),
             &offsets(),
             &mut out
         ));

@@ -9,7 +9,7 @@
 //! `new`.
 
 use crate::ambush::{AmbushLimits, AmbushPlanner};
-use crate::approach::{follow_setpoint, meeting_point_setpoint};
+use crate::approach::{follow_setpoint, matched_meeting_setpoint, meeting_point_setpoint};
 use crate::config::{MissionConfig, SearchStrategy};
 use crate::machine::{transition, MachineInputs};
 use crate::phase::Phase;
@@ -329,7 +329,22 @@ impl Autopilot {
             _ => c.safe_height_m.max(cruise),
         };
         let prediction = self.tracker.prediction();
+        let matched_accel = c.approach_accel_ratio * self.max_horizontal_accel_mps2;
         let following = match self.phase {
+            Phase::AlignHorizontally | Phase::Descend | Phase::AlignForLanding
+                if c.approach_matched =>
+            {
+                matched_meeting_setpoint(
+                    t,
+                    &uav.p_w,
+                    &uav.v_w,
+                    prediction,
+                    z_follow,
+                    (matched_accel, self.max_horizontal_accel_mps2),
+                    &self.offsets,
+                    &mut self.setpoint,
+                )
+            }
             Phase::AlignHorizontally => meeting_point_setpoint(
                 t,
                 &uav.p_w,

@@ -52,6 +52,12 @@ pub struct MissionConfig {
     pub straight_curvature_per_m: f64,
     /// The predicted road must stay straight for this long after the landing starts, s.
     pub straight_lookahead_s: f64,
+    /// Approach the car so as to meet it at its speed (`approach::matched_meeting_setpoint`):
+    /// set off along its direction early enough to be level with it when the UAV reaches its
+    /// speed. Off: the paper's meeting point M, reached with the car, then accelerate.
+    pub approach_matched: bool,
+    /// … accelerating at this fraction of the MPC's horizontal acceleration limit.
+    pub approach_accel_ratio: f64,
     /// The landing starts only where the UAV can follow the predicted car for
     /// `straight_lookahead_s`: its lateral acceleration v²K within this fraction of the MPC's
     /// horizontal acceleration limit.
@@ -131,6 +137,8 @@ impl Default for MissionConfig {
             straight_lookahead_s: 3.5,
             land_target_below_roof_m: 0.5,
             land_max_lateral_accel_ratio: 1.0,
+            approach_matched: true,
+            approach_accel_ratio: 0.8,
             touchdown_range_m: 0.15,
             touchdown_height_tolerance_m: 0.3,
             touchdown_stopped_speed_mps: 0.25,
@@ -233,6 +241,12 @@ impl MissionConfig {
             ],
             &mut out,
         );
+        if !(self.approach_accel_ratio > 0.0 && self.approach_accel_ratio <= 1.0) {
+            out.push(format!(
+                "{prefix}.approach_accel_ratio must be in (0, 1], got {}",
+                self.approach_accel_ratio
+            ));
+        }
         if !(self.fast_car_run_in_accel_ratio > 0.0 && self.fast_car_run_in_accel_ratio <= 1.0) {
             out.push(format!(
                 "{prefix}.fast_car_run_in_accel_ratio must be in (0, 1], got {}",
