@@ -4,7 +4,7 @@
 //! spinning alternately clockwise and counter-clockwise. This reproduces the sign pattern of
 //! Eq. (15); rows 2 and 3 there carry the arm length `d`, row 4 the rotor drag-torque coefficient.
 
-use nalgebra::{SMatrix, SVector, Vector4};
+use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 
 /// Number of rotors.
 pub const ROTORS: usize = 6;
@@ -49,20 +49,36 @@ impl HexaMixer {
         self.allocation * thrusts
     }
 
-    /// Rotor thrusts for (f, M). On saturation the collective is shifted first, then the moments
-    /// are scaled down, so attitude authority is kept as long as possible (as PX4's mixer does).
-    pub fn mix(&self, thrust_n: f64, moments_nm: &nalgebra::Vector3<f64>) -> RotorThrusts {
+    /// Rotor thrusts for (f, M). Roll and pitch come first: on saturation the collective is
+    /// shifted, then the roll–pitch moments are scaled down, so the thrust keeps its direction
+    /// (as PX4's mixer does). Yaw comes last, with what headroom is left: with the rotors' weak
+    /// drag torque a yaw moment needs large thrust differences, and taking them from the
+    /// collective near full thrust would let the UAV sink.
+    pub fn mix(&self, thrust_n: f64, moments_nm: &Vector3<f64>) -> RotorThrusts {
         let fmax = self.max_rotor_thrust_n;
-        let moment_part = self.pseudo_inverse.fixed_columns::<3>(1) * moments_nm;
-        let (lo, hi) = (moment_part.min(), moment_part.max());
+        let roll_pitch = Vector3::new(moments_nm.x, moments_nm.y, 0.0);
+        let yaw = Vector3::new(0.0, 0.0, moments_nm.z);
+        let rp_part = self.pseudo_inverse.fixed_columns::<3>(1) * roll_pitch;
+        let yaw_part = self.pseudo_inverse.fixed_columns::<3>(1) * yaw;
+        let (lo, hi) = (rp_part.min(), rp_part.max());
         let span = hi - lo;
         let scale = if span > fmax { fmax / span } else { 1.0 };
-        let moment_part = moment_part * scale;
+        let rp_part = rp_part * scale;
         let (lo, hi) = (lo * scale, hi * scale);
         let per_rotor = thrust_n / ROTORS as f64;
         // Shift the collective so that every rotor fits in [0, fmax].
         let collective = per_rotor.max(-lo).min(fmax - hi);
-        moment_part.map(|m| (m + collective).clamp(0.0, fmax))
+        let base = rp_part.add_scalar(collective);
+        // The largest share s ∈ [0, 1] of the yaw moment every rotor still has room for.
+        let mut s: f64 = 1.0;
+        for (b, y) in base.iter().zip(yaw_part.iter()) {
+            if *y > 1e-12 {
+                s = s.min(((fmax - b) / y).max(0.0));
+            } else if *y < -1e-12 {
+                s = s.min((b / -y).max(0.0));
+            }
+        }
+        (base + yaw_part * s).map(|f| f.clamp(0.0, fmax))
     }
 
     /// Saturation of one rotor, N.
@@ -126,5 +142,21 @@ mod tests {
         // Near full thrust a roll moment still acts with the right sign.
         let t = m.mix(50.0, &Vector3::new(1.0, 0.0, 0.0));
         assert!(m.wrench(&t)[1] > 0.5);
+    }
+
+    #[test]
+    fn yaw_takes_only_the_headroom_roll_pitch_and_thrust_leave() {
+        let m = HexaMixer::new(0.275, 0.016, 8.5);
+        // Full thrust and a large yaw demand: the thrust stays, the yaw gets what fits (none).
+        let t = m.mix(51.0, &Vector3::new(0.0, 0.0, 0.5));
+        let w = m.wrench(&t);
+        assert_relative_eq!(w[0], 51.0, epsilon = 1e-9);
+        // Mid thrust, roll and yaw: roll exact, yaw reduced but of the right sign.
+        let t = m.mix(30.0, &Vector3::new(1.0, 0.0, 0.5));
+        let w = m.wrench(&t);
+        assert_relative_eq!(w[0], 30.0, epsilon = 1e-9);
+        assert_relative_eq!(w[1], 1.0, epsilon = 1e-9);
+        assert!(w[3] > 0.0 && w[3] < 0.5, "{w:?}");
+        assert!(t.iter().all(|&x| (0.0..=8.5).contains(&x)), "{t:?}");
     }
 }
