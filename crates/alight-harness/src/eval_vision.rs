@@ -16,6 +16,12 @@
 //! there is correct, not a false positive, if it places the centre right). The full-view recall target
 //! ("1.5 m to 10 m") is read as the camera's range to the pad; the recall over heights 1.5–10 m
 //! at any range is reported beside it.
+//!
+//! A quarter of the frames (drawn from a stream of their own, so the scenes are those of the
+//! eval without blur) are blurred as a moving camera's exposure blurs them: a translation of
+//! 2–12 px in any direction (`image_blur`; at 4 m and 10 m/s relative a 5 ms exposure moves the
+//! pad about 6 px on this camera). Their recall, whole pattern in view, is `by_blur_px`; they
+//! count in the false positives and nowhere else (every other figure is over the sharp frames).
 
 use crate::eval_images::{minor_bin, BINS, VIEWS};
 use alight_msgs::{CarState, Quat, Time, UavState, Vec3};
@@ -68,6 +74,9 @@ pub struct VisionReport {
     /// Recall by view class at any height: `full`, `cut_centre_in` (part of the square cut off,
     /// the pattern's centre in the image), `cut_centre_out`.
     pub by_view: Vec<ViewClass>,
+    /// Recall by the motion blur's length (px; `none`, `2-6`, `6-12`), whole pattern in view at
+    /// any range. Blurred frames count here and in the false positives only.
+    pub by_blur_px: Vec<ViewClass>,
     /// Detector time per frame on this machine, ms (wall clock, one thread).
     pub detect_time_ms: TimeQuantiles,
     /// Renderer time per frame, ms.
@@ -97,6 +106,22 @@ fn classes(names: &[&str]) -> Vec<ViewClass> {
             recall: None,
         })
         .collect()
+}
+
+/// Share of the frames blurred.
+const BLUR_SHARE: f64 = 0.25;
+
+/// The classes of `by_blur_px`.
+const BLUR_CLASSES: [&str; 3] = ["none", "2-6", "6-12"];
+
+fn blur_class(blur_px: f64) -> &'static str {
+    if blur_px <= 0.0 {
+        "none"
+    } else if blur_px < 6.0 {
+        "2-6"
+    } else {
+        "6-12"
+    }
 }
 
 fn count(classes: &mut [ViewClass], name: &str, correct: bool) {
@@ -201,6 +226,8 @@ pub struct FrameRecord {
     pub ground: GroundKind,
     /// Exposure gain applied.
     pub gain: f64,
+    /// Motion blur applied: its length, px (0: none).
+    pub blur_px: f64,
     /// Whether random distractors were on the ground.
     pub distractors: bool,
     /// Whether arena structures cast shadows.
@@ -481,6 +508,9 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
     let mut centre_errors: Vec<(f64, f64)> = Vec::new();
     let mut by_minor = classes(&BINS);
     let mut by_view = classes(&VIEWS);
+    let mut by_blur = classes(&BLUR_CLASSES);
+    let mut blur_rng = stream(seed, Stream::EvalBlur);
+    let mut blurred = vec![0u8; image.len()];
     for k in 0..frames {
         let h: f64 = rng.random_range(1.0..12.0);
         let off: f64 = rng.random_range(0.0_f64..70.0).to_radians();
@@ -527,6 +557,17 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
                 *p = table[usize::from(*p)];
             }
         }
+        let blur_px = if blur_rng.random::<f64>() < BLUR_SHARE {
+            blur_rng.random_range(2.0..12.0)
+        } else {
+            0.0
+        };
+        let blur_angle: f64 = blur_rng.random_range(0.0..std::f64::consts::PI);
+        if blur_px > 0.0 {
+            let (w, h) = (camera.width() as usize, camera.height() as usize);
+            crate::image_blur::motion_blur(&image, &mut blurred, w, h, blur_px, blur_angle);
+            std::mem::swap(&mut image, &mut blurred);
+        }
         let truth = if empty {
             None
         } else {
@@ -563,6 +604,7 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
             tilt_deg: tilt.to_degrees(),
             ground: kinds[kind],
             gain,
+            blur_px,
             distractors: distract,
             arena_shadows: arena,
             structure_shadow_fraction: shadowed,
@@ -579,6 +621,14 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
             render_ms: render_ms.last().copied().unwrap_or(f64::NAN),
         };
         on_frame(&record, &image);
+        if truth.is_some() && in_view >= 1.0 - 1e-9 {
+            count(&mut by_blur, blur_class(blur_px), correct);
+        }
+        if blur_px > 0.0 {
+            // Blurred frames count in `by_blur_px` and the false positives only: the other
+            // figures stay those of sharp frames, comparable with the eval before blur.
+            continue;
+        }
         if let Some(t) = &truth {
             if in_view >= 1.0 - 1e-9 {
                 count(&mut by_view, "full", correct);
@@ -647,12 +697,17 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
     let det = sorted(detect_ms);
     let ren = sorted(render_ms);
     let centre_error_px = centre_error(&centre_errors);
-    for c in by_minor.iter_mut().chain(by_view.iter_mut()) {
+    for c in by_minor
+        .iter_mut()
+        .chain(by_view.iter_mut())
+        .chain(by_blur.iter_mut())
+    {
         c.recall = ratio(c.found, c.frames);
     }
     Ok(VisionReport {
         by_minor_axis_px: by_minor,
         by_view,
+        by_blur_px: by_blur,
         frames,
         centre_error_px,
         recall_full_view: ratio(full_hit, full),

@@ -22,6 +22,7 @@ pub mod eval_tick;
 pub mod eval_uav_estimation;
 pub mod eval_vision;
 pub mod field_record;
+pub mod image_blur;
 pub mod log;
 pub mod mavlink_loop;
 pub mod mavlink_vehicle;

@@ -26,6 +26,9 @@ pub enum Stream {
     Rtk = 8,
     /// The rangefinder: noise, dropouts.
     Rangefinder = 9,
+    /// `alight eval vision`'s motion blur: which frames, how long, which way (its own stream, so
+    /// the scenes the other draws make are those of the eval without blur).
+    EvalBlur = 10,
 }
 
 /// The random stream `id` of the trial with `seed`.

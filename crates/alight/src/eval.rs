@@ -241,6 +241,10 @@ pub fn vision(
             &report.by_minor_axis_px,
         ),
         ("by view (any height)", &report.by_view),
+        (
+            "by motion blur, px (whole pattern in view, any range)",
+            &report.by_blur_px,
+        ),
     ] {
         println!("  {title}:");
         for c in classes {
