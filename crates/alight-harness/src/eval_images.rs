@@ -10,7 +10,10 @@
 //! - **a centre rule**: the detection's pattern centre within max(3 px, 0.1 × the smaller axis).
 //!
 //! A row of −1 counts as found by any detection. A false positive is a detection on a frame
-//! without the pattern, or one on a frame with it that fails the centre rule (in the wrong place).
+//! without the pattern, or one in the wrong place: its pattern centre outside the true ring's
+//! outer ellipse (off the pattern). A detection on the pattern that fails the centre rule is
+//! counted apart (`detections_off_centre`): close under strong perspective the annotated
+//! ellipse's centre lies tens of pixels from the projected pattern centre, where the X crosses.
 //! View classes from the true ellipse: `full` (its bounding box inside the image), `cut_centre_in`
 //! (cut by the border, centre in the image), `cut_centre_out` (centre outside). The frames are
 //! detected without a height (the detector's default threshold box), one thread, timed per frame.
@@ -185,6 +188,19 @@ fn view_class(centre: [f64; 2], axes: [f64; 2], angle_deg: f64, w: f64, h: f64) 
     }
 }
 
+/// Whether `p` lies inside the ellipse of full axes `axes` (the first along `angle_deg`) centred
+/// at `centre`.
+fn inside_ellipse(p: [f64; 2], centre: [f64; 2], axes: [f64; 2], angle_deg: f64) -> bool {
+    let (a, b) = (0.5 * axes[0], 0.5 * axes[1]);
+    if !(a > 0.0 && b > 0.0) {
+        return false;
+    }
+    let (s, c) = angle_deg.to_radians().sin_cos();
+    let (dx, dy) = (p[0] - centre[0], p[1] - centre[1]);
+    let (u, v) = (dx * c + dy * s, -dx * s + dy * c);
+    (u / a).powi(2) + (v / b).powi(2) <= 1.0
+}
+
 /// The class of a ring whose minor axis (full length) is `minor` px: `0-8`, `8-15`, `15-30`,
 /// `30-60`, `60+` (the classes of [`BINS`]).
 pub fn minor_bin(minor: f64) -> &'static str {
@@ -278,6 +294,8 @@ pub struct ImagesReport {
     pub false_positives: u64,
     /// … of which on frames without the pattern.
     pub false_positives_on_negatives: u64,
+    /// Detections on the pattern (inside the true outer ellipse) that fail the centre rule.
+    pub detections_off_centre: u64,
     /// Distance of the detected pattern centre from the true ellipse centre, found frames, px.
     pub centre_error_px: Spread,
     /// By the true ring's minor axis (full length, px).
@@ -320,6 +338,7 @@ pub fn evaluate_images(
         recall_centre_in_view_centre_rule: None,
         false_positives: 0,
         false_positives_on_negatives: 0,
+        detections_off_centre: 0,
         centre_error_px: Spread {
             median: None,
             p95: None,
@@ -394,8 +413,12 @@ pub fn evaluate_images(
                 let by_centre = d
                     .as_ref()
                     .is_some_and(|d| dist(d.centre_px, centre) <= near);
-                if d.is_some() && !by_centre {
-                    r.false_positives += 1;
+                if let (Some(d), false) = (&d, by_centre) {
+                    if inside_ellipse(d.centre_px, centre, axes, angle_deg) {
+                        r.detections_off_centre += 1;
+                    } else {
+                        r.false_positives += 1;
+                    }
                 }
                 if let Some(d) = &d {
                     if by_centre {
@@ -485,6 +508,10 @@ mod tests {
             view_class([30.0, 180.0], [40.0, 80.0], 90.0, 640.0, 360.0),
             "cut_centre_in"
         );
+        // Inside the ellipse: along its long axis (rotated 90°: along y) but not across it.
+        assert!(inside_ellipse([0.0, 35.0], [0.0, 0.0], [80.0, 40.0], 90.0));
+        assert!(!inside_ellipse([35.0, 0.0], [0.0, 0.0], [80.0, 40.0], 90.0));
+        assert!(!inside_ellipse([0.0, 0.0], [0.0, 0.0], [0.0, 40.0], 0.0));
         assert_eq!(minor_bin(7.9), "0-8");
         assert_eq!(minor_bin(60.0), "60+");
     }

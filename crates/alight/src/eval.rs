@@ -378,9 +378,10 @@ pub fn images(
         pct(r.recall_centre_in_view_centre_rule)
     );
     println!(
-        "  false positives {} ({} on frames without the pattern); centre error median {} px, p95 {} px",
+        "  false positives {} ({} on frames without the pattern, the rest off the pattern); {} on the pattern off its centre; centre error median {} px, p95 {} px",
         r.false_positives,
         r.false_positives_on_negatives,
+        r.detections_off_centre,
         num(r.centre_error_px.median),
         num(r.centre_error_px.p95)
     );

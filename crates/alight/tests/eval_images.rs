@@ -55,7 +55,12 @@ fn the_real_sample_scores_as_measured() {
         .map(|c| c["class"].as_str().unwrap())
         .collect();
     assert_eq!(views, ["full", "cut_centre_in", "cut_centre_out"]);
-    for key in ["recall", "recall_centre_rule", "false_positives"] {
+    for key in [
+        "recall",
+        "recall_centre_rule",
+        "false_positives",
+        "detections_off_centre",
+    ] {
         assert!(!r[key].is_null(), "{key}: {r}");
     }
     assert!(r["detect_time_ms"]["median"].as_f64().unwrap() > 0.0);
