@@ -227,7 +227,6 @@ impl Autopilot {
     ) -> MachineInputs {
         let aborted = matches!(self.phase, Phase::AscendAndRepeat | Phase::Failsafe);
         let strict = aborted;
-        let relative_speed = estimate.map(|e| (uav.v_w - e.v_w()).xy().norm());
         let touchdown = (self.phase == Phase::Land || aborted)
             && self.touchdown.update(
                 &self.config,
@@ -236,7 +235,6 @@ impl Autopilot {
                 self.touchdown_height_m,
                 range_m,
                 strict,
-                relative_speed,
             );
         if !(self.phase == Phase::Land || aborted) {
             self.touchdown.reset();

@@ -73,9 +73,6 @@ pub struct MissionConfig {
     pub touchdown_stopped_speed_mps: f64,
     /// … stopped at the roof for this long is a touchdown, s.
     pub touchdown_confirm_s: f64,
-    /// … after an abort, moving with the car within this horizontal speed, m/s (the magnets
-    /// hold the legs to the roof).
-    pub touchdown_relative_speed_mps: f64,
     /// Abort the landing below this height above the ground (§5: 1.5 m).
     pub abort_height_m: f64,
     /// Abort the landing when the horizontal error grows beyond this, m.
@@ -106,8 +103,8 @@ pub struct MissionConfig {
     /// With the road known, a car too fast to follow through its turns (v²κ_max above
     /// `fast_car_lateral_accel_ratio` × the MPC's horizontal acceleration limit) is met at the
     /// next straight instead: the UAV waits on the straight's line and runs in along it
-    /// (`ambush.rs`). Off (the default): follow the car everywhere. Experimental: the plan's
-    /// geometry is tested, but in flight it does not land yet (docs/results.md).
+    /// (`ambush.rs`). On by default; off: follow the car everywhere (docs/mission.md,
+    /// docs/results.md for what it lands).
     pub fast_car_plan: bool,
     /// The plan takes over above this lateral acceleration the turns would need, as a fraction
     /// of the horizontal acceleration limit (hands back below 0.9 of it).
@@ -143,7 +140,6 @@ impl Default for MissionConfig {
             touchdown_height_tolerance_m: 0.3,
             touchdown_stopped_speed_mps: 0.25,
             touchdown_confirm_s: 0.15,
-            touchdown_relative_speed_mps: 0.3,
             abort_height_m: 1.5,
             abort_error_m: 0.6,
             land_max_car_accel_mps2: 0.3,
@@ -205,10 +201,6 @@ impl MissionConfig {
                     self.touchdown_stopped_speed_mps,
                 ),
                 ("touchdown_confirm_s", self.touchdown_confirm_s),
-                (
-                    "touchdown_relative_speed_mps",
-                    self.touchdown_relative_speed_mps,
-                ),
                 ("abort_height_m", self.abort_height_m),
                 ("abort_error_m", self.abort_error_m),
                 ("land_max_car_accel_mps2", self.land_max_car_accel_mps2),

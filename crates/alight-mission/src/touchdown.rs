@@ -18,10 +18,7 @@
 //!
 //! After an aborted landing (ascend and repeat, failsafe) the legs may still reach the roof before the
 //! climb begins, and the magnets hold them: there the detector is `strict`, at the roof and
-//! stopped for five times as long, so the turn from descent to climb is never taken for it, and
-//! moving with the car (horizontal speed relative to its estimate within
-//! `touchdown_relative_speed_mps`, where one is known): an abort that levels off a few
-//! centimetres above the roof, the car sliding away beneath, is not held by magnets.
+//! stopped for five times as long, so the turn from descent to climb is never taken for it.
 
 use crate::config::MissionConfig;
 use alight_msgs::{Time, UavState};
@@ -40,9 +37,7 @@ impl TouchdownDetector {
 
     /// Whether the legs are on the roof at `t` (module docs): `uav` is the estimated state,
     /// `touchdown_height_m` the height of its centre with the legs on the pad, `range_m` the
-    /// rangefinder's reading, `relative_speed_mps` the horizontal speed relative to the car's
-    /// estimate when there is one.
-    #[allow(clippy::too_many_arguments)]
+    /// rangefinder's reading.
     pub fn update(
         &mut self,
         config: &MissionConfig,
@@ -51,13 +46,10 @@ impl TouchdownDetector {
         touchdown_height_m: f64,
         range_m: Option<f64>,
         strict: bool,
-        relative_speed_mps: Option<f64>,
     ) -> bool {
         let above_roof = uav.p_w.z - touchdown_height_m;
         let tolerance = config.touchdown_height_tolerance_m;
-        let held_by_the_car =
-            !strict || relative_speed_mps.is_none_or(|s| s <= config.touchdown_relative_speed_mps);
-        let stopped = uav.v_w.z.abs() < config.touchdown_stopped_speed_mps && held_by_the_car;
+        let stopped = uav.v_w.z.abs() < config.touchdown_stopped_speed_mps;
         if !stopped || above_roof > 3.0 * tolerance {
             self.stopped_since = None;
         } else if self.stopped_since.is_none() {
@@ -101,7 +93,7 @@ mod tests {
         (0..ticks).find_map(|k| {
             let t = Time::from_millis(from_ms + 10 * k);
             detector
-                .update(&c, t, s, TOUCHDOWN_Z, range, false, None)
+                .update(&c, t, s, TOUCHDOWN_Z, range, false)
                 .then_some(10 * k)
         })
     }
@@ -141,7 +133,6 @@ mod tests {
                 TOUCHDOWN_Z,
                 Some(0.1),
                 true,
-                Some(0.1),
             )
         };
         let first = (0..200).find(|&k| strict(&mut d, k)).expect("detected");
@@ -155,19 +146,7 @@ mod tests {
             &climbing,
             TOUCHDOWN_Z,
             None,
-            true,
-            None
-        )));
-        // Levelled off just above the roof while the car slides away beneath: not held.
-        let mut d = TouchdownDetector::default();
-        assert!((0..200).all(|k| !d.update(
-            &c,
-            Time::from_millis(10 * k),
-            &at_roof,
-            TOUCHDOWN_Z,
-            None,
-            true,
-            Some(2.0 * c.touchdown_relative_speed_mps)
+            true
         )));
     }
 

@@ -119,7 +119,7 @@ impl Default for DetectorConfig {
             default_box_px: 11,
             threshold_offset: 12,
             min_contour_points: 16,
-            min_semi_minor_px: 4.0,
+            min_semi_minor_px: 3.0,
             min_axis_ratio: 0.25,
             max_fit_rms_px: 0.8,
             max_fit_rms_rel: 0.03,
