@@ -25,6 +25,24 @@ pub fn follow_setpoint(
     true
 }
 
+/// Beyond `horizon_s` from now, replace the set point by its course at `horizon_s` held
+/// straight (constant velocity, no acceleration). In the landing the MPC's 8 s horizon would
+/// otherwise see the road's next turn and start cutting it while the UAV is still descending onto
+/// the pad: at 25 km/h, a landing begun as the car left a loop drifted 0.8 m off the pad ahead of
+/// the next one.
+pub fn hold_course_after(horizon_s: f64, offsets: &[Time; HORIZON_LEN], out: &mut MpcSetpoint) {
+    let Some(last) = offsets.iter().rposition(|o| o.as_secs_f64() <= horizon_s) else {
+        return;
+    };
+    let (p, v, t0) = (out.p_w[last], out.v_w[last], offsets[last].as_secs_f64());
+    for (k, offset) in offsets.iter().enumerate().skip(last + 1) {
+        let dt = offset.as_secs_f64() - t0;
+        out.p_w[k] = p + v * dt;
+        out.v_w[k] = v;
+        out.a_w[k] = Vec3::zeros();
+    }
+}
+
 /// The approach of Fig. 9. M is the point of the prediction (from `now` on) closest to the UAV's
 /// position U; until the car reaches M the set point moves from U to M in a straight line, timed
 /// to arrive with the car; from then on it is the prediction itself. Special case (§5): when M is
@@ -350,5 +368,36 @@ mod tests {
         ));
         assert!(follow_setpoint(now, &pred, 5.0, &offsets(), &mut follow));
         assert_eq!(out.p_w, follow.p_w);
+    }
+
+    #[test]
+    fn beyond_the_landing_horizon_the_set_point_holds_its_course() {
+        // A set point curving at 2 m/s²: past 3.5 s it continues straight at the velocity it has
+        // there; before, untouched.
+        let offs = offsets();
+        let mut out = MpcSetpoint::hold(Vec3::zeros(), 0.0);
+        for (k, o) in offs.iter().enumerate() {
+            let t = o.as_secs_f64();
+            out.p_w[k] = Vec3::new(4.0 * t, t * t, 5.0);
+            out.v_w[k] = Vec3::new(4.0, 2.0 * t, 0.0);
+            out.a_w[k] = Vec3::new(0.0, 2.0, 0.0);
+        }
+        let before = out;
+        hold_course_after(3.5, &offs, &mut out);
+        let last = offs.iter().rposition(|o| o.as_secs_f64() <= 3.5).unwrap();
+        let t0 = offs[last].as_secs_f64();
+        for (k, o) in offs.iter().enumerate() {
+            let t = o.as_secs_f64();
+            if k <= last {
+                assert_eq!(out.p_w[k], before.p_w[k], "{k}");
+                assert_eq!(out.a_w[k], before.a_w[k], "{k}");
+            } else {
+                let expected = before.p_w[last] + before.v_w[last] * (t - t0);
+                assert!((out.p_w[k] - expected).norm() < 1e-12, "{k}");
+                assert_eq!(out.v_w[k], before.v_w[last]);
+                assert_eq!(out.a_w[k], Vec3::zeros());
+            }
+        }
+        assert!(last + 1 < offs.len());
     }
 }

@@ -9,7 +9,9 @@
 //! `new`.
 
 use crate::ambush::{AmbushLimits, AmbushPlanner};
-use crate::approach::{follow_setpoint, matched_meeting_setpoint, meeting_point_setpoint};
+use crate::approach::{
+    follow_setpoint, hold_course_after, matched_meeting_setpoint, meeting_point_setpoint,
+};
 use crate::config::{MissionConfig, SearchStrategy};
 use crate::machine::{transition, MachineInputs};
 use crate::phase::Phase;
@@ -357,6 +359,9 @@ impl Autopilot {
             _ => false,
         };
         if following {
+            if self.phase == Phase::Land {
+                hold_course_after(c.straight_lookahead_s, &self.offsets, &mut self.setpoint);
+            }
             return self.mpc.update_following(&self.setpoint);
         }
         let target = match self.phase {
