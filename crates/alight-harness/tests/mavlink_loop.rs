@@ -103,23 +103,26 @@ fn the_links_failures_each_end_in_a_defined_state() {
 
 #[test]
 fn loopback_landing_times_stay_near_the_simulators() {
-    // Seeds 1–20 for each autopilot against `alight sim` on the same seeds.
+    // Seeds 1–60 for each autopilot against `alight sim` on the same seeds. (Over 20 seeds the
+    // median sat on a step of the landing times' distribution, a first pass or a second: PX4
+    // 21.94 s against 18.93 s; over 60, 21.44 s against 20.09 s.)
+    let n = 60;
     let scenario = Scenario::load("mbzirc2017").unwrap();
     let mut sim = Vec::new();
-    for seed in 1..=20 {
+    for seed in 1..=n {
         let (r, _) = alight_harness::Trial::new(&scenario, seed).unwrap().run();
         sim.push(r.landing_time_s.unwrap());
     }
     sim.sort_by(f64::total_cmp);
     for kind in [AutopilotKind::Px4, AutopilotKind::Ardupilot] {
         let mut times = Vec::new();
-        for seed in 1..=20 {
+        for seed in 1..=n {
             let r = fly(&scenario, seed, &LoopOptions::clean(kind)).unwrap();
             assert_eq!(r.outcome, Outcome::Landed, "{kind:?} seed {seed}: {r:?}");
             times.push(r.landing_time_s.unwrap());
         }
         times.sort_by(f64::total_cmp);
-        let (m, s) = (times[10], sim[10]);
+        let (m, s) = (times[times.len() / 2], sim[sim.len() / 2]);
         eprintln!("{kind:?}: median {m:.2} s against {s:.2} s");
         assert!(
             (m - s).abs() / s < 0.15,
