@@ -39,11 +39,11 @@ fn gusty_strong_wind_lands_without_falling_off() {
 
 #[test]
 fn in_the_last_metre_the_tilt_stays_within_the_roofs_limit() {
-    // 15 m/s with 3 m/s gusts: seeds 3, 11, 24, 47 and 50 fell off tilted past the roof's 30° when
-    // the controller could tilt to its 35° all the way down. With the tilt limited near the roof
+    // 15 m/s with 3 m/s gusts: seeds 17, 76, 85 and 104 fall off when the controller may tilt to
+    // its 35° all the way down (checked below). With the tilt limited near the roof
     // (`touchdown_max_tilt_deg`) none of them falls: each lands, or aborts and lands later.
     let scenario = Scenario::load("mbzirc2017-wind15-gusts").unwrap();
-    let seeds = [3, 11, 24, 47, 50];
+    let seeds = [17, 76, 85, 104];
     let run = |s: &Scenario| -> Vec<Outcome> {
         seeds
             .iter()
@@ -53,7 +53,7 @@ fn in_the_last_metre_the_tilt_stays_within_the_roofs_limit() {
     let o = run(&scenario);
     assert!(!o.contains(&Outcome::FellOff), "{o:?}");
     assert!(
-        o.iter().filter(|o| **o == Outcome::Landed).count() >= 4,
+        o.iter().filter(|o| **o == Outcome::Landed).count() >= 3,
         "{o:?}"
     );
     // The same seeds with the limit lifted to the controller's own: the test can fail.
@@ -66,7 +66,11 @@ fn in_the_last_metre_the_tilt_stays_within_the_roofs_limit() {
         .unwrap()
     );
     let unlimited = Scenario::from_toml(&text, "wind15-unlimited-tilt").unwrap();
-    assert!(run(&unlimited).contains(&Outcome::FellOff));
+    let falls = run(&unlimited)
+        .iter()
+        .filter(|o| **o == Outcome::FellOff)
+        .count();
+    assert!(falls >= 3, "{falls} of 4 fell without the limit");
 }
 
 #[test]
@@ -125,7 +129,8 @@ fn no_landing_starts_where_the_uav_cannot_follow_the_car() {
     // The UAV follows through them cutting inside; landings there ended beside the pad. Every
     // landing must start where the car's lateral acceleration (from its true heading rate) stays
     // within the limit for the next second, and the trials still land. (With
-    // `land_max_lateral_accel_ratio = 5` seed 2 starts a landing at 26.78 s in a loop.)
+    // `land_max_lateral_accel_ratio = 5` seeds 3 and 4 start their landings at 17.02 s and 15.86 s
+    // in a loop, the car at 1.96 and 1.81 m/s².)
     let text = "task = \"mission\"\n[car]\nspeed_profile = [{ from_s = 0.0, speed_kmh = 20.0 }]\n";
     let scenario = Scenario::from_toml(text, "figure8-20kmh").unwrap();
     let limit = scenario.stack().mpc.horizontal_max_accel_mps2;
