@@ -2,7 +2,7 @@
 //! meeting point M of §5 (Fig. 9).
 
 use alight_control::mpc::{MpcSetpoint, HORIZON_LEN};
-use alight_estimation::predictor::CarPrediction;
+use alight_estimation::predictor::{CarPrediction, PredictedPoint};
 use alight_msgs::{Time, Vec3};
 
 /// Follow the predicted car at height `z`: the set point at each horizon time is the predicted
@@ -43,6 +43,24 @@ pub fn hold_course_after(horizon_s: f64, offsets: &[Time; HORIZON_LEN], out: &mu
     }
 }
 
+/// M of Fig. 9: the point of the prediction (from `now` on) closest to the UAV horizontally.
+fn meeting_point<'a>(
+    now: Time,
+    uav_p: &Vec3,
+    prediction: &'a CarPrediction,
+) -> Option<&'a PredictedPoint> {
+    prediction
+        .points()
+        .iter()
+        .filter(|p| p.t >= now)
+        .min_by(|a, b| {
+            (a.p_w - uav_p)
+                .xy()
+                .norm_squared()
+                .total_cmp(&(b.p_w - uav_p).xy().norm_squared())
+        })
+}
+
 /// The approach of Fig. 9. M is the point of the prediction (from `now` on) closest to the UAV's
 /// position U; until the car reaches M the set point moves from U to M in a straight line, timed
 /// to arrive with the car; from then on it is the prediction itself. Special case (§5): when M is
@@ -56,14 +74,9 @@ pub fn meeting_point_setpoint(
     offsets: &[Time; HORIZON_LEN],
     out: &mut MpcSetpoint,
 ) -> bool {
-    let points = prediction.points();
-    let meeting = points.iter().filter(|p| p.t >= now).min_by(|a, b| {
-        (a.p_w - uav_p)
-            .xy()
-            .norm_squared()
-            .total_cmp(&(b.p_w - uav_p).xy().norm_squared())
-    });
-    let Some(m) = meeting else { return false };
+    let Some(m) = meeting_point(now, uav_p, prediction) else {
+        return false;
+    };
     let to_m = (m.t - now).as_secs_f64();
     if !follow_setpoint(now, prediction, z, offsets, out) {
         return false;
@@ -114,13 +127,9 @@ pub fn matched_meeting_setpoint(
     out: &mut MpcSetpoint,
 ) -> bool {
     let points = prediction.points();
-    let meeting = points.iter().filter(|p| p.t >= now).min_by(|a, b| {
-        (a.p_w - uav_p)
-            .xy()
-            .norm_squared()
-            .total_cmp(&(b.p_w - uav_p).xy().norm_squared())
-    });
-    let Some(m) = meeting else { return false };
+    let Some(m) = meeting_point(now, uav_p, prediction) else {
+        return false;
+    };
     let first = points.iter().find(|p| p.t >= now).map(|p| p.t);
     let v = m.v_w.xy().norm();
     if first == Some(m.t) || v < 0.5 || accel_mps2 <= 0.0 {
