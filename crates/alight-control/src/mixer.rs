@@ -56,10 +56,9 @@ impl HexaMixer {
     /// collective near full thrust would let the UAV sink.
     pub fn mix(&self, thrust_n: f64, moments_nm: &Vector3<f64>) -> RotorThrusts {
         let fmax = self.max_rotor_thrust_n;
-        let roll_pitch = Vector3::new(moments_nm.x, moments_nm.y, 0.0);
-        let yaw = Vector3::new(0.0, 0.0, moments_nm.z);
-        let rp_part = self.pseudo_inverse.fixed_columns::<3>(1) * roll_pitch;
-        let yaw_part = self.pseudo_inverse.fixed_columns::<3>(1) * yaw;
+        let pinv = &self.pseudo_inverse;
+        let rp_part = pinv.column(1) * moments_nm.x + pinv.column(2) * moments_nm.y;
+        let yaw_part = pinv.column(3) * moments_nm.z;
         let (lo, hi) = (rp_part.min(), rp_part.max());
         let span = hi - lo;
         let scale = if span > fmax { fmax / span } else { 1.0 };

@@ -19,8 +19,8 @@
 //!
 //! A quarter of the frames (drawn from a stream of their own, so the scenes are those of the
 //! eval without blur) are blurred as a moving camera's exposure blurs them: a translation of
-//! 2–12 px in any direction (`image_blur`; at 4 m and 10 m/s relative a 5 ms exposure moves the
-//! pad about 6 px on this camera). Their recall, whole pattern in view, is `by_blur_px`; they
+//! 2–12 px in any direction (`image_blur`; with this camera's 233 px focal length, near the nadir
+//! at 4 m and 10 m/s relative, a 5 ms exposure moves the pad about 3 px and a 20 ms one 12 px). Their recall, whole pattern in view, is `by_blur_px`; they
 //! count in the false positives and nowhere else (every other figure is over the sharp frames).
 
 use crate::eval_images::{minor_bin, BINS, VIEWS};

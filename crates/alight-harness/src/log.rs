@@ -31,15 +31,6 @@ pub struct LogRow {
     pub tilt_deg: f64,
 }
 
-/// The angle of the body z axis from the world's vertical, degrees.
-pub fn tilt_deg(q_wb: &alight_msgs::Quat) -> f64 {
-    (q_wb * alight_msgs::Vec3::z())
-        .z
-        .clamp(-1.0, 1.0)
-        .acos()
-        .to_degrees()
-}
-
 /// The log: rows preallocated for the whole trial at start-up.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrialLog {

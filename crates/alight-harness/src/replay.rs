@@ -420,7 +420,7 @@ pub fn trajectory_from_log(log: &FlightLog) -> Result<crate::log::TrialLog, Repl
             phase,
             tracking_error_m: (uav.p_w - car.p_w).xy().norm(),
             range_m: input.range_m.map(|r| r.0),
-            tilt_deg: crate::log::tilt_deg(&uav.q_wb),
+            tilt_deg: uav.tilt_deg(),
         });
     }
     Ok(TrialLog {

@@ -624,7 +624,7 @@ impl Trial {
                 phase: out.phase.map_or(0, |ph| ph.index() as u8),
                 tracking_error_m: (p - car.p_w).xy().norm(),
                 range_m: range,
-                tilt_deg: crate::log::tilt_deg(&truth.q_wb),
+                tilt_deg: truth.tilt_deg(),
             });
         }
         let command = if out.motors_on {

@@ -99,8 +99,8 @@ pub fn meeting_point_setpoint(
 }
 
 /// The approach of Fig. 9 with the car's velocity matched at the meeting: the UAV does not wait
-/// at M for the car and then fall behind while it accelerates (at 20 km/h and 1.3 m/s², 12 m:
-/// out of the camera's view at 4 m); it sets off along the car's direction early enough to be
+/// at M for the car and then fall behind while it accelerates (the car gains v²/(2a): 12 m at
+/// 20 km/h and 1.3 m/s²); it sets off along the car's direction early enough to be
 /// level with the car as it reaches the car's speed.
 ///
 /// Along the car's direction d at M (speed v), the car is g = v (t_M − now) behind the UAV, whose
@@ -302,18 +302,22 @@ mod tests {
         // Waiting on the road 20 m ahead of the car (4 m/s): hold at M until the car is
         // v²/(2a) behind, then accelerate along the road and be level with it at its speed.
         let (a, a_max) = (1.32, 1.65);
-        let uav = Vec3::new(20.0, 0.0, 5.0);
-        let mut out = MpcSetpoint::hold(Vec3::zeros(), 0.0);
-        assert!(matched_meeting_setpoint(
-            now,
-            &uav,
-            &Vec3::zeros(),
-            &pred,
-            5.0,
-            (a, a_max),
-            &offsets(),
-            &mut out
-        ));
+        let matched = |uav: Vec3, uav_v: Vec3| {
+            let mut out = MpcSetpoint::hold(Vec3::zeros(), 0.0);
+            let ok = matched_meeting_setpoint(
+                now,
+                &uav,
+                &uav_v,
+                &pred,
+                5.0,
+                (a, a_max),
+                &offsets(),
+                &mut out,
+            );
+            assert!(ok);
+            out
+        };
+        let out = matched(Vec3::new(20.0, 0.0, 5.0), Vec3::zeros());
         let v = 4.0;
         let wait = (20.0 - v * v / (2.0 * a)) / v;
         let meet = wait + v / a;
@@ -347,34 +351,14 @@ mod tests {
         assert!((20.0 + 0.5 * a * s * s - v * meet).abs() < 1e-9);
 
         // Late (the car 6 m behind, closer than v²/(2a) = 6.06 m): accelerate now, harder.
-        let late = Vec3::new(6.0, 0.0, 5.0);
-        assert!(matched_meeting_setpoint(
-            now,
-            &late,
-            &Vec3::zeros(),
-            &pred,
-            5.0,
-            (a, a_max),
-            &offsets(),
-            &mut out
-        ));
+        let out = matched(Vec3::new(6.0, 0.0, 5.0), Vec3::zeros());
         let a_req = v * v / (2.0 * 6.0);
         assert!(a_req > a && a_req < a_max);
         assert!((out.a_w[1].x - a_req).abs() < 1e-6, "{:?}", out.a_w[1]);
 
         // Level with the car at its speed: the prediction itself.
-        let level = Vec3::new(1.0, 0.0, 5.0);
+        let out = matched(Vec3::new(1.0, 0.0, 5.0), Vec3::new(4.0, 0.0, 0.0));
         let mut follow = MpcSetpoint::hold(Vec3::zeros(), 0.0);
-        assert!(matched_meeting_setpoint(
-            now,
-            &level,
-            &Vec3::new(4.0, 0.0, 0.0),
-            &pred,
-            5.0,
-            (a, a_max),
-            &offsets(),
-            &mut out
-        ));
         assert!(follow_setpoint(now, &pred, 5.0, &offsets(), &mut follow));
         assert_eq!(out.p_w, follow.p_w);
     }

@@ -275,11 +275,7 @@ impl Autopilot {
             relative_speed_mps,
             straight_ahead,
             touchdown,
-            tilt_deg: (uav.q_wb * Vec3::z())
-                .z
-                .clamp(-1.0, 1.0)
-                .acos()
-                .to_degrees(),
+            tilt_deg: uav.tilt_deg(),
             car_accel_mps2: estimate.map_or(0.0, |e| e.accel.abs()),
             coasting: self.ambushing,
         }

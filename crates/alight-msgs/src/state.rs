@@ -31,4 +31,13 @@ impl UavState {
         let b1 = self.q_wb * Vec3::x();
         b1.y.atan2(b1.x)
     }
+
+    /// Tilt: the angle of the body z axis (the thrust axis) from the world's vertical, degrees.
+    pub fn tilt_deg(&self) -> f64 {
+        (self.q_wb * Vec3::z())
+            .z
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees()
+    }
 }

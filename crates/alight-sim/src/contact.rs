@@ -148,11 +148,7 @@ pub fn check_contact(
         let (along, left) = in_car_frame(car, &uav.p_w);
         let half = config.pad_size_m / 2.0;
         let relative = uav.v_w - car_velocity;
-        let tilt = (uav.q_wb * Vec3::z())
-            .z
-            .clamp(-1.0, 1.0)
-            .acos()
-            .to_degrees();
+        let tilt = uav.tilt_deg();
         let cause = FallCause {
             error_m: along.hypot(left),
             horizontal_speed_mps: relative.xy().norm(),
