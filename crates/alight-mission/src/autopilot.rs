@@ -21,6 +21,7 @@ use crate::touchdown::TouchdownDetector;
 use alight_control::mpc::{MpcError, MpcSetpoint, MpcTracker, HORIZON_LEN};
 use alight_control::so3::{So3Controller, So3Error};
 use alight_estimation::car_estimator::CarTracker;
+use alight_estimation::predictor::PredictedPoint;
 use alight_msgs::{CarState, Reference, Time, UavState, Vec3};
 
 /// The car must be too fast to follow for this long before the fast-car plan takes over, s.
@@ -284,12 +285,9 @@ impl Autopilot {
     /// Whether the predicted road stays straight over the landing's look-ahead.
     fn road_straight_ahead(&self, t: Time) -> bool {
         let c = &self.config;
-        let end = t + Time::from_secs_f64(c.straight_lookahead_s);
-        let points = self.tracker.prediction().points();
-        !points.is_empty()
-            && points
-                .iter()
-                .filter(|p| p.t >= t && p.t <= end)
+        !self.tracker.prediction().points().is_empty()
+            && self
+                .prediction_ahead(t)
                 .all(|p| p.curvature.abs() < c.straight_curvature_per_m)
     }
 
@@ -298,15 +296,19 @@ impl Autopilot {
     /// horizontal limit. A car a little too fast for a loop is followed, cutting inside it, but a
     /// landing there ends beside the pad.
     fn followable_ahead(&self, t: Time) -> bool {
-        let c = &self.config;
-        let end = t + Time::from_secs_f64(c.straight_lookahead_s);
-        let limit = c.land_max_lateral_accel_ratio * self.max_horizontal_accel_mps2;
+        let limit = self.config.land_max_lateral_accel_ratio * self.max_horizontal_accel_mps2;
+        self.prediction_ahead(t)
+            .all(|p| p.v_w.xy().norm_squared() * p.curvature.abs() <= limit)
+    }
+
+    /// The predicted points over the landing's look-ahead (`straight_lookahead_s` from `t`).
+    fn prediction_ahead(&self, t: Time) -> impl Iterator<Item = &PredictedPoint> {
+        let end = t + Time::from_secs_f64(self.config.straight_lookahead_s);
         self.tracker
             .prediction()
             .points()
             .iter()
-            .filter(|p| p.t >= t && p.t <= end)
-            .all(|p| p.v_w.xy().norm_squared() * p.curvature.abs() <= limit)
+            .filter(move |p| p.t >= t && p.t <= end)
     }
 
     fn reference(&mut self, t: Time, uav: &UavState, estimate: Option<&CarState>) -> Reference {
