@@ -318,11 +318,62 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
+/// One frame's result, as `alight eval images --frames-csv` writes it.
+#[derive(Debug, Clone, Serialize)]
+pub struct ImageRecord {
+    /// The image file.
+    pub path: String,
+    /// `absent`, `unannotated` or `ring`.
+    pub truth: &'static str,
+    /// View class of the true ring (empty without one).
+    pub view: &'static str,
+    /// True ring centre and full axes (major, minor), px.
+    pub truth_u: Option<f64>,
+    /// …
+    pub truth_v: Option<f64>,
+    /// …
+    pub truth_major_px: Option<f64>,
+    /// …
+    pub truth_minor_px: Option<f64>,
+    /// The detected pattern centre, px.
+    pub detected_u: Option<f64>,
+    /// …
+    pub detected_v: Option<f64>,
+    /// The detected ring ellipse's centre and full axes, px.
+    pub ellipse_u: Option<f64>,
+    /// …
+    pub ellipse_v: Option<f64>,
+    /// …
+    pub ellipse_major_px: Option<f64>,
+    /// …
+    pub ellipse_minor_px: Option<f64>,
+    /// The detection's regime (`Small`, `Medium`, `Large`).
+    pub regime: String,
+    /// Found by the dataset's rule.
+    pub dataset_rule: bool,
+    /// Found by the centre rule.
+    pub centre_rule: bool,
+    /// For a miss (or no detection), the last stage a candidate reached.
+    pub diagnosis: String,
+    /// Detector time, ms.
+    pub detect_ms: f64,
+}
+
 /// Detect in every frame of `frames` with `camera` (the images must be its size) and score.
 pub fn evaluate_images(
     frames: &[Annotated],
     camera: &FisheyeCamera,
     config: &DetectorConfig,
+) -> Result<ImagesReport, alight_vision::DetectorError> {
+    evaluate_images_on(frames, camera, config, |_| {})
+}
+
+/// [`evaluate_images`], handing each read frame's record to `on_frame`.
+pub fn evaluate_images_on(
+    frames: &[Annotated],
+    camera: &FisheyeCamera,
+    config: &DetectorConfig,
+    mut on_frame: impl FnMut(&ImageRecord),
 ) -> Result<ImagesReport, alight_vision::DetectorError> {
     let mut detector = Detector::new(config, camera.width(), camera.height())?;
     detector.prepare(camera)?;
@@ -383,7 +434,30 @@ pub fn evaluate_images(
         r.frames += 1;
         let start = Instant::now();
         let d = detector.detect(image.as_raw(), None, camera);
-        times.push(start.elapsed().as_secs_f64() * 1e3);
+        let detect_ms = start.elapsed().as_secs_f64() * 1e3;
+        times.push(detect_ms);
+        let mut rec = ImageRecord {
+            path: f.path.display().to_string(),
+            truth: "absent",
+            view: "",
+            truth_u: None,
+            truth_v: None,
+            truth_major_px: None,
+            truth_minor_px: None,
+            detected_u: d.as_ref().map(|d| d.centre_px[0]),
+            detected_v: d.as_ref().map(|d| d.centre_px[1]),
+            ellipse_u: d.as_ref().map(|d| d.ellipse.centre[0]),
+            ellipse_v: d.as_ref().map(|d| d.ellipse.centre[1]),
+            ellipse_major_px: d.as_ref().map(|d| 2.0 * d.ellipse.semi_axes[0]),
+            ellipse_minor_px: d.as_ref().map(|d| 2.0 * d.ellipse.semi_axes[1]),
+            regime: d
+                .as_ref()
+                .map_or_else(String::new, |d| format!("{:?}", d.regime)),
+            dataset_rule: false,
+            centre_rule: false,
+            diagnosis: String::new(),
+            detect_ms,
+        };
         match f.truth {
             Truth::Absent => {
                 r.negatives += 1;
@@ -394,6 +468,9 @@ pub fn evaluate_images(
             }
             Truth::Unannotated => {
                 r.positives += 1;
+                rec.truth = "unannotated";
+                rec.dataset_rule = d.is_some();
+                rec.centre_rule = d.is_some();
                 if d.is_some() {
                     found += 1;
                     found_centre += 1;
@@ -428,6 +505,14 @@ pub fn evaluate_images(
                 found += u64::from(by_rule);
                 found_centre += u64::from(by_centre);
                 let view = view_class(centre, axes, angle_deg, w, h);
+                rec.truth = "ring";
+                rec.view = view;
+                rec.truth_u = Some(centre[0]);
+                rec.truth_v = Some(centre[1]);
+                rec.truth_major_px = Some(axes[0].max(axes[1]));
+                rec.truth_minor_px = Some(minor);
+                rec.dataset_rule = by_rule;
+                rec.centre_rule = by_centre;
                 if view != "cut_centre_out" {
                     in_view += 1;
                     in_view_found += u64::from(by_rule);
@@ -445,6 +530,14 @@ pub fn evaluate_images(
                 }
             }
         }
+        if !rec.dataset_rule && f.truth != Truth::Absent {
+            rec.diagnosis = match &d {
+                None => alight_vision::detector::last_stage(detector.last_attempts()).to_string(),
+                Some(_) if !rec.centre_rule => "detection_off_centre".to_string(),
+                Some(_) => "ellipse_off_the_annotation".to_string(),
+            };
+        }
+        on_frame(&rec);
     }
     let ratio = |a: u64, b: u64| (b > 0).then(|| a as f64 / b as f64);
     r.recall = ratio(found, r.positives);

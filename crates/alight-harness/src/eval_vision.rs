@@ -61,6 +61,9 @@ pub struct VisionReport {
     pub false_positives_per_1000_frames: f64,
     /// Localization error over range.
     pub localization_error_rel: Quantiles,
+    /// The detected ring's minor axis over the true one, minus 1 (correct detections, whole
+    /// pattern in view): median (its bias) and the 95th percentile of its magnitude.
+    pub ring_minor_axis_error_rel: Quantiles,
     /// Recall and error by height band.
     pub by_height: Vec<HeightBand>,
     /// Recall and error by range band (camera to pad).
@@ -506,6 +509,7 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
     let (mut loc_errors, mut detect_ms, mut render_ms) = (Vec::new(), Vec::new(), Vec::new());
     // (ring diameter, centre error) of correct full-view detections.
     let mut centre_errors: Vec<(f64, f64)> = Vec::new();
+    let mut minor_errors: Vec<f64> = Vec::new();
     let mut by_minor = classes(&BINS);
     let mut by_view = classes(&VIEWS);
     let mut by_blur = classes(&BLUR_CLASSES);
@@ -669,6 +673,7 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
             if let (true, Some(d), Some(t)) = (correct, &found, &truth) {
                 let e = (d.centre_px[0] - t.centre_px[0]).hypot(d.centre_px[1] - t.centre_px[1]);
                 centre_errors.push((t.ring_diameter_px, e));
+                minor_errors.push(d.ellipse.minor_axis_px() / t.ring_minor_px - 1.0);
             }
             if let (true, Some(d)) = (correct, &found) {
                 if let Some(l) = localize(d, &camera, &mount, &uav, pad_z) {
@@ -719,6 +724,13 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
         structure_shadow_frames: shadow_full,
         recall_full_view_structure_shadow: ratio(shadow_full_hit, shadow_full),
         false_positives_per_1000_frames: 1000.0 * false_pos as f64 / frames.max(1) as f64,
+        ring_minor_axis_error_rel: Quantiles {
+            median: quantile(&sorted(minor_errors.clone()), 0.5),
+            p95: quantile(
+                &sorted(minor_errors.iter().map(|e| e.abs()).collect()),
+                0.95,
+            ),
+        },
         localization_error_rel: Quantiles {
             median: quantile(&loc, 0.5),
             p95: quantile(&loc, 0.95),

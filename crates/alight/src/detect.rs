@@ -103,17 +103,6 @@ fn check_size(img: &GrayImage, camera: &FisheyeCamera) -> Result<(), String> {
     Ok(())
 }
 
-/// How far the last frame's best candidate got, for a miss.
-fn last_stage(attempts: &[alight_vision::detector::Attempt]) -> &'static str {
-    if attempts.is_empty() {
-        "no_ring_candidate"
-    } else if attempts.iter().any(|a| a.has_hole) {
-        "cross_not_confirmed"
-    } else {
-        "ring_without_hole"
-    }
-}
-
 /// A detector and its camera for each image size met (a calibration: its size only).
 struct Detectors {
     calibrated: Option<FisheyeCamera>,
@@ -240,7 +229,9 @@ pub fn run(args: &DetectArgs) -> ExitCode {
                 .map_err(|e| e.to_string())?;
             timing = Some(start.elapsed().as_secs_f64() * 1e3);
             if found.is_none() {
-                stage = Some(last_stage(detector.last_attempts()));
+                stage = Some(alight_vision::detector::last_stage(
+                    detector.last_attempts(),
+                ));
             }
             if let (Some(d), Some(h), false) = (&found, args.height, m == "pinhole_centred") {
                 pad = camera.unproject(d.centre_px).and_then(|ray| {

@@ -193,6 +193,11 @@ pub fn vision(
         num(report.localization_error_rel.p95.map(|x| 100.0 * x))
     );
     println!(
+        "  ring minor axis / truth − 1      median {} %, |·| p95 {} %",
+        num(report.ring_minor_axis_error_rel.median.map(|x| 100.0 * x)),
+        num(report.ring_minor_axis_error_rel.p95.map(|x| 100.0 * x))
+    );
+    println!(
         "  detect time                      median {} ms, p99 {} ms (render: median {} ms)",
         num(report.detect_time_ms.median),
         num(report.detect_time_ms.p99),
@@ -310,8 +315,9 @@ pub fn images(
     camera: Option<&std::path::Path>,
     focal_px: f64,
     json: bool,
+    frames_csv: Option<&Path>,
 ) -> ExitCode {
-    use alight_harness::eval_images::{evaluate_images, load_datasets};
+    use alight_harness::eval_images::{evaluate_images_on, load_datasets};
     let frames = match load_datasets(dirs) {
         Ok(f) if !f.is_empty() => f,
         Ok(_) => {
@@ -354,7 +360,33 @@ pub fn images(
         }
     };
     let config = alight_vision::detector::DetectorConfig::default();
-    let r = match evaluate_images(&frames, &camera, &config) {
+    let mut rows = match frames_csv {
+        Some(path) => match csv::Writer::from_path(path) {
+            Ok(w) => Some((w, path, None::<String>)),
+            Err(e) => {
+                eprintln!("error: cannot create {}: {e}", path.display());
+                return ExitCode::from(2);
+            }
+        },
+        None => None,
+    };
+    let result = evaluate_images_on(&frames, &camera, &config, |rec| {
+        if let Some((w, _, failed @ None)) = rows.as_mut() {
+            if let Err(e) = w.serialize(rec) {
+                *failed = Some(e.to_string());
+            }
+        }
+    });
+    if let Some((mut w, path, failed)) = rows {
+        let failed = failed.or_else(|| w.flush().err().map(|e| e.to_string()));
+        if let Some(e) = failed {
+            eprintln!(
+                "warning: {}: {e} (later frames not written)",
+                path.display()
+            );
+        }
+    }
+    let r = match result {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: detector: {e}");

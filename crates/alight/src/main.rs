@@ -282,6 +282,10 @@ enum EvalCommand {
         /// Print one JSON object instead of a table.
         #[arg(long)]
         json: bool,
+        /// Write one CSV row per frame (truth, detection, which rule it passed, and for a miss
+        /// the last stage a candidate reached) to this file.
+        #[arg(long)]
+        frames_csv: Option<std::path::PathBuf>,
     },
     /// A stock precision landing (emulated PX4 AUTO.PRECLAND and ArduCopter LAND with
     /// PLND_ENABLED) fed alight's LANDING_TARGET, in the MAVLink loopback, at each car speed.
@@ -570,8 +574,15 @@ fn main() -> ExitCode {
                     camera,
                     focal_px,
                     json,
+                    frames_csv,
                 },
-        } => eval::images(&dirs, camera.as_deref(), focal_px, json),
+        } => eval::images(
+            &dirs,
+            camera.as_deref(),
+            focal_px,
+            json,
+            frames_csv.as_deref(),
+        ),
         Command::Eval {
             what:
                 EvalCommand::MavlinkLatency {

@@ -25,10 +25,11 @@ fn the_real_sample_scores_as_measured() {
     assert_eq!(r["frames"], 45, "{r}");
     assert_eq!(r["positives"], 36, "{r}");
     assert_eq!(r["unreadable"], 0, "{r}");
-    // Measured 0.968 (dataset rule) and 1.0 (centre rule) over the frames whose centre is in
-    // view; 1 detection on the 9 frames without the pattern.
+    // Measured 1.0 by both rules over the frames whose centre is in view (0.968 by the dataset's
+    // rule before the ring's edge was refined on the grey image); 1 detection on the 9 frames
+    // without the pattern.
     let in_view = r["recall_centre_in_view"].as_f64().unwrap();
-    assert!(in_view >= 0.85, "{r}");
+    assert!(in_view >= 0.9, "{r}");
     assert!(
         r["recall_centre_in_view_centre_rule"].as_f64().unwrap() >= 0.9,
         "{r}"
@@ -64,6 +65,48 @@ fn the_real_sample_scores_as_measured() {
         assert!(!r[key].is_null(), "{key}: {r}");
     }
     assert!(r["detect_time_ms"]["median"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn frames_csv_holds_one_row_per_frame_with_its_outcome() {
+    let csv = std::env::temp_dir().join(format!("alight-frames-{}.csv", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_alight"))
+        .args(["eval", "images", "--frames-csv"])
+        .arg(&csv)
+        .arg(sample())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    std::fs::remove_file(&csv).ok();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for key in [
+        "path",
+        "truth",
+        "view",
+        "dataset_rule",
+        "centre_rule",
+        "diagnosis",
+        "detect_ms",
+    ] {
+        assert!(header.contains(&key), "{key}: {header:?}");
+    }
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 45);
+    let col = |k: &str| header.iter().position(|h| *h == k).unwrap();
+    let absent = rows.iter().filter(|r| r[col("truth")] == "absent").count();
+    assert_eq!(absent, 9);
+    // A positive without a detection names the stage its best candidate reached.
+    for r in &rows {
+        if r[col("truth")] != "absent" && r[col("detected_u")].is_empty() {
+            assert!(!r[col("diagnosis")].is_empty(), "{r:?}");
+        }
+    }
 }
 
 #[test]

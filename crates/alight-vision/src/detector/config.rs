@@ -18,6 +18,18 @@ pub struct PatternGeometry {
     pub cross_length_m: f64,
 }
 
+impl PatternGeometry {
+    /// The ring's inner over its outer diameter.
+    pub fn ring_inner_ratio(&self) -> f64 {
+        (self.ring_outer_diameter_m - 2.0 * self.ring_width_m) / self.ring_outer_diameter_m
+    }
+
+    /// The square's side over the ring's outer diameter.
+    pub fn square_per_ring(&self) -> f64 {
+        self.square_side_m / self.ring_outer_diameter_m
+    }
+}
+
 impl Default for PatternGeometry {
     fn default() -> Self {
         PatternGeometry {

@@ -92,9 +92,8 @@ fn confirm(f: &Frame<'_>, cand: &Candidate, s: &mut Scratch) -> (Regime, Option<
         // cross's own borders (Fig. 7b).
         let b = outer.bounding_box();
         let clipped = b[0] < 0.0 || b[1] < 0.0 || b[2] > w as f64 - 1.0 || b[3] > h as f64 - 1.0;
-        let c = (!clipped)
-            .then(|| cross::confirm_large(f.contours, w, h, outer, &f.lens, cfg, s))
-            .flatten();
+        let _ = clipped;
+        let c = cross::confirm_large(f.contours, w, h, outer, &f.lens, cfg, s);
         (Regime::Large, c)
     }
 }

@@ -23,6 +23,7 @@ mod config;
 mod confirm;
 mod contours;
 mod cross;
+mod edge;
 mod ellipse;
 mod lines;
 mod localizer;
@@ -85,6 +86,18 @@ pub struct Attempt {
     pub regime: Regime,
     /// Whether the regime's cross confirmation accepted it.
     pub confirmed: bool,
+}
+
+/// How far a frame's best candidate got, for a miss: `no_ring_candidate`, `ring_without_hole`
+/// (an ellipse without the ring's inner edge) or `cross_not_confirmed`.
+pub fn last_stage(attempts: &[Attempt]) -> &'static str {
+    if attempts.is_empty() {
+        "no_ring_candidate"
+    } else if attempts.iter().any(|a| a.has_hole) {
+        "cross_not_confirmed"
+    } else {
+        "ring_without_hole"
+    }
 }
 
 /// The detector: owns every per-frame buffer (built once by [`Detector::new`]).
@@ -213,13 +226,13 @@ impl Detector {
         };
         let first = self.detect_with_box(image, box_px, height, camera)?;
         if height.is_some() {
-            return Ok(first);
+            return Ok(self.with_refined_edge(image, first));
         }
         // No height: the default box leaves the X's bars hollow on a large ring. A second pass
         // with the box the ring's apparent size asks for (the found ring's, or on a miss the
         // largest ring candidate tried), kept when it finds the pattern.
         let g = &self.cfg.pattern;
-        let square_per_ring = g.square_side_m / g.ring_outer_diameter_m;
+        let square_per_ring = g.square_per_ring();
         let ring_px = first
             .as_ref()
             .map(|d| 2.0 * d.ellipse.semi_axes[0])
@@ -231,7 +244,7 @@ impl Detector {
                     .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
             });
         let Some(ring_px) = ring_px else {
-            return Ok(first);
+            return Ok(self.with_refined_edge(image, first));
         };
         let wanted = box_size_px(
             ring_px * square_per_ring,
@@ -239,13 +252,33 @@ impl Detector {
             self.cfg.max_box_px,
         );
         if wanted <= box_px + 2 {
-            return Ok(first);
+            return Ok(self.with_refined_edge(image, first));
         }
         // (A miss then leaves the second pass's attempts and box for diagnosis.)
-        match self.detect_with_box(image, wanted, None, camera)? {
-            Some(second) => Ok(Some(second)),
-            None => Ok(first),
+        let second = self.detect_with_box(image, wanted, None, camera)?;
+        Ok(self.with_refined_edge(image, second.or(first)))
+    }
+
+    /// `found` with its ring's outer ellipse refined onto the grey image's edge
+    /// ([`edge::refine_outer_edge`]) where that succeeds.
+    fn with_refined_edge(&self, image: &[u8], found: Option<Detection>) -> Option<Detection> {
+        let mut d = found?;
+        let g = &self.cfg.pattern;
+        let layout = edge::RingLayout {
+            inner_ratio: g.ring_inner_ratio(),
+            square_ratio: g.square_per_ring(),
+        };
+        if let Some(e) = edge::refine_outer_edge(
+            image,
+            self.width,
+            self.height,
+            &d.ellipse,
+            layout,
+            self.cfg.min_ring_contrast_dn,
+        ) {
+            d.ellipse = e;
         }
+        Some(d)
     }
 
     /// One pass of the detector with the threshold box `box_px`.
@@ -283,8 +316,8 @@ impl Detector {
             gray: image,
             width: w,
             height: h,
-            inner_ratio: (g.ring_outer_diameter_m - 2.0 * g.ring_width_m) / g.ring_outer_diameter_m,
-            outside_radius: 0.5 * (1.0 + g.square_side_m / g.ring_outer_diameter_m),
+            inner_ratio: g.ring_inner_ratio(),
+            outside_radius: 0.5 * (1.0 + g.square_per_ring()),
             min_contrast: cfg.min_ring_contrast,
             min_contrast_dn: cfg.min_ring_contrast_dn,
         };
@@ -346,13 +379,14 @@ impl Detector {
             ) {
                 let r = 0.5 * cfg.pattern.ring_outer_diameter_m / cfg.pattern.bar_width_m * sep;
                 if weak_large.is_none_or(|d| d.confidence < c.confidence) {
+                    let ring = ring_around(&self.attempts, c.centre, r, cfg.centre_tolerance);
                     return Ok(Some(Detection {
                         centre_px: c.centre,
-                        ellipse: Ellipse {
+                        ellipse: ring.unwrap_or(Ellipse {
                             centre: c.centre,
                             semi_axes: [r, r],
                             angle: 0.0,
-                        },
+                        }),
                         regime: Regime::Large,
                         confidence: c.confidence,
                     }));
@@ -361,6 +395,27 @@ impl Detector {
         }
         Ok(weak_large)
     }
+}
+
+/// The ring candidate a cross found without one lies in: the tried candidate whose ellipse holds
+/// `crossing` nearest its centre (normalised radius ≤ `tolerance`) and whose semi-major axis is
+/// 0.6–1.6 × `radius_px` (the ring's radius from the bar width). A ring cut by the border, or one
+/// whose crossing lies off its ellipse's centre under strong perspective, fails its own regime's
+/// confirmation yet describes the ring better than a circle around the crossing.
+fn ring_around(
+    attempts: &[Attempt],
+    crossing: [f64; 2],
+    radius_px: f64,
+    tolerance: f64,
+) -> Option<Ellipse> {
+    attempts
+        .iter()
+        .map(|a| (a.ellipse.normalized_radius(crossing), a.ellipse))
+        .filter(|(nr, e)| {
+            *nr <= tolerance && (0.6..=1.6).contains(&(e.semi_axes[0] / radius_px.max(1e-9)))
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, e)| e)
 }
 
 /// Image span (px) of a segment of length `len_m` centred on the optical axis at distance `z_m`.
