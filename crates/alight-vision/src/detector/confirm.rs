@@ -87,13 +87,14 @@ fn confirm(f: &Frame<'_>, cand: &Candidate, s: &mut Scratch) -> (Regime, Option<
             cross::confirm_medium(f.bin, w, h, outer, &f.lens, cfg, s),
         )
     } else {
-        // A large ring clipped by the image border is fitted to part of itself only: its centre
-        // is then too uncertain to anchor the cross, which the ring-less search finds from the
-        // cross's own borders (Fig. 7b).
-        let b = outer.bounding_box();
-        let clipped = b[0] < 0.0 || b[1] < 0.0 || b[2] > w as f64 - 1.0 || b[3] > h as f64 - 1.0;
-        let _ = clipped;
-        let c = cross::confirm_large(f.contours, w, h, outer, &f.lens, cfg, s);
-        (Regime::Large, c)
+        // A large ring clipped by the image border is fitted to the part in view; its cross is
+        // held to the looser tolerance of a clipped ring (`crossing_tolerance`). Until issue 17
+        // such rings were left to the ring-less search (Fig. 7b), which needs the crossing in the
+        // middle of both bars and misses a cross cut by the border below its centre: on the
+        // public real subset 4 of the 33 cut views with the centre in view.
+        (
+            Regime::Large,
+            cross::confirm_large(f.contours, w, h, outer, &f.lens, cfg, s),
+        )
     }
 }
