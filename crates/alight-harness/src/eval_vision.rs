@@ -77,6 +77,9 @@ pub struct VisionReport {
     /// Recall by view class at any height: `full`, `cut_centre_in` (part of the square cut off,
     /// the pattern's centre in the image), `cut_centre_out`.
     pub by_view: Vec<ViewClass>,
+    /// The `cut_centre_in` class by the ring's minor axis (the bins of `by_minor_axis_px`): a
+    /// ring too small to be found whole is not found cut either.
+    pub cut_centre_in_by_minor_axis_px: Vec<ViewClass>,
     /// Recall by the motion blur's length (px; `none`, `2-6`, `6-12`), whole pattern in view at
     /// any range. Blurred frames count here and in the false positives only.
     pub by_blur_px: Vec<ViewClass>,
@@ -241,6 +244,8 @@ pub struct FrameRecord {
     pub in_view_fraction: f64,
     /// The true centre and ring diameter, pixels.
     pub truth: Option<([f64; 2], f64)>,
+    /// The true ring's minor axis (full length), pixels.
+    pub ring_minor_px: Option<f64>,
     /// The detected centre, pixels.
     pub detected_px: Option<[f64; 2]>,
     /// The outcome.
@@ -512,6 +517,7 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
     let mut minor_errors: Vec<f64> = Vec::new();
     let mut by_minor = classes(&BINS);
     let mut by_view = classes(&VIEWS);
+    let mut cut_in_by_minor = classes(&BINS);
     let mut by_blur = classes(&BLUR_CLASSES);
     let mut blur_rng = stream(seed, Stream::EvalBlur);
     let mut blurred = vec![0u8; image.len()];
@@ -614,6 +620,7 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
             structure_shadow_fraction: shadowed,
             in_view_fraction: in_view,
             truth: truth.map(|t| (t.centre_px, t.ring_diameter_px)),
+            ring_minor_px: truth.map(|t| t.ring_minor_px),
             detected_px: found.map(|d| d.centre_px),
             outcome: match (found.is_some(), correct, in_view > 0.0) {
                 (_, true, _) => Outcome::Hit,
@@ -644,6 +651,9 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
                     "cut_centre_out"
                 };
                 count(&mut by_view, class, correct);
+                if class == "cut_centre_in" {
+                    count(&mut cut_in_by_minor, minor_bin(t.ring_minor_px), correct);
+                }
             }
         }
         if in_view >= 1.0 - 1e-9 {
@@ -705,6 +715,7 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
     for c in by_minor
         .iter_mut()
         .chain(by_view.iter_mut())
+        .chain(cut_in_by_minor.iter_mut())
         .chain(by_blur.iter_mut())
     {
         c.recall = ratio(c.found, c.frames);
@@ -712,6 +723,7 @@ pub fn evaluate_vision_on<F: FnMut(&FrameRecord, &[u8])>(
     Ok(VisionReport {
         by_minor_axis_px: by_minor,
         by_view,
+        cut_centre_in_by_minor_axis_px: cut_in_by_minor,
         by_blur_px: by_blur,
         frames,
         centre_error_px,

@@ -247,6 +247,10 @@ pub fn vision(
         ),
         ("by view (any height)", &report.by_view),
         (
+            "cut_centre_in by the ring's minor axis, px",
+            &report.cut_centre_in_by_minor_axis_px,
+        ),
+        (
             "by motion blur, px (whole pattern in view, any range)",
             &report.by_blur_px,
         ),

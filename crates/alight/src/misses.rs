@@ -31,7 +31,7 @@ impl MissWriter {
             csv,
             "frame,outcome,height_m,off_nadir_deg,tilt_deg,ground,gain,distractors,\
              in_view_fraction,truth_u,truth_v,ring_diameter_px,detected_u,detected_v,diagnosis,\
-             arena_shadows,structure_shadow_fraction,range_m,blur_px"
+             arena_shadows,structure_shadow_fraction,range_m,blur_px,ring_minor_px"
         )
         .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         Ok(MissWriter {
@@ -67,7 +67,7 @@ impl MissWriter {
         };
         writeln!(
             self.csv,
-            "{},{:?},{:.3},{:.1},{:.1},{:?},{:.2},{},{:.3},{},{},{},{},{},\"{}\",{},{:.3},{:.3},{:.1}",
+            "{},{:?},{:.3},{:.1},{:.1},{:?},{:.2},{},{:.3},{},{},{},{},{},\"{}\",{},{:.3},{:.3},{:.1},{}",
             rec.index,
             rec.outcome,
             rec.height_m,
@@ -86,7 +86,8 @@ impl MissWriter {
             rec.arena_shadows,
             rec.structure_shadow_fraction,
             rec.range_m,
-            rec.blur_px
+            rec.blur_px,
+            opt(rec.ring_minor_px)
         )
         .map_err(|e| format!("cannot write misses.csv: {e}"))?;
         self.written += 1;

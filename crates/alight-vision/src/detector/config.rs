@@ -56,6 +56,10 @@ pub struct DetectorConfig {
     pub max_box_px: usize,
     /// Box used when no height is given, px.
     pub default_box_px: usize,
+    /// Below this height above the pad (m), a frame in which the height's box finds nothing is
+    /// thresholded again with the boxes of 2 and 4 times the height (0: never): the pattern far
+    /// off the axis near the image border is squeezed several times smaller than on the axis.
+    pub retry_smaller_boxes_below_m: f64,
     /// A pixel is dark when it is this many grey levels below its box mean.
     pub threshold_offset: u8,
     /// Contours with fewer points are not fitted.
@@ -129,6 +133,7 @@ impl Default for DetectorConfig {
             min_box_px: 5,
             max_box_px: 21,
             default_box_px: 11,
+            retry_smaller_boxes_below_m: 2.5,
             threshold_offset: 12,
             min_contour_points: 16,
             min_semi_minor_px: 3.0,
@@ -248,6 +253,13 @@ impl DetectorConfig {
                 false,
             ),
             ("min_axis_ratio", self.min_axis_ratio, 0.0, 1.0, true),
+            (
+                "retry_smaller_boxes_below_m",
+                self.retry_smaller_boxes_below_m,
+                0.0,
+                1000.0,
+                false,
+            ),
             ("max_fit_rms_px", self.max_fit_rms_px, 0.0, 1000.0, false),
             ("max_fit_rms_rel", self.max_fit_rms_rel, 0.0, 10.0, false),
             ("min_ring_contrast", self.min_ring_contrast, 0.0, 1.0, false),

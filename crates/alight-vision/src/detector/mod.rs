@@ -88,6 +88,10 @@ pub struct Attempt {
     pub confirmed: bool,
 }
 
+/// The heights (as multiples of the true one) whose threshold boxes a miss low over the pad is
+/// retried with (`DetectorConfig::retry_smaller_boxes_below_m`).
+const RETRY_HEIGHT_FACTORS: [f64; 2] = [2.0, 4.0];
+
 /// How far a frame's best candidate got, for a miss: `no_ring_candidate`, `ring_without_hole`
 /// (an ellipse without the ring's inner edge) or `cross_not_confirmed`.
 pub fn last_stage(attempts: &[Attempt]) -> &'static str {
@@ -225,7 +229,27 @@ impl Detector {
             }
         };
         let first = self.detect_with_box(image, box_px, height, camera)?;
-        if height.is_some() {
+        if let Some(z) = height {
+            if first.is_none() && z < self.cfg.retry_smaller_boxes_below_m {
+                // Low over the pad the pattern is often at the image border, far off the axis,
+                // where the fisheye squeezes it to a quarter of its size on the axis: the box
+                // the height asks for merges its white gaps. The boxes of 2 and 4 times the
+                // height, each tried if more than 2 px smaller than the last.
+                let mut last = box_px;
+                for k in RETRY_HEIGHT_FACTORS {
+                    let Some(sq) = self.expected_square_px(z * k, camera) else {
+                        continue;
+                    };
+                    let b = box_size_px(sq, self.cfg.min_box_px, self.cfg.max_box_px);
+                    if b + 2 > last {
+                        continue;
+                    }
+                    last = b;
+                    if let Some(d) = self.detect_with_box(image, b, height, camera)? {
+                        return Ok(self.with_refined_edge(image, Some(d)));
+                    }
+                }
+            }
             return Ok(self.with_refined_edge(image, first));
         }
         // No height: the default box leaves the X's bars hollow on a large ring. A second pass
