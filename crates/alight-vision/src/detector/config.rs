@@ -137,7 +137,7 @@ impl Default for DetectorConfig {
             threshold_offset: 12,
             min_contour_points: 16,
             min_semi_minor_px: 3.0,
-            min_axis_ratio: 0.25,
+            min_axis_ratio: 0.2,
             max_fit_rms_px: 0.8,
             max_fit_rms_rel: 0.03,
             max_candidates: 8,
