@@ -91,7 +91,8 @@ fn confirm(f: &Frame<'_>, cand: &Candidate, s: &mut Scratch) -> (Regime, Option<
         // held to the looser tolerance of a clipped ring (`crossing_tolerance`). Until issue 17
         // such rings were left to the ring-less search (Fig. 7b), which needs the crossing in the
         // middle of both bars and misses a cross cut by the border below its centre: on the
-        // public real subset 4 of the 33 cut views with the centre in view.
+        // public real subset 5 of the 33 cut views with the centre in view were missed so, and
+        // 4 of them are found this way.
         (
             Regime::Large,
             cross::confirm_large(f.contours, w, h, outer, &f.lens, cfg, s),
