@@ -324,7 +324,6 @@ fn two_parallel_pairs(
     lines: &[Line],
     cfg: &DetectorConfig,
     through: bool,
-    min_length_to_width: f64,
 ) -> Option<([f64; 2], f64, f64)> {
     let par = cfg.parallel_tolerance_deg.to_radians();
     let mut best: Option<([f64; 2], f64, f64)> = None;
@@ -350,7 +349,7 @@ fn two_parallel_pairs(
             extent: a.extent.max(b.extent),
         };
         // Bars are long and thin: the borders must be several widths long.
-        (m.extent >= min_length_to_width * sep).then_some((m, sep))
+        (m.extent >= cfg.large_min_length_to_width * sep).then_some((m, sep))
     };
     for i in 0..n {
         for j in i + 1..n {
@@ -451,11 +450,7 @@ pub(crate) fn confirm_large(
     );
     let min_votes = ((0.1 * outer.minor_axis_px()) as usize).max(8);
     hough_lines(&mut s.points, &mut s.acc, 1.5, min_votes, 6, &mut s.lines);
-    let b = outer.bounding_box();
-    let clipped = b[0] < 0.0 || b[1] < 0.0 || b[2] > w as f64 || b[3] > h as f64;
-    let exp: f64 = std::env::var("EXPL").ok().and_then(|v| v.parse().ok()).unwrap_or(cfg.large_min_length_to_width);
-    let len = if clipped { exp } else { cfg.large_min_length_to_width };
-    let (x, _sep, _) = two_parallel_pairs(&s.lines, cfg, false, len)?;
+    let (x, _sep, _) = two_parallel_pairs(&s.lines, cfg, false)?;
     let x = view.to_image(lens.camera, x)?;
     let off = (x[0] - outer.centre[0]).hypot(x[1] - outer.centre[1]);
     let tol = crossing_tolerance(outer, w, h, cfg);
@@ -499,7 +494,7 @@ pub(crate) fn find_large_without_ring(
             continue;
         }
         hough_lines(&mut s.points, &mut s.acc, 1.5, 12, 6, &mut s.lines);
-        let Some((x, sep, _)) = two_parallel_pairs(&s.lines, cfg, true, cfg.large_min_length_to_width) else {
+        let Some((x, sep, _)) = two_parallel_pairs(&s.lines, cfg, true) else {
             continue;
         };
         if let Some(e) = expected_bar_px {
