@@ -9,10 +9,11 @@ fn sample() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/mbzirc-real-sample")
 }
 
-#[test]
-fn the_real_sample_scores_as_measured() {
+/// `alight eval images ARGS… <the sample>`, which must succeed.
+fn eval_sample(args: &[&std::ffi::OsStr]) -> std::process::Output {
     let out = Command::new(env!("CARGO_BIN_EXE_alight"))
-        .args(["eval", "images", "--json"])
+        .args(["eval", "images"])
+        .args(args)
         .arg(sample())
         .output()
         .unwrap();
@@ -21,6 +22,12 @@ fn the_real_sample_scores_as_measured() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    out
+}
+
+#[test]
+fn the_real_sample_scores_as_measured() {
+    let out = eval_sample(&["--json".as_ref()]);
     let r: serde_json::Value = serde_json::from_slice(out.stdout.trim_ascii()).unwrap();
     assert_eq!(r["frames"], 45, "{r}");
     assert_eq!(r["positives"], 36, "{r}");
@@ -70,17 +77,7 @@ fn the_real_sample_scores_as_measured() {
 #[test]
 fn frames_csv_holds_one_row_per_frame_with_its_outcome() {
     let csv = std::env::temp_dir().join(format!("alight-frames-{}.csv", std::process::id()));
-    let out = Command::new(env!("CARGO_BIN_EXE_alight"))
-        .args(["eval", "images", "--frames-csv"])
-        .arg(&csv)
-        .arg(sample())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    eval_sample(&["--frames-csv".as_ref(), csv.as_os_str()]);
     let text = std::fs::read_to_string(&csv).unwrap();
     std::fs::remove_file(&csv).ok();
     let mut lines = text.lines();
