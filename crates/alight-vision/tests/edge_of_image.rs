@@ -1,6 +1,7 @@
 //! Rendered frames with the pattern low over the pad at the image border, far off the axis
 //! (`data/rendered-edge`, see its README): found with the retry of smaller threshold boxes, not
-//! without it.
+//! without it; and frames through the MBZIRC lens where a ring fitted to something else, larger
+//! than the image and clipped by its border, had been confirmed by a "cross".
 #![allow(clippy::unwrap_used)]
 
 use alight_vision::detector::{Detector, DetectorConfig};
@@ -48,5 +49,26 @@ fn the_squeezed_pattern_at_the_border_is_found_with_smaller_boxes() {
             det.detect(&image, Some(height), &camera).is_none(),
             "{name}"
         );
+    }
+}
+
+#[test]
+fn a_clipped_ring_larger_than_the_height_allows_is_not_the_pattern() {
+    let camera = alight_vision::CameraCalibration::mbzirc()
+        .to_camera()
+        .unwrap();
+    let mut det = Detector::new(&DetectorConfig::default(), 752, 480).unwrap();
+    // Low over the pad, the whole pattern in view: the pattern, not a 490 px "ring" beside it.
+    let image = load("mbzirc_seed1_frame02666_h1.078.png");
+    let d = det.detect(&image, Some(1.078), &camera).unwrap();
+    let truth = [277.81, 325.12];
+    let err = (d.centre_px[0] - truth[0]).hypot(d.centre_px[1] - truth[1]);
+    assert!(err < 3.0, "{:?}", d.centre_px);
+    // 6 m up, a blurred 7 px ring at the border: nothing, rather than a 480 px "ring" 300 px away.
+    let image = load("mbzirc_seed1_frame03509_h6.207.png");
+    let truth = [291.61, 462.34];
+    if let Some(d) = det.detect(&image, Some(6.207), &camera) {
+        let err = (d.centre_px[0] - truth[0]).hypot(d.centre_px[1] - truth[1]);
+        assert!(err < 5.0, "{:?}", d.centre_px);
     }
 }

@@ -16,6 +16,8 @@ pub(crate) struct Frame<'a> {
     pub contours: &'a Contours,
     pub lens: Lens<'a>,
     pub cfg: &'a DetectorConfig,
+    /// The ring's diameter on the optical axis from the height, px, if known.
+    pub expected_ring_px: Option<f64>,
 }
 
 /// Try `candidates` in order (at most `max_candidates` per call), recording each in `attempts`:
@@ -41,6 +43,7 @@ pub(crate) fn first_confirmed(
         let Some(c) = confirmed else {
             continue;
         };
+        let clipped = clipped_by_border(&cand.outer, f.width, f.height);
         let centre = match (regime, cand.inner) {
             (Regime::Small, Some(inner)) => [
                 0.5 * (cand.outer.centre[0] + inner.centre[0]),
@@ -54,7 +57,9 @@ pub(crate) fn first_confirmed(
             regime,
             confidence: c.confidence,
         };
-        if regime == Regime::Large && c.confidence < cfg.large_min_confidence {
+        // A large ring clipped by the border, fitted to part of itself, is confirmed only
+        // weakly: it stands if no whole ring is.
+        if regime == Regime::Large && (c.confidence < cfg.large_min_confidence || clipped) {
             weak_large.get_or_insert(found);
             continue;
         }
@@ -87,6 +92,15 @@ fn confirm(f: &Frame<'_>, cand: &Candidate, s: &mut Scratch) -> (Regime, Option<
             cross::confirm_medium(f.bin, w, h, outer, &f.lens, cfg, s),
         )
     } else {
+        // A clipped ring larger than the height allows (the arcs' bound, 1.6 × the diameter on
+        // the axis: off the axis the ring only shrinks) is a fit to something else.
+        let clipped = clipped_by_border(outer, w, h);
+        if clipped
+            && f.expected_ring_px
+                .is_some_and(|d| outer.major_axis_px() > 1.6 * d)
+        {
+            return (Regime::Large, None);
+        }
         // A large ring clipped by the image border is fitted to the part in view; its cross is
         // held to the looser tolerance of a clipped ring (`crossing_tolerance`). Until issue 17
         // such rings were left to the ring-less search (Fig. 7b), which needs the crossing in the
@@ -98,4 +112,10 @@ fn confirm(f: &Frame<'_>, cand: &Candidate, s: &mut Scratch) -> (Regime, Option<
             cross::confirm_large(f.contours, w, h, outer, &f.lens, cfg, s),
         )
     }
+}
+
+/// Whether `e`'s bounding box leaves the `w` × `h` image.
+fn clipped_by_border(e: &super::Ellipse, w: usize, h: usize) -> bool {
+    let b = e.bounding_box();
+    b[0] < 0.0 || b[1] < 0.0 || b[2] > w as f64 - 1.0 || b[3] > h as f64 - 1.0
 }

@@ -353,6 +353,7 @@ impl Detector {
             contours,
             lens,
             cfg,
+            expected_ring_px,
         };
         // Whole contours first; the arc search (costlier) only if none of them is the pattern.
         let mut weak_large: Option<Detection> = None;
