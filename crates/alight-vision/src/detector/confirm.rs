@@ -43,7 +43,7 @@ pub(crate) fn first_confirmed(
         let Some(c) = confirmed else {
             continue;
         };
-        let clipped = clipped_by_border(&cand.outer, f.width, f.height);
+        let clipped = cand.outer.leaves_image(f.width, f.height);
         let centre = match (regime, cand.inner) {
             (Regime::Small, Some(inner)) => [
                 0.5 * (cand.outer.centre[0] + inner.centre[0]),
@@ -94,8 +94,7 @@ fn confirm(f: &Frame<'_>, cand: &Candidate, s: &mut Scratch) -> (Regime, Option<
     } else {
         // A clipped ring larger than the height allows (the arcs' bound, 1.6 × the diameter on
         // the axis: off the axis the ring only shrinks) is a fit to something else.
-        let clipped = clipped_by_border(outer, w, h);
-        if clipped
+        if outer.leaves_image(w, h)
             && f.expected_ring_px
                 .is_some_and(|d| outer.major_axis_px() > 1.6 * d)
         {
@@ -112,10 +111,4 @@ fn confirm(f: &Frame<'_>, cand: &Candidate, s: &mut Scratch) -> (Regime, Option<
             cross::confirm_large(f.contours, w, h, outer, &f.lens, cfg, s),
         )
     }
-}
-
-/// Whether `e`'s bounding box leaves the `w` × `h` image.
-fn clipped_by_border(e: &super::Ellipse, w: usize, h: usize) -> bool {
-    let b = e.bounding_box();
-    b[0] < 0.0 || b[1] < 0.0 || b[2] > w as f64 - 1.0 || b[3] > h as f64 - 1.0
 }

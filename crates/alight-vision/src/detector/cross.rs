@@ -66,11 +66,9 @@ fn roi_of(e: &Ellipse, pad: f64, w: usize, h: usize) -> Option<[usize; 4]> {
 /// the fitted centre, the semi-minor axis's tolerance 16 px; the semi-major axis's, 29 px, let in
 /// crossings too far from the pattern's centre on other frames).
 fn crossing_tolerance(outer: &Ellipse, w: usize, h: usize, cfg: &DetectorConfig) -> f64 {
-    let b = outer.bounding_box();
-    let clipped = b[0] < 0.0 || b[1] < 0.0 || b[2] > w as f64 || b[3] > h as f64;
     let [major, minor] = outer.semi_axes;
     cfg.centre_tolerance
-        * if clipped {
+        * if outer.leaves_image(w, h) {
             0.5 * (major + minor)
         } else {
             minor

@@ -83,6 +83,13 @@ impl Ellipse {
         }
     }
 
+    /// Whether the bounding box reaches beyond a `width` × `height` image (pixel centres
+    /// 0 … width − 1): the ellipse is clipped by the image border.
+    pub fn leaves_image(&self, width: usize, height: usize) -> bool {
+        let b = self.bounding_box();
+        b[0] < 0.0 || b[1] < 0.0 || b[2] > width as f64 - 1.0 || b[3] > height as f64 - 1.0
+    }
+
     /// Axis-aligned bounding box `[u_min, v_min, u_max, v_max]`.
     pub fn bounding_box(&self) -> [f64; 4] {
         let (s, c) = self.angle.sin_cos();
