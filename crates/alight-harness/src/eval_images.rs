@@ -448,8 +448,8 @@ pub fn evaluate_images_on(
             detected_v: d.as_ref().map(|d| d.centre_px[1]),
             ellipse_u: d.as_ref().map(|d| d.ellipse.centre[0]),
             ellipse_v: d.as_ref().map(|d| d.ellipse.centre[1]),
-            ellipse_major_px: d.as_ref().map(|d| 2.0 * d.ellipse.semi_axes[0]),
-            ellipse_minor_px: d.as_ref().map(|d| 2.0 * d.ellipse.semi_axes[1]),
+            ellipse_major_px: d.as_ref().map(|d| d.ellipse.major_axis_px()),
+            ellipse_minor_px: d.as_ref().map(|d| d.ellipse.minor_axis_px()),
             regime: d
                 .as_ref()
                 .map_or_else(String::new, |d| format!("{:?}", d.regime)),

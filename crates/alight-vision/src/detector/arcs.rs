@@ -68,6 +68,11 @@ fn as_f64(p: &Point<i32>) -> [f64; 2] {
     [f64::from(p.x), f64::from(p.y)]
 }
 
+/// The largest ring major axis a height allows, over the ring's diameter on the optical axis: a
+/// ring seen off the axis is smaller (farther), or up to θ/sin θ wider across (the fisheye's
+/// tangential stretch).
+pub(crate) const MAX_RING_OVER_EXPECTED: f64 = 1.6;
+
 /// Whether `e` is a usable ring (size, axis ratio, residual).
 pub(crate) fn acceptable(
     cfg: &DetectorConfig,
@@ -237,10 +242,9 @@ pub(crate) fn arc_fit(
         }
         .min(n)
     };
-    // With a height, a seed's major axis is bounded by the ring's expected size: a ring seen
-    // off the axis is smaller (farther), or up to θ/sin θ wider across (the fisheye's
-    // tangential stretch); its inner edge is 0.8 of it.
-    let largest = expected_ring_px.map_or(4.0 * w.max(h) as f64, |d| 1.6 * d);
+    // With a height, a seed's major axis is bounded by the ring's expected size
+    // ([`MAX_RING_OVER_EXPECTED`]); its inner edge is 0.8 of it.
+    let largest = expected_ring_px.map_or(4.0 * w.max(h) as f64, |d| MAX_RING_OVER_EXPECTED * d);
     let smallest = expected_ring_px.map_or(0.0, |d| 0.15 * d);
     let plausible = |e: &Ellipse, rms: f64| {
         let [a, b] = e.semi_axes;

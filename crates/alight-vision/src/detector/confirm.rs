@@ -1,6 +1,7 @@
 //! Trying ring candidates in order: each one's regime by its minor axis (§4) and that regime's
 //! cross confirmation ([`super::cross`]).
 
+use super::arcs::MAX_RING_OVER_EXPECTED;
 use super::candidates::Candidate;
 use super::contours::Contours;
 use super::cross::{self, Confirmed, Scratch};
@@ -92,11 +93,11 @@ fn confirm(f: &Frame<'_>, cand: &Candidate, s: &mut Scratch) -> (Regime, Option<
             cross::confirm_medium(f.bin, w, h, outer, &f.lens, cfg, s),
         )
     } else {
-        // A clipped ring larger than the height allows (the arcs' bound, 1.6 × the diameter on
-        // the axis: off the axis the ring only shrinks) is a fit to something else.
+        // A clipped ring larger than the height allows (the arcs' bound) is a fit to something
+        // else.
         if outer.leaves_image(w, h)
             && f.expected_ring_px
-                .is_some_and(|d| outer.major_axis_px() > 1.6 * d)
+                .is_some_and(|d| outer.major_axis_px() > MAX_RING_OVER_EXPECTED * d)
         {
             return (Regime::Large, None);
         }

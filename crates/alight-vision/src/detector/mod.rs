@@ -216,6 +216,18 @@ impl Detector {
                 height: h,
             });
         }
+        let found = self.detect_in_passes(image, height_above_pad_m, camera)?;
+        Ok(self.with_refined_edge(image, found))
+    }
+
+    /// The threshold passes of one frame (the height's box, then the retries), before the ring's
+    /// edge is refined.
+    fn detect_in_passes(
+        &mut self,
+        image: &[u8],
+        height_above_pad_m: Option<f64>,
+        camera: &FisheyeCamera,
+    ) -> Result<Option<Detection>, DetectorError> {
         let height = height_above_pad_m.filter(|v| v.is_finite() && *v > 0.05);
         let square_px = height.and_then(|z| self.expected_square_px(z, camera));
         // §4: box = 2·(w/12) + 1 clamped to [5, 21].
@@ -246,11 +258,11 @@ impl Detector {
                     }
                     last = b;
                     if let Some(d) = self.detect_with_box(image, b, height, camera)? {
-                        return Ok(self.with_refined_edge(image, Some(d)));
+                        return Ok(Some(d));
                     }
                 }
             }
-            return Ok(self.with_refined_edge(image, first));
+            return Ok(first);
         }
         // No height: the default box leaves the X's bars hollow on a large ring. A second pass
         // with the box the ring's apparent size asks for (the found ring's, or on a miss the
@@ -268,7 +280,7 @@ impl Detector {
                     .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
             });
         let Some(ring_px) = ring_px else {
-            return Ok(self.with_refined_edge(image, first));
+            return Ok(first);
         };
         let wanted = box_size_px(
             ring_px * square_per_ring,
@@ -276,11 +288,11 @@ impl Detector {
             self.cfg.max_box_px,
         );
         if wanted <= box_px + 2 {
-            return Ok(self.with_refined_edge(image, first));
+            return Ok(first);
         }
         // (A miss then leaves the second pass's attempts and box for diagnosis.)
         let second = self.detect_with_box(image, wanted, None, camera)?;
-        Ok(self.with_refined_edge(image, second.or(first)))
+        Ok(second.or(first))
     }
 
     /// `found` with its ring's outer ellipse refined onto the grey image's edge
